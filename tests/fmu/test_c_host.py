@@ -21,9 +21,11 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or shutil.w
                                 reason="needs Linux and gcc with the sanitizers")
 
 
-def _sanitized_copy(built, name, version, dest: Path):
+def _sanitized_copy(built, name, version, dest: Path, cache: dict):
     """The extracted FMU copied to ``dest`` with its binary rebuilt from sources/ with the sanitizers;
-    returns (dir, model identifier, token, value reference of airspeed_m_s)."""
+    returns (dir, model identifier, token, value reference of airspeed_m_s).  FMUs of one FMI
+    version carry the same C sources (only resources/ and the build description differ): ``cache`` maps their text to the
+    instrumented binary, which is compiled once and copied."""
     from fmu_src.build import compile_binary
 
     shutil.copytree(built.unzipped(name, version), dest)
@@ -32,7 +34,12 @@ def _sanitized_copy(built, name, version, dest: Path):
     token = re.search(r'(?:guid|instantiationToken)="([^"]+)"', md).group(1)
     vr = re.search(r'name="airspeed_m_s" valueReference="(\d+)"', md).group(1)
     binary = next(p for p in (dest / "binaries").rglob("*.so"))
-    compile_binary(dest / "sources", version, binary, extra=(*SAN, "-Werror"))
+    sources = tuple((p.relative_to(dest).as_posix(), p.read_bytes()) for p in sorted((dest / "sources").rglob("*.[ch]")))
+    if sources in cache:
+        shutil.copyfile(cache[sources], binary)
+    else:
+        compile_binary(dest / "sources", version, binary, extra=(*SAN, "-Werror"))
+        cache[sources] = binary
     return str(dest), ident, token, vr
 
 
@@ -42,8 +49,10 @@ def test_c_host_two_fmus_two_instances_under_sanitizers(built, version, tmp_path
 
     root = tmp_path / "host dir"
     root.mkdir()
-    a = _sanitized_copy(built, "flying_wing", version, root / "fw fmu")
-    b = _sanitized_copy(built, "conventional", version, root / "conv fmu")
+    cache = {}
+    a = _sanitized_copy(built, "flying_wing", version, root / "fw fmu", cache)
+    b = _sanitized_copy(built, "conventional", version, root / "conv fmu", cache)
+    assert len(cache) == 1  # one instrumented build served both FMUs
     host = root / "host"
     subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", *SAN, f"-I{fmi_headers()}", str(HERE / "host.c"),
                     "-o", str(host), "-ldl", "-lm"], check=True)
