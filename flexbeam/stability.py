@@ -105,8 +105,9 @@ class StabilityResult:
 def listing(modes, max_lines: int | None = None) -> list[str]:
     """Table lines of stability roots for a terminal: real part, imaginary part, damping, label.
 
-    Inflow roots are counted on one line; rigid-body real roots with the same label (e.g.
-    several "rigid-body lateral real root") are grouped on one line with their range.
+    Inflow roots are counted on one line; real roots with the same label (e.g. several
+    "rigid-body lateral real root" or "elastic real root: flatwise bending (wing)") are grouped on
+    one line, at the place of the first, showing the least stable real part and the range.
 
     Parameters
     ----------
@@ -124,11 +125,11 @@ def listing(modes, max_lines: int | None = None) -> list[str]:
     rows = [f"{'real [1/s]':>11} {'imag [rad/s]':>13} {'zeta':>8}  label"]
     inflow = [lam for lam, lab in roots if lab == "inflow"]
     groups: dict = {}
-    entries = []  # a root, or the list of real rigid-body roots sharing a label
+    entries = []  # a root, or the list of real roots sharing a label
     for lam, lab in roots:
         if lab == "inflow":
             continue
-        if lab.startswith("rigid-body") and lab.endswith("real root"):
+        if lam.imag == 0 and "real root" in lab:
             if lab not in groups:
                 groups[lab] = []
                 entries.append(groups[lab])
@@ -139,7 +140,7 @@ def listing(modes, max_lines: int | None = None) -> list[str]:
     for e in shown:
         if isinstance(e, list) and len(e) > 1:
             re_ = sorted(lam.real for lam, _ in e)
-            rows.append(f"{re_[0]:>11.5f} {'':>13} {'':>8}  {e[0][1]} x{len(e)} (real parts "
+            rows.append(f"{re_[-1]:>11.5f} {'':>13} {'':>8}  {e[0][1]} x{len(e)} (real parts "
                         f"{re_[0]:.4g} .. {re_[-1]:.4g} 1/s)")
             continue
         lam, lab = e[0] if isinstance(e, list) else e

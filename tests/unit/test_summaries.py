@@ -90,10 +90,14 @@ def test_real_roots_carry_no_ordinal(wing):
 
 def test_listing_of_pairs_and_zero_roots():
     rows = listing([(0.0, "zero root"), (-1.0 + 2.0j, "short period"), (-3.0, "rigid-body lateral real root"),
-                    (-4.0, "rigid-body lateral real root"), (-50.0, "inflow")])
+                    (-4.0, "rigid-body lateral real root"), (-2.0, "elastic real root: flatwise bending (wing)"),
+                    (-7.0 + 1.0j, "elastic: 1st torsion (wing)"), (-12.0, "elastic real root: flatwise bending (wing)"),
+                    (-50.0, "inflow")])
     assert rows[1].split()[-2:] == ["zero", "root"] and " - " in rows[1]  # no damping ratio of 0
     assert "short period" in rows[2] and f"{1 / np.sqrt(5):.4f}" in rows[2]
-    assert "x2 (real parts -4 .. -3 1/s)" in rows[3]
+    assert "x2 (real parts -4 .. -3 1/s)" in rows[3] and float(rows[3].split()[0]) == -3.0  # least stable shown
+    assert "elastic real root: flatwise bending (wing) x2 (real parts -12 .. -2 1/s)" in rows[4]
+    assert "1st torsion" in rows[5] and len(rows) == 7  # grouped rows keep the first's place
     assert rows[-1].startswith("(+1 inflow roots, all stable")
 
 
