@@ -35,6 +35,10 @@ class FMUSlave:
         Names by causality, in the model description's order.
     log : list of (int, str)
         Every message the FMU logged: (FMI status, text).
+    unzipped : Path
+        The extracted FMU's folder.
+    log_categories : list of str
+        The log category of each message of ``log`` (e.g. ``logStatusWarning``).
     time_s : float
         Communication point the slave is at (advanced by :meth:`do_step`).
     fmu : fmpy.fmi2.FMU2Slave
@@ -53,10 +57,12 @@ class FMUSlave:
         by = {c: [v.name for v in self.md.modelVariables if v.causality == c] for c in ("input", "output", "parameter")}
         self.inputs, self.outputs, self.parameters = by["input"], by["output"], by["parameter"]
         self.log: list = []
+        self.log_categories: list = []  # the category of each message of log
         self.time_s = 0.0
 
         def logger(env, instance, status, category, message):
             self.log.append((int(status), message.decode("utf-8", "replace")))
+            self.log_categories.append(category.decode("utf-8", "replace") if category else "")
 
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(logger)
@@ -65,6 +71,7 @@ class FMUSlave:
         self._callbacks = cb  # the ctypes callbacks must outlive the instance
         self._owned_dir = None if path.is_dir() else extract(str(path))
         unzipped = str(path) if path.is_dir() else self._owned_dir
+        self.unzipped = Path(unzipped)
         try:
             self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipped,
                                  modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
@@ -116,6 +123,27 @@ class FMUSlave:
         ndarray
         """
         return np.array(self.fmu.getReal([self.vr[n] for n in names]))
+
+    def validity_limits(self) -> dict:
+        """The ranges of angle of attack the FMU's validity monitoring uses, from its model data.
+
+        Returns
+        -------
+        dict
+            Per surface name (the ``max_alpha_<surface>_rad`` outputs): ``(low_rad, high_rad,
+            bound)`` as :func:`flexbeam.aero.validity.validity_limits`; empty for an FMU without
+            aerodynamics or built before the monitoring.
+        """
+        from .engine import datafile
+
+        f = self.unzipped / "resources" / "flexbeam_model.fbd"
+        d = datafile.read(f) if f.is_file() else {}
+        if "out.n_surfaces" not in d:
+            return {}
+        names = bytes(np.asarray(d["out.surface_names"], np.uint8)).decode("ascii").split("\0")[:-1]
+        bound = {0: "the attached range alpha_stall_rad (no stall model)", 1: "its airfoil table's range"}
+        return {n: (float(lo), float(hi), bound[int(b)])
+                for n, lo, hi, b in zip(names, d["out.alpha_low"], d["out.alpha_high"], d["out.alpha_bound"])}
 
     def value(self, name: str) -> float:
         """Real value of one variable.

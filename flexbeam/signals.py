@@ -158,3 +158,30 @@ def output_signals(system) -> list[dict]:
                                f"Internal moment M{j} (beam frame) at the root of member {name!r} "
                                "(its node nearest the reference node)"))
     return outputs
+
+
+def validity_signals(system) -> list[dict]:
+    """The validity outputs of ``system``: ``max_alpha_<surface>_rad`` per lifting surface, then
+    per rigid surface (:mod:`flexbeam.aero.validity`), none without aerodynamics.
+
+    Each is the signed angle of attack of largest magnitude among the surface's strips, as their
+    loads see it (effective wind, inflow, pitch rate), rad; ``surface`` is its index in
+    :func:`flexbeam.aero.validity.surface_names`.
+
+    Parameters
+    ----------
+    system : flexbeam.System
+
+    Returns
+    -------
+    list of dict
+    """
+    if system.aero is None:
+        return []
+    from .aero.validity import surface_names
+
+    return [output_entry(f"max_alpha_{n}_rad", "rad",
+                         f"Angle of attack of largest magnitude (signed) among the strips of surface {n!r}, "
+                         "as their loads see it; compare with the range its airfoil data describe "
+                         "(validity monitoring)", surface=k)
+            for k, n in enumerate(surface_names(system.aircraft))]

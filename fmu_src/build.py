@@ -128,7 +128,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         ``name``, ``causality`` (parameter, input, output, constant), ``unit``, ``description``,
         ``start``, ``min``, ``max`` and ``engine`` (the engine input/output name or parameter).
     """
-    from flexbeam.signals import identifier, input_signals, output_signals
+    from flexbeam.signals import identifier, input_signals, output_signals, validity_signals
     from flexbeam.static import StaticResult
 
     ac = system.aircraft
@@ -155,7 +155,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         lo, hi = limits.get(s["name"], (0.0, inf) if s["kind"] == "density" else (-inf, inf))
         v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
                       description=s["description"]))
-    for o in output_signals(system):
+    for o in output_signals(system) + validity_signals(system):
         v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
                       start=0.0, min=-inf, max=inf))
     consts = [("trim_thrust_N", "N", float(tr.thrust_N), "Total trim thrust (engines share it equally)")]
@@ -176,7 +176,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
 def _tunnel_variables(system, st, step: dict) -> list[dict]:
     """The variable table of a clamped wing in its wind tunnel (no trim: the start is the static
     aeroelastic equilibrium ``st`` in the tunnel flow, the wind inputs are gusts added to it)."""
-    from flexbeam.signals import input_signals, output_signals
+    from flexbeam.signals import input_signals, output_signals, validity_signals
 
     inf = float("inf")
     airspeed = float(np.linalg.norm(st.u[system.layout.u_wind]))
@@ -189,7 +189,7 @@ def _tunnel_variables(system, st, step: dict) -> list[dict]:
         lo, hi = (0.0, inf) if s["kind"] == "density" else (-inf, inf)
         v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
                       description=s["description"]))
-    for o in output_signals(system):  # (the position and attitude of a clamped root stay constant)
+    for o in output_signals(system) + validity_signals(system):  # (a clamped root's pose stays constant)
         v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
                       start=0.0, min=-inf, max=inf))
     return v

@@ -107,6 +107,27 @@ class ValidityReport:
         return self.sideslip_first_outside_s is None and all(
             s.first_outside_s is None for s in self.surfaces.values())
 
+    def to_json(self) -> dict:
+        """The report as JSON-ready values (a campaign case's or a co-simulation's ``validity``).
+
+        Returns
+        -------
+        dict
+            ``ok`` (bool: no range left), ``surfaces`` (per name ``max_abs_alpha_rad``,
+            ``low_rad``, ``high_rad`` (None for an unbounded table), ``bound`` and
+            ``first_outside_s`` (None: never)), ``max_abs_sideslip_rad``,
+            ``sideslip_limit_rad``, ``sideslip_first_outside_s`` and ``messages``.
+        """
+        def num(v):
+            return float(v) if v is not None and np.isfinite(v) else None
+
+        return {"ok": self.ok,
+                "surfaces": {n: {"max_abs_alpha_rad": float(s.max_abs_alpha_rad), "low_rad": num(s.low_rad),
+                                 "high_rad": num(s.high_rad), "bound": s.bound, "first_outside_s": num(s.first_outside_s)}
+                             for n, s in self.surfaces.items()},
+                "max_abs_sideslip_rad": float(self.max_abs_sideslip_rad), "sideslip_limit_rad": SIDESLIP_LIMIT_RAD,
+                "sideslip_first_outside_s": num(self.sideslip_first_outside_s), "messages": self.messages()}
+
     def messages(self) -> list[str]:
         """One sentence per surface (and sideslip) that left its range."""
         out = []
@@ -119,6 +140,53 @@ class ValidityReport:
             out.append(f"sideslip beyond {SIDESLIP_LIMIT_RAD:.3g} rad (strip theory with a cross-flow drag) "
                        f"from t = {self.sideslip_first_outside_s:.6g} s (max |beta| {self.max_abs_sideslip_rad:.3g} rad)")
         return out
+
+
+def report_from_outputs(time_s, outputs: dict, limits: dict) -> ValidityReport:
+    """The validity report of a recorded history (e.g. a co-simulation's FMU outputs).
+
+    Parameters
+    ----------
+    time_s : array_like
+        Times of the rows, s.
+    outputs : dict of str -> array_like
+        Recorded signals: ``max_alpha_<surface>_rad`` per surface of ``limits`` and
+        ``beta_rad`` (absent: no sideslip record).
+    limits : dict
+        Per surface name ``(low_rad, high_rad, bound)`` (as :func:`validity_limits` gives them).
+
+    Returns
+    -------
+    ValidityReport
+        The first recorded time outside each range (at the rows only: a range left and re-entered
+        between two rows is missed).
+    """
+    t = np.asarray(time_s, float)
+    rep = ValidityReport()
+    for name, (lo, hi, bound) in limits.items():
+        rec = SurfaceValidity(name, float(lo), float(hi), bound)
+        a = np.asarray(outputs.get(f"max_alpha_{name}_rad", np.zeros(len(t))), float)
+        fin = np.isfinite(a)
+        if fin.any():
+            rec.max_abs_alpha_rad = float(np.max(np.abs(a[fin])))
+        out = np.nonzero(fin & ((a < lo) | (a > hi)))[0]
+        rec.first_outside_s = float(t[out[0]]) if len(out) else None
+        rep.surfaces[name] = rec
+    if "beta_rad" in outputs:
+        b = np.abs(np.asarray(outputs["beta_rad"], float))
+        fin = np.isfinite(b)
+        if fin.any():
+            rep.max_abs_sideslip_rad = float(np.max(b[fin]))
+        out = np.nonzero(fin & (b > SIDESLIP_LIMIT_RAD))[0]
+        rep.sideslip_first_outside_s = float(t[out[0]]) if len(out) else None
+    return rep
+
+
+def validity_limits(aircraft) -> dict:
+    """Per surface name of ``aircraft`` (:func:`surface_names`): ``(low_rad, high_rad, bound)``,
+    the range of angle of attack its model describes and what sets it."""
+    airfoils = [s.airfoil for s in aircraft.aero.surfaces] + [r.airfoil for r in aircraft.aero.rigid_surfaces]
+    return dict(zip(surface_names(aircraft), map(_limits, airfoils)))
 
 
 class AlphaMonitor:
@@ -200,4 +268,4 @@ class AlphaMonitor:
 
 
 __all__ = ["AlphaMonitor", "SIDESLIP_LIMIT_RAD", "SurfaceValidity", "ValidityReport", "ValidityWarning",
-           "surface_names"]
+           "report_from_outputs", "surface_names", "validity_limits"]

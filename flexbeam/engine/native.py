@@ -59,6 +59,9 @@ def lib():
             "fb_engine_step_u": ([vp, F64, d, i], i),
             "fb_engine_set_march_state": ([vp, d, F64, F64, F64, d, F64, F64, F64], i),
             "fb_engine_march_state": ([vp, F64, F64, F64, F64, F64, F64, F64], i),
+            "fb_engine_n_surfaces": ([vp], i), "fb_engine_surface_name": ([vp, i], s),
+            "fb_engine_validity": ([vp, F64], i),
+            "fb_engine_validity_message": ([vp, ct.c_char_p, ct.c_size_t], i),
         }
         for name, (args, res) in sig.items():
             f = getattr(L, name)
@@ -195,6 +198,33 @@ class NativeEngine:
         """All outputs now, in the order of :attr:`output_names` (a fresh array)."""
         self._check(self._lib.fb_engine_outputs(self._e, f64(self._y)), "outputs")
         return self._y.copy()
+
+    def validity(self):
+        """The run's validity record since the reset (fb_engine_validity), updated by every
+        output evaluation, as a :class:`flexbeam.aero.validity.ValidityReport`."""
+        from ..aero.validity import SurfaceValidity, ValidityReport
+        from .output_data import validity_arrays
+
+        L, ns = self._lib, self._lib.fb_engine_n_surfaces(self._e)
+        rep = np.zeros(2 * ns + 2)
+        self._check(L.fb_engine_validity(self._e, f64(rep)), "validity")
+        arr = validity_arrays(self.system)
+        first = [None if np.isnan(v) else float(v) for v in rep[1::2]]
+        out = ValidityReport(max_abs_sideslip_rad=float(rep[2 * ns]), sideslip_first_outside_s=first[ns])
+        for k in range(ns):
+            name = L.fb_engine_surface_name(self._e, k).decode()
+            bound = ("its airfoil table's range" if arr["out.alpha_bound"][k]
+                     else "the attached range alpha_stall_rad (no stall model)")
+            out.surfaces[name] = SurfaceValidity(name, float(arr["out.alpha_low"][k]), float(arr["out.alpha_high"][k]),
+                                                 bound, float(rep[2 * k]), first[k])
+        return out
+
+    def validity_messages(self) -> list[str]:
+        """The validity events not reported before (fb_engine_validity_message), each once."""
+        buf, out = ct.create_string_buffer(MSG_LEN), []
+        while self._lib.fb_engine_validity_message(self._e, buf, MSG_LEN):
+            out.append(buf.value.decode())
+        return out
 
     def output_dict(self) -> dict:
         """All outputs now, by name."""

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..shape import _traversal
-from ..signals import output_signals
+from ..signals import output_signals, validity_signals
 
 RAD2DEG = 180.0 / np.pi
 #: The global quantities the C engine computes, in order (then per member: tip_dz, M1, M2, M3).
@@ -93,7 +93,48 @@ def signal_quantities(system) -> dict[str, tuple[int, float]]:
         table[f"tip_dz_{m}_m"] = (base, 1.0)
         for j in (1, 2, 3):
             table[f"root_M{j}_{m}_Nm"] = (base + j, 1.0)
+    base = N_GLOBAL + len(PER_MEMBER) * len(system.mesh.member_nodes)
+    for v in validity_signals(system):
+        table[v["name"]] = (base + v["surface"], 1.0)
     return table
+
+
+def validity_arrays(system) -> dict[str, np.ndarray]:
+    """The validity monitoring's "out.*" arrays (``fmu_src/engine/outputs.h``): the surfaces of
+    :func:`flexbeam.aero.validity.surface_names` with their ranges of angle of attack (an
+    airfoil table's range, else the attached range alpha_stall_rad; +-inf for a table over the
+    whole circle), the surface of each strip and the sideslip limit.  Nothing without
+    aerodynamics.
+
+    Parameters
+    ----------
+    system : flexbeam.System
+
+    Returns
+    -------
+    dict of str -> ndarray
+    """
+    from ..aero.validity import SIDESLIP_LIMIT_RAD, _limits, surface_names
+
+    if system.aero is None:
+        return {}
+    ac, am = system.aircraft, system.aero.am
+    names = surface_names(ac)
+    airfoils = [s.airfoil for s in ac.aero.surfaces] + [r.airfoil for r in ac.aero.rigid_surfaces]
+    lims = [_limits(af) for af in airfoils]
+    n_strips = len(am.strip_elems)
+    strip_surface = (np.asarray(am.strip_surface, np.int32) if am.strip_surface is not None
+                     else np.zeros(n_strips, np.int32))
+    return {
+        "out.n_surfaces": np.int32(len(names)),
+        "out.n_rigid": np.int32(len(ac.aero.rigid_surfaces)),
+        "out.strip_surface": strip_surface.reshape(n_strips),
+        "out.alpha_low": np.array([lo for lo, _, _ in lims], float).reshape(len(names)),
+        "out.alpha_high": np.array([hi for _, hi, _ in lims], float).reshape(len(names)),
+        "out.alpha_bound": np.array([af.table is not None for af in airfoils], np.int32).reshape(len(names)),
+        "out.sideslip_limit_rad": np.float64(SIDESLIP_LIMIT_RAD),
+        "out.surface_names": _name_codes(names),
+    }
 
 
 def body_axes(system) -> tuple[np.ndarray, np.ndarray, float]:
@@ -194,11 +235,13 @@ def output_arrays(system, outputs: list[dict] | None = None, constants: dict | N
             raise ValueError(f"output {o['name']!r}: offset parameter {par!r} is not supported by the compiled "
                              "outputs (only initial_altitude_m)")
     n_members = len(m.member_nodes)
+    validity = validity_arrays(system)
+    n_surfaces = int(validity.get("out.n_surfaces", 0))
     arrays = {
         "out.n_x": np.int32(L.n_x), "out.n_u": np.int32(L.n_u),
         "out.n_nodes": np.int32(m.n_nodes), "out.n_elements": np.int32(m.n_elements),
         "out.root": np.int32(r), "out.n_members": np.int32(n_members),
-        "out.n_quantities": np.int32(N_GLOBAL + len(PER_MEMBER) * n_members),
+        "out.n_quantities": np.int32(N_GLOBAL + len(PER_MEMBER) * n_members + n_surfaces),
         "out.C_ref": m.node_frame[r], "out.B": B, "out.g": np.float64(g),
         "out.g_vec": -up * g,  # gravity in the file frame at zero attitude, as _Outputs forms it
         "out.V_idx": nv[r, 0:3], "out.W_idx": nv[r, 3:6], "out.Vdot_idx": nv[r, 0:3],
@@ -215,6 +258,7 @@ def output_arrays(system, outputs: list[dict] | None = None, constants: dict | N
         "out.initial_altitude_m": np.float64(initial_altitude_m),
         "out.names": _name_codes([o["name"] for o in outputs]),
     }
+    arrays.update(validity)
     arrays.update(gust_arrays(system))
     return arrays
 
@@ -272,7 +316,8 @@ def gust_arrays(system) -> dict[str, np.ndarray]:
 
 def signal_table(system) -> list[dict]:
     """The engine's output table: the signals of :func:`flexbeam.signals.output_signals` then the
-    quaternion ``node_quat_w/x/y/z``, in the order of :meth:`flexbeam.outputs.OutputEvaluator.names`
+    quaternion ``node_quat_w/x/y/z``, in the order of :meth:`flexbeam.outputs.OutputEvaluator.names`,
+    then the validity outputs ``max_alpha_<surface>_rad`` (:func:`flexbeam.signals.validity_signals`)
     (entries without a ``source``: they map through :func:`signal_quantities`).
 
     Parameters
@@ -285,4 +330,5 @@ def signal_table(system) -> list[dict]:
     """
     from ..outputs import QUATERNION
 
-    return list(output_signals(system)) + [{"name": q} for q in QUATERNION]
+    return (list(output_signals(system)) + [{"name": q} for q in QUATERNION]
+            + [{"name": v["name"]} for v in validity_signals(system)])

@@ -926,3 +926,45 @@ int fb_aero_node_loads(const fb_aero *a, const double *V, const double *W, const
     }
     return FB_OK;
 }
+
+/* ------------------------------------------------------------------ angles of attack (validity) */
+
+int fb_aero_strip_angles(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                         double *alpha, char *msg)
+{
+    if (!a->present) return FB_OK;
+    int rc = need_g(a, g, msg);
+    if (rc) return rc;
+    const int nz = a->nz, N = a->n_inflow;
+    strip_wind_t sw;
+    for (int i = 0; i < a->strips.n; i++) {
+        const double *ze = z + (size_t)a->strip_elems[i] * nz;
+        if ((rc = strip_wind(a, i, ze + 12, u, g, &sw, msg))) return rc;
+        double lam0 = 0.0, v[3], om[3];
+        if (N > 0) {
+            double s = 0.0;
+            for (int k = 0; k < N; k++) s += lam[(size_t)i * N + k] * a->inflow_b[k];
+            lam0 = 0.5 * s;
+        }
+        strip_velocity(&a->strips, i, ze + 6, ze + 9, sw.wind, v, om);
+        alpha[i] = atan2(-(v[2] + lam0 - om[0] * a->strips.b[i] / 2), v[1]);
+    }
+    return FB_OK;
+}
+
+int fb_aero_rigid_angles(const fb_aero *a, const double *V, const double *W, const double *D, const double *u,
+                         double *alpha, char *msg)
+{
+    if (!a->present) return FB_OK;
+    const int nd = a->n_dir;
+    for (int i = 0; i < a->rigid.n; i++) {
+        const int n = a->rigid_nodes[i];
+        double w[3], wind[3], v[3], om[3];
+        station_wind(a, u, a->station_rigid + i, w);
+        int rc = local_wind(a, w, D + (size_t)n * nd * 3, wind, msg, "rigid surface", i);
+        if (rc) return rc;
+        strip_velocity(&a->rigid, i, V + 3 * (size_t)n, W + 3 * (size_t)n, wind, v, om);
+        alpha[i] = atan2(-(v[2] - om[0] * a->rigid.b[i] / 2), v[1]);
+    }
+    return FB_OK;
+}

@@ -169,4 +169,14 @@ int fb_aero_inflow_f_g(const fb_aero *a, const double *z, const double *u, const
 int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const double *g, double *r,
                    double *dz, double *dg, double *dwind, double *dstation, char *msg);
 
+/* ---- Angles of attack for the validity monitoring (flexbeam.aero.validity; additions) ----
+ * AeroCoupling.strip_angles: the angle of attack alpha (ns) of every strip, rad, as its loads
+ * see it (flexbeam.aero.strip.strip_alpha: effective wind, inflow, pitch rate), in (-pi, pi];
+ * g may be NULL when n_gust = 0.  AeroCoupling.rigid_angles: the quasi-steady angle (nr) of
+ * every rigid surface (V, W, D as fb_aero_node_loads).  0 or FB_ERR_INPUT (message in msg). */
+int fb_aero_strip_angles(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                         double *alpha, char *msg);
+int fb_aero_rigid_angles(const fb_aero *a, const double *V, const double *W, const double *D, const double *u,
+                         double *alpha, char *msg);
+
 #endif

@@ -75,6 +75,12 @@ struct fb_engine {
      * (flexbeam.simulate._input_schedule), the outputs see it as the uniform wind */
     int n_gust;
     double *ufield, *uout;        /* nu: the gust field's station winds; the outputs' inputs */
+    /* validity monitoring (flexbeam.aero.validity), updated by fb_engine_outputs: per surface
+     * the largest |alpha| and the first time a strip was outside its range (NAN: never), the
+     * same for the sideslip; which events were reported by fb_engine_validity_message */
+    double *alpha_s, *alpha_r;    /* n_strips, n_rigid: scratch */
+    double *val;                  /* 2 n_surfaces + 2: [max |alpha|, first outside] per surface, then beta's */
+    int val_said;                 /* bit 1: a surface's event reported, bit 2: the sideslip's */
 };
 
 /* ------------------------------------------------------------------ helpers */
@@ -318,7 +324,14 @@ static int build(fb_engine *e, const fb_data *d)
     e->y = zalloc(e, e->n_out, &rc);
     e->ufield = zalloc(e, nu, &rc);
     e->uout = zalloc(e, nu, &rc);
+    e->alpha_s = zalloc(e, (size_t)e->out.n_strips, &rc);
+    e->alpha_r = zalloc(e, (size_t)e->out.n_rigid, &rc);
+    e->val = zalloc(e, 2 * (size_t)e->out.n_surfaces + 2, &rc);
     if (rc) return rc;
+    if (e->out.n_surfaces && (e->out.n_strips != fb_model_n_strips(e->model)
+                              || e->out.n_rigid != fb_model_n_rigid(e->model)))
+        return fail(e, FB_ERR_DATA, "%s", "model data: the validity monitoring's strips or rigid surfaces differ "
+                    "from the model's");
     e->n_gust = 0;
     if (fb_data_get(d, "sys.n_gust") && fb_data_int(d, "sys.n_gust", &e->n_gust, e->msg)) return FB_ERR_DATA;
     e->x = e->ms + MS_HEAD;
@@ -372,7 +385,7 @@ void fb_engine_free(fb_engine *e)
     if (e->stations_ready) fb_stations_free(&e->stations);
     if (e->out_ready) fb_outputs_free(&e->out);
     double *bufs[] = {e->x0, e->u0, e->x_scale, e->dir_axes, e->in_sign, e->in_start, e->ms, e->save, e->inval,
-                      e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout};
+                      e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout, e->alpha_s, e->alpha_r, e->val};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
     free(e->dir_cols);
     free(e->in_slot);
@@ -462,6 +475,46 @@ int fb_engine_set_option(fb_engine *e, const char *name, double value)
     return FB_ERR_INPUT;
 }
 
+static void validity_reset(fb_engine *e)
+{
+    int ns = e->out.n_surfaces;
+    for (int i = 0; i <= ns; i++) {
+        e->val[2 * i] = 0.0;
+        e->val[2 * i + 1] = NAN;
+    }
+    e->val_said = 0;
+}
+
+/* The angles of attack of the current state into the outputs' surface quantities (before
+ * fb_outputs_eval), with the inputs of the march (AlphaMonitor sees the step's inputs). */
+static int validity_angles(fb_engine *e)
+{
+    if (!e->out.n_surfaces) return FB_OK;
+    int rc = fb_model_angles(e->model, e->x, e->u, e->alpha_s, e->alpha_r);
+    if (rc) return fail(e, rc, "the angles of attack: %s", fb_model_message(e->model));
+    fb_outputs_angles(&e->out, e->alpha_s, e->alpha_r);
+    return FB_OK;
+}
+
+/* After fb_outputs_eval: the run's record (AlphaMonitor.report). */
+static void validity_update(fb_engine *e)
+{
+    int ns = e->out.n_surfaces;
+    if (!ns) return;
+    double t = e->ms[4];
+    const double *Q = fb_outputs_quantities(&e->out) + e->out.n_quantities - ns;
+    for (int s = 0; s < ns; s++) {
+        double a = fabs(Q[s]);
+        if (a > e->val[2 * s]) e->val[2 * s] = a;
+        if (e->out.outside[s] && isnan(e->val[2 * s + 1])) e->val[2 * s + 1] = t;
+    }
+    double beta = fabs(fb_outputs_quantities(&e->out)[18]);
+    if (isfinite(beta)) {
+        if (beta > e->val[2 * ns]) e->val[2 * ns] = beta;
+        if (beta > e->out.sideslip_limit && isnan(e->val[2 * ns + 1])) e->val[2 * ns + 1] = t;
+    }
+}
+
 int fb_engine_reset(fb_engine *e)
 {
     if (!e) return FB_ERR_INPUT;
@@ -484,6 +537,7 @@ int fb_engine_reset(fb_engine *e)
     if ((rc = fb_march_restore(e->march, e->save, e->save_len))) return fail(e, rc, "%s", fb_march_message(e->march));
     fb_march_reset_stats(e->march);
     mirror(e);
+    validity_reset(e);
     return FB_OK;
 }
 
@@ -620,9 +674,55 @@ int fb_engine_outputs(fb_engine *e, double *y)
         }
         u = e->uout;
     }
-    int rc = fb_outputs_eval(&e->out, e->x, e->xdot, e->pos, e->quat, u, wp, y);
+    int rc = validity_angles(e);
+    if (rc) return rc;
+    rc = fb_outputs_eval(&e->out, e->x, e->xdot, e->pos, e->quat, u, wp, y);
     if (rc) return fail(e, rc, "%s", "an output is not finite (the motion diverged?)");
+    validity_update(e);
     return FB_OK;
+}
+
+/* ------------------------------------------------------------------ validity monitoring */
+
+int fb_engine_n_surfaces(const fb_engine *e) { return e ? e->out.n_surfaces : 0; }
+
+const char *fb_engine_surface_name(const fb_engine *e, int i) { return e ? fb_outputs_surface_name(&e->out, i) : NULL; }
+
+int fb_engine_validity(const fb_engine *e, double *report)
+{
+    if (!e || !report) return FB_ERR_INPUT;
+    memcpy(report, e->val, sizeof(double) * (2 * (size_t)e->out.n_surfaces + 2));
+    return FB_OK;
+}
+
+int fb_engine_validity_message(fb_engine *e, char *buf, size_t len)
+{
+    if (!e || !buf || len == 0) return 0;
+    const fb_outputs *o = &e->out;
+    int ns = o->n_surfaces;
+    if (!(e->val_said & 1)) {
+        int first = -1;
+        for (int s = 0; s < ns; s++)
+            if (!isnan(e->val[2 * s + 1]) && (first < 0 || e->val[2 * s + 1] < e->val[2 * first + 1])) first = s;
+        if (first >= 0) {
+            e->val_said |= 1;
+            snprintf(buf, len, "surface '%s': angle of attack outside %s [%.3g, %.3g] rad from t = %.6g s (max |alpha| "
+                     "so far %.3g rad); later loads there are outside what the aerodynamic model describes (give "
+                     "the airfoils tables over the angles met); reported once",
+                     fb_outputs_surface_name(o, first),
+                     o->alpha_bound[first] ? "its airfoil table's range" : "the attached range alpha_stall_rad (no stall model)",
+                     o->alpha_low[first], o->alpha_high[first], e->val[2 * first + 1], e->val[2 * first]);
+            return 1;
+        }
+    }
+    if (!(e->val_said & 2) && ns && !isnan(e->val[2 * ns + 1])) {
+        e->val_said |= 2;
+        snprintf(buf, len, "sideslip beyond %.3g rad from t = %.6g s (max |beta| so far %.3g rad): strip theory with a "
+                 "cross-flow drag does not describe a yawed aircraft there; reported once", o->sideslip_limit,
+                 e->val[2 * ns + 1], e->val[2 * ns]);
+        return 1;
+    }
+    return 0;
 }
 
 int fb_engine_n_unknowns(const fb_engine *e) { return e ? e->n : 0; }

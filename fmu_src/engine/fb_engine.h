@@ -133,4 +133,20 @@ int fb_engine_set_march_state(fb_engine *e, double t, const double *x, const dou
 int fb_engine_march_state(const fb_engine *e, double *t_dtprev, double *x, double *xdot, double *x_prev, double *u,
                           double *position, double *quaternion);
 
+/* ---- Validity monitoring (flexbeam.aero.validity; additions) ----
+ * With aerodynamics the model data name the lifting surfaces (then the rigid surfaces) and
+ * their ranges of angle of attack: an airfoil table's range, or without a table the attached
+ * range |alpha| <= alpha_stall_rad; and the sideslip limit (SIDESLIP_LIMIT_RAD).  Every
+ * fb_engine_outputs call evaluates the strips' angles of attack at the current state (its
+ * outputs max_alpha_<surface>_rad, the signed angle of largest magnitude) and updates the run's
+ * record, which fb_engine_reset clears (it is not part of the saved state).
+ * fb_engine_validity: report[2 n_surfaces + 2] = per surface (max |alpha| rad, first time a
+ * strip was outside its range or NAN), then (max |beta| rad, first time beyond the limit or NAN).
+ * fb_engine_validity_message: 1 and a sentence in buf for an event not yet reported (the first
+ * surface to leave its range; the sideslip passing its limit), each once per run; else 0. */
+int fb_engine_n_surfaces(const fb_engine *e);
+const char *fb_engine_surface_name(const fb_engine *e, int i);
+int fb_engine_validity(const fb_engine *e, double *report);
+int fb_engine_validity_message(fb_engine *e, char *buf, size_t len);
+
 #endif

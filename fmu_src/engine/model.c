@@ -979,3 +979,26 @@ int fb_model_nnz(const fb_model *m) { return m ? m->nnz : 0; }
 const int *fb_model_colptr(const fb_model *m) { return m ? m->colptr : NULL; }
 const int *fb_model_rowidx(const fb_model *m) { return m ? m->rowidx : NULL; }
 const char *fb_model_message(const fb_model *m) { return m ? m->msg : "no model"; }
+
+/* ------------------------------------------------------------------ angles of attack (validity) */
+int fb_model_n_strips(const fb_model *m) { return m && m->has_aero ? m->ans : 0; }
+int fb_model_n_rigid(const fb_model *m) { return m && m->has_aero ? m->nr : 0; }
+
+int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha_strips, double *alpha_rigid)
+{
+    if (!m || !x || !u) return FB_ERR_INPUT;
+    m->msg[0] = '\0';
+    if (!m->has_aero) return FB_OK;
+    int rc = check_u(m, u);
+    if (rc) return rc;
+    element_ends(m, x, u);
+    const double *lam = m->ns ? x + 12 * m->ne + (size_t)m->nw * m->nn : NULL;
+    const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
+    if (m->ans && alpha_strips && (rc = fb_aero_strip_angles(&m->aero, m->z, u, lam, gl, alpha_strips, m->msg)))
+        return rc;
+    if (m->nr && alpha_rigid) {
+        split_nodes(m, x);
+        rc = fb_aero_rigid_angles(&m->aero, m->Vn, m->Wn, m->Dn, u, alpha_rigid, m->msg);
+    }
+    return rc;
+}

@@ -48,4 +48,12 @@ const int *fb_model_rowidx(const fb_model *m);
 /* Why the last evaluation failed ("" after success). */
 const char *fb_model_message(const fb_model *m);
 
+/* (addition, validity monitoring) The angle of attack of every strip (alpha_strips[n_strips])
+ * and rigid surface (alpha_rigid[n_rigid]), rad, at (x, u): AeroCoupling.strip_angles and
+ * rigid_angles (flexbeam.aero.validity.AlphaMonitor.angles).  Either pointer may be NULL.
+ * Nothing without aerodynamics.  FB_OK or an FB_ERR_* code (fb_model_message). */
+int fb_model_n_strips(const fb_model *m);
+int fb_model_n_rigid(const fb_model *m);
+int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha_strips, double *alpha_rigid);
+
 #endif

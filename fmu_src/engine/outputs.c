@@ -146,6 +146,62 @@ static int read_size(const fb_data *d, const char *name, int *v, int lo, char *m
     return FB_OK;
 }
 
+/* The validity arrays (outputs.h): strip_surface, alpha_low, alpha_high, alpha_bound,
+ * sideslip_limit_rad, surface_names, n_rigid; nothing when n_surfaces = 0. */
+static int validity_init(fb_outputs *o, const fb_data *d, char *msg)
+{
+    int ns = o->n_surfaces;
+    for (int i = 0; i < ns; i++) o->quantity[o->n_quantities - ns + i] = 0.0;
+    if (ns == 0) return FB_OK;
+    const fb_entry *ss = fb_data_get(d, "out.strip_surface"), *nm = fb_data_get(d, "out.surface_names");
+    if (!ss || !nm || nm->dtype != FB_I32 || read_size(d, "out.n_rigid", &o->n_rigid, 0, msg)) {
+        snprintf(msg, FB_MSG_LEN, "model data has out.n_surfaces but not out.strip_surface, out.n_rigid and "
+                 "out.surface_names: rebuild the model data with flexbeam.engine.output_data");
+        return FB_ERR_DATA;
+    }
+    if (o->n_rigid > ns) {
+        snprintf(msg, FB_MSG_LEN, "model data: out.n_rigid = %d exceeds out.n_surfaces = %d", o->n_rigid, ns);
+        return FB_ERR_DATA;
+    }
+    o->n_strips = (int)ss->size;
+    size_t nc = (size_t)nm->size;
+    size_t bytes = sizeof(double) * 2 * (size_t)ns + sizeof(int) * (3 * (size_t)ns + (size_t)o->n_strips) + nc + 1;
+    char *b = malloc(bytes);
+    if (!b) {
+        snprintf(msg, FB_MSG_LEN, "out of memory allocating the validity monitoring");
+        return FB_ERR_MEMORY;
+    }
+    o->vblock = b;
+    o->alpha_low = (double *)b;
+    o->alpha_high = o->alpha_low + ns;
+    o->alpha_bound = (int *)(o->alpha_high + ns);
+    o->outside = o->alpha_bound + ns;
+    o->surface_name_offset = o->outside + ns;
+    o->strip_surface = o->surface_name_offset + ns;
+    o->surface_names = (char *)(o->strip_surface + o->n_strips);
+    memset(o->outside, 0, sizeof(int) * (size_t)ns);
+    if (copy_i32(d, "out.strip_surface", o->n_strips, 0, ns - o->n_rigid, o->strip_surface, msg) ||
+        copy_f64(d, "out.alpha_low", ns, o->alpha_low, msg) || copy_f64(d, "out.alpha_high", ns, o->alpha_high, msg) ||
+        copy_i32(d, "out.alpha_bound", ns, 0, 2, o->alpha_bound, msg) ||
+        fb_data_scalar(d, "out.sideslip_limit_rad", &o->sideslip_limit, msg))
+        return FB_ERR_DATA;
+    const int32_t *c = nm->data;
+    int count = 0;
+    for (size_t i = 0; i < nc; i++) {
+        if (c[i] < 0 || c[i] > 127) break;
+        if ((i == 0 || c[i - 1] == 0) && count < ns) o->surface_name_offset[count] = (int)i;
+        o->surface_names[i] = (char)c[i];
+        if (c[i] == 0) count++;
+    }
+    o->surface_names[nc] = '\0';
+    if (count != ns || nc == 0 || c[nc - 1] != 0) {
+        snprintf(msg, FB_MSG_LEN, "model array 'out.surface_names' holds %d names (ASCII, each 0-terminated) for %d "
+                 "surfaces: rebuild the model data", count, ns);
+        return FB_ERR_DATA;
+    }
+    return FB_OK;
+}
+
 int fb_outputs_init(fb_outputs *o, const fb_data *d, char *msg)
 {
     memset(o, 0, sizeof *o);
@@ -164,9 +220,11 @@ int fb_outputs_init(fb_outputs *o, const fb_data *d, char *msg)
         return FB_ERR_DATA;
     }
     o->n_out = (int)tq->size;
-    if (o->root >= o->n_nodes || o->n_quantities != FB_OUT_N_GLOBAL + FB_OUT_PER_MEMBER * o->n_members) {
-        snprintf(msg, FB_MSG_LEN, "model data: out.root = %d (nodes %d) or out.n_quantities = %d (members %d) "
-                 "inconsistent", o->root, o->n_nodes, o->n_quantities, o->n_members);
+    if (fb_data_get(d, "out.n_surfaces") && read_size(d, "out.n_surfaces", &o->n_surfaces, 0, msg)) return FB_ERR_DATA;
+    if (o->root >= o->n_nodes
+        || o->n_quantities != FB_OUT_N_GLOBAL + FB_OUT_PER_MEMBER * o->n_members + o->n_surfaces) {
+        snprintf(msg, FB_MSG_LEN, "model data: out.root = %d (nodes %d) or out.n_quantities = %d (members %d, "
+                 "surfaces %d) inconsistent", o->root, o->n_nodes, o->n_quantities, o->n_members, o->n_surfaces);
         return FB_ERR_DATA;
     }
     size_t E = (size_t)o->n_elements, N = (size_t)o->n_nodes, Mb = (size_t)o->n_members, No = (size_t)o->n_out;
@@ -283,6 +341,10 @@ int fb_outputs_init(fb_outputs *o, const fb_data *d, char *msg)
         fb_outputs_free(o);
         return rc;
     }
+    if ((rc = validity_init(o, d, msg))) {
+        fb_outputs_free(o);
+        return rc;
+    }
     o->g = gs;
     /* undeformed tip offsets, body up: (B^T (r_tip - r_root))[2] */
     const double *r0 = o->node_pos + 3 * o->root;
@@ -297,6 +359,7 @@ void fb_outputs_free(fb_outputs *o)
 {
     if (!o) return;
     free(o->block);
+    free(o->vblock);
     memset(o, 0, sizeof *o);
 }
 
@@ -443,4 +506,36 @@ int fb_outputs_eval(const fb_outputs *o, const double *x, const double *xdot, co
         bad |= !isfinite(v);
     }
     return bad ? FB_ERR_NONFINITE : FB_OK;
+}
+
+/* ---------------------------------------------------------------- validity (AlphaMonitor.__call__) */
+int fb_outputs_angles(fb_outputs *o, const double *alpha_strips, const double *alpha_rigid)
+{
+    const int ns = o->n_surfaces, nlift = ns - o->n_rigid;
+    double *Q = o->quantity + o->n_quantities - ns;
+    int n_out = 0;
+    for (int s = 0; s < ns; s++) {
+        Q[s] = 0.0;
+        o->outside[s] = 0;
+    }
+    /* the first strip of largest |alpha| per surface (np.argmax of |a| over its strips) */
+    for (int i = 0; i < o->n_strips; i++) {
+        int s = o->strip_surface[i];
+        double a = alpha_strips[i];
+        if (fabs(a) > fabs(Q[s])) Q[s] = a;
+        if (a < o->alpha_low[s] || a > o->alpha_high[s]) o->outside[s] = 1;
+    }
+    for (int r = 0; r < o->n_rigid; r++) {
+        int s = nlift + r;
+        double a = alpha_rigid[r];
+        Q[s] = a;
+        if (a < o->alpha_low[s] || a > o->alpha_high[s]) o->outside[s] = 1;
+    }
+    for (int s = 0; s < ns; s++) n_out += o->outside[s];
+    return n_out;
+}
+
+const char *fb_outputs_surface_name(const fb_outputs *o, int i)
+{
+    return (i >= 0 && i < o->n_surfaces) ? o->surface_names + o->surface_name_offset[i] : NULL;
 }

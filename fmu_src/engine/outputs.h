@@ -12,7 +12,9 @@
  *   10-15 body velocity u, v, w (m/s) and rates p, q, r (rad/s) of the reference node
  *   16-19 airspeed (m/s), alpha, beta (rad), load factor
  *   then per member: tip deflection (m, body up, relative to the undeformed shape) and the
- *   internal moments M1, M2, M3 (N m, beam frame) at the member's node nearest the reference node.
+ *   internal moments M1, M2, M3 (N m, beam frame) at the member's node nearest the reference node,
+ *   then per surface (if the data have "out.n_surfaces"): the angle of attack of largest
+ *   magnitude of its strips, rad (fb_outputs_angles).
  * Outputs whose table quantity is -1 are constants (the offset).
  *
  * Arrays read ("out.*", see output_data.py): sizes, C_ref, B, g, g_vec, V_idx, W_idx, Vdot_idx,
@@ -61,6 +63,18 @@ typedef struct fb_outputs {
     double *es, *ee;       /* E x 9 */
     double *quantity;      /* n_quantities */
     void *block;           /* the one allocation */
+    /* validity monitoring (flexbeam.aero.validity; optional "out.n_surfaces" and the arrays
+     * below, none without): quantities n_quantities - n_surfaces .. are the signed angle of
+     * largest magnitude of each surface's strips (lifting surfaces, then rigid surfaces) */
+    int n_surfaces, n_strips, n_rigid;
+    int *strip_surface;    /* n_strips: the surface of each strip */
+    double *alpha_low, *alpha_high; /* n_surfaces: the range its model describes, rad */
+    int *alpha_bound;      /* n_surfaces: 0 the attached range alpha_stall_rad, 1 its table's range */
+    int *outside;          /* n_surfaces: a strip was outside the range at the last fb_outputs_angles */
+    double sideslip_limit; /* rad */
+    int *surface_name_offset; /* n_surfaces */
+    char *surface_names;   /* each 0-terminated */
+    void *vblock;          /* their allocation */
 } fb_outputs;
 
 /* Read the "out.*" arrays; 0 or FB_ERR_DATA / FB_ERR_MEMORY with a message in msg. */
@@ -98,5 +112,14 @@ int fb_outputs_index(const fb_outputs *o, const char *name);
 
 /* sizeof(fb_outputs), for bindings that allocate it opaquely. */
 size_t fb_outputs_sizeof(void);
+
+/* ---- Validity monitoring (flexbeam.aero.validity.AlphaMonitor; additions) ----
+ * The angles of attack alpha_strips[n_strips] and alpha_rigid[n_rigid] (rad, fb_model_angles)
+ * into the per-surface quantities (the signed angle of largest magnitude, the first such strip)
+ * and the flags outside[]; call before fb_outputs_eval.  Returns the number of surfaces with a
+ * strip outside their range.  Nothing (0) without surfaces. */
+int fb_outputs_angles(fb_outputs *o, const double *alpha_strips, const double *alpha_rigid);
+/* Name of surface i (NULL if out of range). */
+const char *fb_outputs_surface_name(const fb_outputs *o, int i);
 
 #endif

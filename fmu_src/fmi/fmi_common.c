@@ -443,6 +443,19 @@ static int substeps(const fb_instance *c, double h)
     return ratio < 1.0 ? 1 : (int)ceil(ratio - 1e-9);
 }
 
+/* Validity monitoring (fb_engine.h): the outputs at the end of every step (cached for getReal)
+ * update the engine's record; each event (a surface leaving the range of its aerodynamic data,
+ * the sideslip passing its limit) is logged once as a warning (category logStatusWarning).  A
+ * failure to compute the outputs here is left to the next getReal to report. */
+static void log_validity(fb_instance *c)
+{
+    if (!fb_engine_n_surfaces(c->eng)) return;
+    if (!c->y_valid && fb_engine_outputs(c->eng, c->y)) return;
+    c->y_valid = 1;
+    char msg[FB_MSG_LEN];
+    while (fb_engine_validity_message(c->eng, msg, sizeof msg)) fb_log(c, FBS_WARNING, "t = %g s: %s", c->time, msg);
+}
+
 int fb_do_step(fb_instance *c, double current, double h)
 {
     double hint = c->par[FB_PAR_INTERNAL_STEP];
@@ -487,6 +500,7 @@ int fb_do_step(fb_instance *c, double current, double h)
     }
     for (int i = 0; i < c->n_in; i++) c->in_last[i] = c->in_value[i];
     c->time = current + h;
+    log_validity(c);
     return FBS_OK;
 }
 

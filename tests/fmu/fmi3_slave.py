@@ -19,10 +19,12 @@ class FMU3Instance:
         by = {c: [v.name for v in self.md.modelVariables if v.causality == c] for c in ("input", "output", "parameter")}
         self.inputs, self.outputs, self.parameters = by["input"], by["output"], by["parameter"]
         self.log: list = []
+        self.log_categories: list = []
         self.time_s = 0.0
 
         def logger(env, status, category, message):
             self.log.append((int(status), message.decode("utf-8", "replace")))
+            self.log_categories.append(category.decode("utf-8", "replace") if category else "")
 
         self._cb = fmi3LogMessageCallback(logger)
         self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=str(Path(unzipped)),
