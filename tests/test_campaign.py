@@ -362,3 +362,31 @@ def test_a_clamped_gust_campaign_runs_in_the_tunnel_from_the_static_equilibrium(
     lin = [c for c in spec.cases() if c.kind == "linear"]
     out = run_case(lin[0])
     assert out["status"] == "ok" and "skipped" in out and "flexbeam flutter" in out["skipped"]
+
+
+def test_cases_report_validity_and_the_summary_flags_those_that_left_the_range(tmp_path):
+    # a 9 m gust of U_ref 14 m/s (7.4 m/s at 20 m/s) on the trim's 5 deg: down, the strips pass the
+    # attached range alpha_stall_rad (15 deg, no airfoil table) at -16 deg; up they peak near 13.6 deg
+    text = SMALL.replace("airspeed_m_s = [18.0, 22.0]", "airspeed_m_s = [20.0]").replace(
+        "gradient_lengths_m = [9.0, 15.0, 25.0]", "gradient_lengths_m = [9.0]").replace(
+        "U_ref_m_s = 1.0", "U_ref_m_s = 14.0")
+    out = tmp_path / "out"
+    res = run_campaign(small_campaign(tmp_path, text), out, progress=False, plots=False)
+    assert not res.failed and len(res.cases) == 2
+    up, down = (next(c for c in res.cases if c.endswith(s)) for s in ("_up", "_down"))
+    r_up, r_down = (json.loads((out / "cases" / f"{c}.json").read_text()) for c in (up, down))
+    stall = np.radians(15.0)
+    w_up, w_down = r_up["validity"]["surfaces"]["wing"], r_down["validity"]["surfaces"]["wing"]
+    assert (w_down["low_rad"], w_down["high_rad"]) == pytest.approx((-stall, stall), abs=1e-15)
+    assert w_down["max_abs_alpha_rad"] > stall and w_down["first_outside_s"] is not None
+    assert 0.0 < w_up["max_abs_alpha_rad"] < stall and w_up["first_outside_s"] is None
+    assert r_down["validity"]["ok"] is False and r_up["validity"]["ok"] is True
+    assert any(w.startswith("validity: surface 'wing'") for w in r_down["warnings"])
+    assert not any(w.startswith("validity") for w in r_up["warnings"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["left_range"] == [down]
+    assert any(w["case"] == down and "validity" in w["warning"] for w in summary["warnings"])
+    rows = (out / "validity.csv").read_text().splitlines()
+    assert rows[0].split(",")[:3] == ["case", "kind", "surface"] and len(rows) == 3
+    flagged = {line.split(",")[0]: line.split(",")[-1] for line in rows[1:]}
+    assert flagged == {up: "False", down: "True"}

@@ -91,8 +91,11 @@ Outputs in the results directory: ``cases/<case>.json`` (written as each case co
 ``models/<case>.npz`` and ``models/family.json``, ``envelope.csv`` (per load the maximum and
 minimum over the gust cases and the cases giving them), ``turbulence.csv``, ``summary.json``
 (``{"cases": N, "completed": N, "failed": [{"case": ..., "reason": ...}], "warnings": [...],
-...}``; a warning: an extreme at the end of a gust run, turbulence statistics left out or
-truncated),
+"left_range": [...], ...}``; a warning: an extreme at the end of a gust run, turbulence
+statistics left out or truncated, a time-domain run leaving its aerodynamic model's range),
+``validity.csv`` (per gust and Monte Carlo case and surface: the largest |alpha|, the range its
+airfoil data describe, when a strip first left it, the largest |sideslip|; each case's JSON holds
+the same under ``validity``, :mod:`flexbeam.aero.validity`; ``left_range`` lists the cases),
 ``envelope.png`` and ``correlated_loads.png``.
 
 Execution (:func:`run_campaign`): in this process, on any ``concurrent.futures`` executor or

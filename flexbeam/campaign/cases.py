@@ -290,9 +290,9 @@ def _gust(case: Case) -> dict:
     loads = _loads(system, case)
     gust, front, t_end = gust_field(case, system)
     dt = p["dt_s"]
-    th = simulate(system, tr, t_end=t_end, dt=dt, inputs={"gust": gust})
+    th = _quiet(simulate, system, tr, t_end=t_end, dt=dt, inputs={"gust": gust})
     hist = load_histories(th, loads)
-    res, warn = {}, []
+    res, warn = {}, _validity_warnings(th)
     n = len(th.time_s)
     for ld in loads:
         y = hist[ld.name]
@@ -303,7 +303,7 @@ def _gust(case: Case) -> dict:
         if (imax >= tail or imin >= tail) and np.ptp(y) > 1e-9 * (1 + abs(y[0])):
             warn.append(f"{ld.name}: extreme in the last 5 % of the run; gusts.settle_s may be too short")
     return {"trim": _start_json(tr), "t_end_s": float(t_end), "gust_front_m": front, "loads": res,
-            "warnings": warn, "t_s": [float(v) for v in th.time_s],
+            "validity": _validity_json(th), "warnings": warn, "t_s": [float(v) for v in th.time_s],
             "series": {k: [float(v) for v in y] for k, y in hist.items()}, "stats": dict(th.stats)}
 
 
@@ -461,7 +461,7 @@ def _montecarlo(case: Case) -> dict:
     def wind_down(t):  # the sample is an updraft (inertial up); evaluated at the step times
         return -float(np.interp(t, tg, w))
 
-    th = simulate(system, tr, t_end=n * dt, dt=dt, inputs={"wind_down_m_s": wind_down})
+    th = _quiet(simulate, system, tr, t_end=n * dt, dt=dt, inputs={"wind_down_m_s": wind_down})
     hist = load_histories(th, loads)
     keep = th.time_s >= p["discard_s"] - 1e-9
     T_used = float(th.time_s[keep][-1] - th.time_s[keep][0])
@@ -470,4 +470,27 @@ def _montecarlo(case: Case) -> dict:
         y = hist[ld.name][keep]
         res[ld.name] = {"unit": ld.unit, "A_bar": float(np.std(y) / sigma), "mean": float(np.mean(y))}
     return {"trim": _start_json(tr), "record_s": T_used, "gust_rms_m_s": float(np.std(w[tg >= p["discard_s"] - 1e-9])),
-            "loads": res, "stats": dict(th.stats)}
+            "loads": res, "validity": _validity_json(th), "warnings": _validity_warnings(th), "stats": dict(th.stats)}
+
+
+def _quiet(simulate, *args, **kwargs):
+    """simulate without its ValidityWarning: a case reports its validity in its result."""
+    import warnings
+
+    from ..aero.validity import ValidityWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ValidityWarning)
+        return simulate(*args, **kwargs)
+
+
+def _validity_json(th) -> dict | None:
+    """A history's validity report (:meth:`flexbeam.aero.validity.ValidityReport.to_json`)."""
+    return None if th.validity is None else th.validity.to_json()
+
+
+def _validity_warnings(th) -> list[str]:
+    """One campaign warning per range the run left (its loads there are outside the model)."""
+    if th.validity is None:
+        return []
+    return [f"validity: {m}" for m in th.validity.messages()]

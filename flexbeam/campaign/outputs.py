@@ -1,5 +1,5 @@
 """The campaign outputs written from the case files: ``summary.json``, ``envelope.csv``,
-``turbulence.csv``, ``models/family.json`` and the plots."""
+``turbulence.csv``, ``validity.csv``, ``models/family.json`` and the plots."""
 from __future__ import annotations
 
 import csv
@@ -102,6 +102,37 @@ def model_family(results, out_dir) -> dict:
     return fam
 
 
+VALIDITY_FIELDS = ["case", "kind", "surface", "max_abs_alpha_rad", "low_rad", "high_rad", "first_outside_s",
+                   "max_abs_sideslip_rad", "sideslip_first_outside_s", "left_range"]
+
+
+def validity_rows(results) -> list[dict]:
+    """One row per time-domain case and surface: the largest |alpha|, the range its model
+    describes, when a strip first left it (empty: never), the case's largest |sideslip| and
+    when it passed the limit, and ``left_range`` (either happened).
+
+    Parameters
+    ----------
+    results : list of (Case, dict)
+
+    Returns
+    -------
+    list of dict
+        Keys :data:`VALIDITY_FIELDS`.
+    """
+    rows = []
+    for c, r in results:
+        v = r.get("validity")
+        if r.get("status") != "ok" or not v:
+            continue
+        for name, s in v["surfaces"].items():
+            rows.append({"case": c.id, "kind": c.kind, "surface": name, "max_abs_alpha_rad": s["max_abs_alpha_rad"],
+                         "low_rad": s["low_rad"], "high_rad": s["high_rad"], "first_outside_s": s["first_outside_s"],
+                         "max_abs_sideslip_rad": v["max_abs_sideslip_rad"],
+                         "sideslip_first_outside_s": v["sideslip_first_outside_s"], "left_range": not v["ok"]})
+    return rows
+
+
 def _csv(path: Path, rows: list[dict], fields: list[str]) -> None:
     import io
 
@@ -114,7 +145,8 @@ def _csv(path: Path, rows: list[dict], fields: list[str]) -> None:
 
 
 def write_outputs(spec, cases, res, plots: bool = True) -> None:
-    """Write ``summary.json``, ``envelope.csv``, ``turbulence.csv``, ``models/family.json`` and
+    """Write ``summary.json`` (with ``left_range``: the cases that left their aerodynamic model's
+    range), ``envelope.csv``, ``turbulence.csv``, ``validity.csv``, ``models/family.json`` and
     (``plots``, matplotlib installed) the envelope and correlated-loads plots into
     ``res.out_dir``."""
     out = Path(res.out_dir)
@@ -123,8 +155,13 @@ def write_outputs(spec, cases, res, plots: bool = True) -> None:
     summary["computed_now"] = len(res.computed)
     summary["warnings"] = [{"case": c.id, "warning": w} for c, r in _results(cases, out) for w in r.get("warnings", [])]
     summary["wall_time_s"] = res.wall_time_s
-    _write_atomic(out / "summary.json", json.dumps(summary, indent=1).encode("utf-8"))
     results = _results(cases, out)
+    val = validity_rows(results)
+    # the cases whose aerodynamics left the range of their model (their loads there are not a section's)
+    summary["left_range"] = sorted({row["case"] for row in val if row["left_range"]})
+    _write_atomic(out / "summary.json", json.dumps(summary, indent=1).encode("utf-8"))
+    if val:
+        _csv(out / "validity.csv", val, VALIDITY_FIELDS)
     env = envelope(results)
     if env:
         _csv(out / "envelope.csv", env, ["load", "unit", "max", "max_case", "max_t_s", "min", "min_case", "min_t_s"])
