@@ -50,6 +50,9 @@ def main(argv=None) -> int:
             raise
         print(f"cosim: error: {MissingDependency(exc.name, 'the co-simulation')}", file=sys.stderr)
         return EXIT_MISSING_DEPENDENCY
+    if rec.validity is not None:
+        for m in rec.validity.messages():  # where the aerodynamic model's range was left
+            print(f"cosim: warning: {m}", file=sys.stderr)
     if rec.status != "ok":
         print(f"cosim: stopped: {rec.message}", file=sys.stderr)
         return EXIT_FAILED

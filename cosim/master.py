@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexbeam.aero.validity import report_from_outputs
 from flexbeam.fmu_slave import FMUSlave
 from flexbeam.progress import Progress
 
@@ -162,9 +163,14 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
                     break
                 bar.advance(1)
         stepping = time.perf_counter() - t_loop
+        limits = slave.validity_limits()
+        validity_log = [m for _, m in slave.log if "angle of attack outside" in m or "sideslip beyond" in m]
     finally:
         slave.close()
     rec = recorder.recording(status, message, retries, sc.record, stepping)
+    if limits:  # the validity monitoring of the recorded outputs (flexbeam.aero.validity)
+        rec.validity = report_from_outputs(rec.time_s, rec.outputs, limits)
+        rec.validity_log = validity_log
     if out is not None:
         rec.to_csv(out)
     if plot is not None:

@@ -43,6 +43,13 @@ class Recording:
     stepping_wall_time_s : float
         Wall time of the macro-step loop, from just before the first ``doStep`` to the end of
         the last macro step (set-up excluded), s.
+    validity : flexbeam.aero.validity.ValidityReport or None
+        Where the run left the range of the FMU's aerodynamic model, from the recorded
+        ``max_alpha_<surface>_rad`` and ``beta_rad`` at the macro-step boundaries and the ranges
+        in the FMU's model data (None: an FMU without the monitoring).
+    validity_log : list of str
+        The FMU's own validity warnings (each event once, seen at its internal steps' outputs
+        at the end of every communication step).
     """
 
     time_s: np.ndarray
@@ -60,6 +67,8 @@ class Recording:
     retries: list = field(default_factory=list)
     record: tuple | None = None
     stepping_wall_time_s: float = 0.0
+    validity: object = None
+    validity_log: list = field(default_factory=list)
 
     @property
     def time(self):
@@ -79,8 +88,8 @@ class Recording:
             cols[k] = getattr(self, k)
         for d in (self.outputs, self.inputs):
             for k, v in d.items():
-                if self.record is None or k in self.record:
-                    cols.setdefault(k, v)
+                if self.record is None or k in self.record or k.startswith("max_alpha_"):
+                    cols.setdefault(k, v)  # (the validity outputs always)
         return cols
 
     def to_csv(self, path) -> Path:
@@ -115,15 +124,31 @@ class Recording:
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig = Figure(figsize=(7, 12))
-        axes = fig.subplots(len(RECORDED), 1, sharex=True)
+        alphas = [k for k in self.outputs if k.startswith("max_alpha_")]
+        fig = Figure(figsize=(7, 12 + 1.5 * bool(alphas)))
+        axes = fig.subplots(len(RECORDED) + bool(alphas), 1, sharex=True)
         for ax, k in zip(axes, RECORDED):
             ax.plot(self.time_s, getattr(self, k))
             ax.set_ylabel(k, fontsize=8)
             ax.grid(True, alpha=0.3)
+        if alphas:  # the validity monitoring: each surface's largest angle of attack, and its range
+            ax = axes[len(RECORDED)]
+            for k in alphas:
+                ax.plot(self.time_s, self.outputs[k], label=k, lw=0.8)
+            lims = self.validity.surfaces.values() if self.validity is not None else []
+            for v in lims:
+                for b in (v.low_rad, v.high_rad):
+                    if np.isfinite(b):
+                        ax.axhline(b, color="r", lw=0.6, ls="--")
+            ax.set_ylabel("max alpha (rad)", fontsize=8)
+            ax.legend(fontsize=6)
+            ax.grid(True, alpha=0.3)
         axes[-1].set_xlabel("time_s")
         if self.status != "ok":
             axes[0].set_title(f"stopped: {self.message}", fontsize=8)
+        elif self.validity is not None and not self.validity.ok:
+            axes[0].set_title("outside the aerodynamic model's range: " + "; ".join(
+                m.split(" (max")[0] for m in self.validity.messages()), fontsize=6)
         fig.tight_layout()
         fig.savefig(path, dpi=100)
         return path

@@ -307,3 +307,38 @@ def test_recording_plot_leaves_the_pyplot_backend_alone(tmp_path):
     rec.to_csv(tmp_path / "r.csv")
     rows = list(csv.DictReader((tmp_path / "r.csv").open()))
     assert rows[0]["time_s"] == "0.0" and rows[0]["throttle"] == ""
+
+
+def test_recording_carries_the_validity_of_the_fmu(fmu, tmp_path, capsys, monkeypatch):
+    """A 12 m/s 1-cos updraft of 20 m (flying_wing_gust.toml scaled up) takes the flying wing's
+    strips past the attached range (15 deg, no airfoil table): the recording holds the FMU's
+    max_alpha_wing_rad, its validity report says when (the first macro-step boundary past
+    alpha_stall_rad, where the FMU logged its one warning) and the CLI warns."""
+    sc = load_scenario(SCENARIOS / "flying_wing_gust.toml")
+    sc = dataclasses.replace(sc, duration_s=3.0, gust=dataclasses.replace(sc.gust, amplitude_m_s=12.0))
+    rec = run(sc, fmu_path=fmu, progress=False)
+    a = rec.outputs["max_alpha_wing_rad"]
+    stall = np.radians(15.0)
+    v = rec.validity.surfaces["wing"]
+    assert (v.low_rad, v.high_rad) == pytest.approx((-stall, stall), abs=1e-15)
+    k = int(np.nonzero(np.abs(a) > stall)[0][0])
+    assert v.first_outside_s == pytest.approx(rec.time_s[k], abs=1e-12)
+    assert v.max_abs_alpha_rad == pytest.approx(np.max(np.abs(a)), abs=1e-15)
+    assert not rec.validity.ok and rec.validity.sideslip_first_outside_s is None
+    assert len(rec.validity_log) == 1 and "surface 'wing'" in rec.validity_log[0]
+    t_log = float(rec.validity_log[0].split("from t = ")[1].split(" s")[0])
+    assert t_log == pytest.approx(rec.time_s[k], abs=1e-9)  # logged at the end of the same macro step
+    # a calm start stays within: the same run's first second
+    assert np.all(np.abs(a[rec.time_s < 1.0]) < stall)
+    # the CLI reports it, and the CSV carries the output
+    import cosim.master as master
+
+    monkeypatch.setattr(master, "fmu_for", lambda aircraft, cache_dir=None, **condition: fmu)
+    p = tmp_path / "gust8.toml"
+    p.write_text((SCENARIOS / "flying_wing_gust.toml").read_text().replace("amplitude_m_s = 1.0", "amplitude_m_s = 12.0")
+                 .replace("duration_s = 6.0", "duration_s = 3.0").replace('"../flying_wing.toml"',
+                                                                         f'"{FLYING_WING.as_posix()}"'))
+    out = tmp_path / "g.csv"
+    assert main(["run", str(p), "--out", str(out), "--no-progress"]) == 0
+    assert "cosim: warning: surface 'wing': angle of attack outside" in capsys.readouterr().err
+    assert "max_alpha_wing_rad" in out.read_text().splitlines()[0]
