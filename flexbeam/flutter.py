@@ -31,9 +31,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from .errors import ConfigError
-from .flutter_track import assign, disk_roots, is_oscillatory, is_unstable, locate_crossing, nearest_root
+from .flutter_track import assign, disk_roots, follow_root, is_oscillatory, is_unstable, locate_crossing, mac, pencil_norms
 from .model import Aircraft
 from .static import solve_static
 from .system import System
@@ -180,6 +182,7 @@ class FlutterResult:
     extended_from_m_s: float | None = None
     warnings: tuple = ()
     max_frequency_rad_s: float = 0.0
+    method: str = "fast"
 
     @property
     def flutter(self) -> FlutterCrossing | None:
@@ -237,16 +240,52 @@ class FlutterResult:
 
 
 CHECK_RANGE = 100.0  # the dense checks look at |lambda| below this times max_frequency
+DENSE_SHIFT = 0.37   # the dense checks' shift, times max_frequency (real, away from the usual roots)
+
+
+def _finite_roots(J, M, shift: float) -> np.ndarray:
+    """Every finite root of the pencil J v = lambda M v (dense, no vectors).
+
+    The standard eigenproblem of B = E^T (J - shift M)^-1 M E, with E the columns where M is
+    nonzero: its eigenvalues theta are 1 / (lambda - shift) for the finite roots, zero for the
+    infinite ones (M v = 0), and B is smaller than the pencil (the columns of algebraic
+    unknowns go).  Three times cheaper than QZ on the pencil and as accurate for the roots
+    that matter: the error in lambda grows like |lambda - shift|^2 times round-off, 1e-9 at
+    |lambda| = 6000 1/s, far below the stability tolerance there.
+    """
+    Mc = M.tocsc()
+    cols = np.flatnonzero(np.diff(Mc.indptr) > 0)
+    cols = cols[np.abs(Mc[:, cols]).sum(axis=0).A1 > 0]
+    for s in (shift, 1.43 * shift, -0.71 * shift):
+        try:
+            lu = spla.splu((J - s * M).tocsc())
+            break
+        except RuntimeError:  # exactly singular: the shift is a root
+            continue
+    X = lu.solve(Mc[:, cols].toarray())
+    theta = np.linalg.eigvals(X[cols, :])
+    theta = theta[np.abs(theta) > 1e-13 * max(1.0, float(np.abs(theta).max()))]
+    return s + 1.0 / theta
 
 
 class _Sweep:
-    """The linearisation of the wing at an airspeed (one place for inputs and the static state)."""
+    """The linearisation of the wing at an airspeed (one place for inputs and the static state).
+
+    The eigenproblems are solved on the pencil without the gust-lag states: their equations
+    depend on nothing but themselves (the gust drives them, the structure does not), so the
+    pencil is block triangular and their roots, -beta_k 2U/c, are those of their own block,
+    stable for every speed (checked by :meth:`dense_roots`, which adds them back).
+    """
 
     def __init__(self, system: System, base: np.ndarray, rho: float, about: str):
         self.system, self.base, self.rho, self.about = system, base, rho, about
         L = system.layout
         self.L = L
-        self.M = None
+        self.lag_x = L.gust_vars().ravel()
+        self.lag_r = L.gust_eqs().ravel()
+        self.keep_x = np.setdiff1d(np.arange(L.n_x), self.lag_x)
+        self.keep_r = np.setdiff1d(np.arange(L.n_x), self.lag_r)
+        self.n_disk = 0
 
     def inputs(self, U: float) -> np.ndarray:
         u = self.base.copy()
@@ -262,14 +301,43 @@ class _Sweep:
         M = -self.system.rate_jacobian(u)
         return x, u, J, M
 
-    def unstable_roots(self, J, M, radius: float, outside: bool = False) -> np.ndarray:
-        """Unstable roots (Im >= 0) with |lambda| below CHECK_RANGE * radius (dense QZ, no
-        vectors; above that are the stiff axial and shear roots and the round-off images of
-        the infinite ones), or with ``outside`` only those with |lambda| >= radius.  Also sets ``self.n_disk``, the
-        number of roots (both members of each pair) with |lambda| below the radius."""
-        lam = sla.eig(J.toarray(), M.toarray(), right=False)
+    def pencil(self, J, M):
+        """The pencil without the gust-lag block (sparse, CSC), when that block is decoupled."""
+        if not len(self.lag_x):
+            return J.tocsc(), M.tocsc()
+        Jc, Mc = J.tocsr(), M.tocsr()
+        if Jc[self.lag_r][:, self.keep_x].count_nonzero() or Mc[self.lag_r][:, self.keep_x].count_nonzero():  # pragma: no cover
+            self.lag_x = self.lag_r = np.zeros(0, int)  # coupled after all: keep everything
+            self.keep_x = self.keep_r = np.arange(self.L.n_x)
+            return J.tocsc(), M.tocsc()
+        return Jc[self.keep_r][:, self.keep_x].tocsc(), Mc[self.keep_r][:, self.keep_x].tocsc()
+
+    def expand(self, v) -> np.ndarray:
+        """A vector of the reduced pencil in the full layout (gust-lag states zero)."""
+        full = np.zeros(self.L.n_x, dtype=np.result_type(v, float))
+        full[self.keep_x] = v
+        return full
+
+    def dense_roots(self, J, M, x_scale, r_scale, radius: float) -> np.ndarray:
+        """Every finite root (both members of pairs) with |lambda| below CHECK_RANGE * radius:
+        the dense spectrum (:func:`_finite_roots`), and the roots of the gust-lag block.  Above that are
+        the stiff axial and shear roots and the round-off images of the infinite ones.  Also
+        sets ``self.n_disk``, the number below the radius.  ``x_scale`` and ``r_scale`` are
+        not needed by the shift-and-invert form and kept for the callers' symmetry."""
+        Jr, Mr = self.pencil(J, M)
+        lam = _finite_roots(Jr, Mr, DENSE_SHIFT * radius)
+        if len(self.lag_x):
+            Jl = J.tocsr()[self.lag_r][:, self.lag_x].toarray()
+            Ml = M.tocsr()[self.lag_r][:, self.lag_x].toarray()
+            lam = np.concatenate([lam, sla.eig(Jl, Ml, right=False)])
         lam = lam[np.isfinite(lam) & (np.abs(lam) < CHECK_RANGE * radius)]
         self.n_disk = int(np.sum(np.abs(lam) < radius))
+        return lam
+
+    def unstable_roots(self, J, M, u, radius: float, outside: bool = False) -> np.ndarray:
+        """Unstable roots (Im >= 0) among :meth:`dense_roots`, or with ``outside`` only those
+        with |lambda| >= radius, least stable first."""
+        lam = self.dense_roots(J, M, *self.system.scales(u), radius)
         if outside:
             lam = lam[np.abs(lam) >= radius]
         lam = lam[(lam.imag >= -1e-9) & is_unstable(lam)]
@@ -278,7 +346,7 @@ class _Sweep:
 
 def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, about: str = "undeformed",
             max_frequency: float = 60.0, progress: bool = False,
-            inputs: np.ndarray | None = None, extend: bool = False) -> FlutterResult:
+            inputs: np.ndarray | None = None, extend: bool = False, method: str = "fast") -> FlutterResult:
     """Flutter and divergence speeds of a clamped structure in a uniform airflow.
 
     Parameters
@@ -350,12 +418,14 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
             raise ValueError(f"inputs must be {L.n_u} finite numbers in the layout of "
                              f"System.input_names() ({', '.join(system.input_names()[:4])}, ...), "
                              f"got shape {base.shape}")
+    if method not in ("fast", "full"):
+        raise ValueError(f"method must be 'fast' or 'full', got {method!r}")
     sw = _Sweep(system, base, rho, about)
 
     # the lowest speed: the whole spectrum, and the range extended down if asked
     x0 = system.initial_state()
     lin = sw.linearise(speeds[0], x0)
-    unstable = sw.unstable_roots(lin[2], lin[3], radius=max_frequency)
+    unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency)
     extended_from = None
     if len(unstable) and extend:
         lower = _stable_lower_speed(sw, speeds, x0, max_frequency)
@@ -366,22 +436,33 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
             speeds = np.concatenate([speeds[0] - step * np.arange(n, 0, -1), speeds])
             speeds[0] = max(speeds[0], lower)
             lin = sw.linearise(speeds[0], x0)
-            unstable = sw.unstable_roots(lin[2], lin[3], radius=max_frequency)
+            unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency)
 
     xs = x0 if about == "undeformed" else lin[0]
-    scale = 1.0 / system.scales(lin[1])[0]  # eigenvectors compared in typical magnitudes
-    speeds, states, used, eigs, branches, points = _track(sw, speeds, lin, max_frequency, scale, progress,
-                                                          k=sw.n_disk + 12)
+    x_scale, r_scale = system.scales(lin[1])  # eigenvectors compared in typical magnitudes
+    sc = (x_scale[sw.keep_x], r_scale[sw.keep_r])
+    n_disk = sw.n_disk
+    warn = []
+    tr = _track(sw, speeds, lin, max_frequency, sc, progress, k=n_disk + 12, method=method)
+    # the highest speed: the whole spectrum again
+    top = tr.last
+    dense_top = sw.dense_roots(top[2], top[3], x_scale, r_scale, max_frequency)
+    if method == "fast":
+        missed = _missed(sw, top, dense_top, tr, max_frequency, sc)
+        if missed:  # a root the fast path did not follow: every root in the disk at every speed
+            warn.append(f"{missed}; the sweep was recomputed with every root in the disk (method='full')")
+            tr = _track(sw, speeds, lin, max_frequency, sc, progress, k=n_disk + 12, method="full")
+    speeds, states, used, eigs, branches, points = tr.speeds, tr.states, tr.inputs, tr.eigs, tr.branches, tr.points
 
     # crossings of every branch, located between the grid points that bracket them
-    warn = []
     crossings = []
 
     def evaluate(U, guess, ref):
         near = int(np.argmin(np.abs(speeds - U)))
         x, _u, J, M = sw.linearise(U, states[near] if about == "static" else xs)
-        lam, vec, _c = nearest_root(J, M, guess, ref / scale)
-        return lam, vec * scale
+        Jr, Mr = sw.pencil(J, M)
+        lam, vec, _c, _found, _ok = follow_root(Jr, Mr, guess, ref * sc[0], *sc)
+        return lam, vec / sc[0]
 
     for b, pts in enumerate(points):
         for (i0, l0, v0), (i1, l1, v1) in zip(pts[:-1], pts[1:]):
@@ -405,8 +486,8 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     crossings.sort(key=lambda c: c.speed_m_s)
 
     # the highest speed: an unstable root outside the tracked disk
-    top = sw.linearise(speeds[-1], states[-1])
-    far = sw.unstable_roots(top[2], top[3], radius=max_frequency, outside=True)
+    far = dense_top[(np.abs(dense_top) >= max_frequency) & (dense_top.imag >= -1e-9) & is_unstable(dense_top)]
+    far = far[np.argsort(-far.real)]
     if len(far):
         warn.append(f"{len(far)} root(s) above max_frequency = {max_frequency:g} 1/s are unstable at "
                     f"{speeds[-1]:g} m/s (e.g. {far[0]:.4g} 1/s): raise max_frequency to track them")
@@ -426,27 +507,91 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
                          density_kg_m3=rho, about=about, states=states, inputs=used, branches=branches,
                          crossings=crossings, unstable_at_lowest_speed=tuple(complex(l) for l in unstable),
                          extended_from_m_s=extended_from, warnings=tuple(warn),
-                         max_frequency_rad_s=float(max_frequency))
+                         max_frequency_rad_s=float(max_frequency), method=tr.method)
 
 
 MAX_BISECTIONS = 3  # halvings of a grid step where a root appears already unstable
+SAME_ROOT = 1e-6    # relative distance below which two computed roots are one
 
 
-def _track(sw: _Sweep, speeds, first, radius: float, scale, progress: bool, k: int):
-    """Roots in the disk at every speed and their branches.
+@dataclass
+class _Tracked:
+    """What :func:`_track` returns."""
+
+    speeds: np.ndarray
+    states: list
+    inputs: list
+    eigs: list
+    branches: list
+    points: list
+    last: tuple          # (x, u, J, M) at the highest speed
+    det_signs: list      # fast: sign of det J times the tracked real roots' signs, per speed
+    method: str
+
+
+TRACK_SHARE = 0.01  # the fast path follows roots with at least this structural share
+
+
+def is_tracked(lam: complex, share: float) -> bool:
+    """Which roots the fast path follows: those whose vector is at least TRACK_SHARE
+    structural (:func:`_structural_share`), i.e. all but the core of the inflow clusters.
+
+    The leading member of each inflow cluster carries some structural motion (28 % at 20 m/s
+    for the HALE wing) and becomes a structural root as the speed grows (92 % at 45 m/s), so
+    it is followed from the start; the other members stay below 1 %.
+    """
+    return share >= TRACK_SHARE
+
+
+def _det_sign(J) -> int:
+    """Sign of det J (sparse LU: the diagonal of U and the parities of both permutations)."""
+    try:
+        lu = spla.splu(J.tocsc())
+    except RuntimeError:  # singular: a root at zero
+        return 0
+    d = lu.U.diagonal()
+    sign = -1 if np.sum(d < 0) % 2 else 1
+    for perm in (lu.perm_r, lu.perm_c):
+        # parity = (n - number of cycles) mod 2; cycles by pointer doubling: each index takes
+        # the smallest index of its cycle
+        low, step = np.arange(len(perm)), np.asarray(perm)
+        for _ in range(int(np.ceil(np.log2(max(2, len(perm))))) + 1):
+            low = np.minimum(low, low[step])
+            step = step[step]
+        if (len(perm) - int(np.sum(low == np.arange(len(perm))))) % 2:
+            sign = -sign
+    return sign
+
+
+def _real_sign(lam) -> int:
+    """The product of sign(-lambda) over the real roots in ``lam`` (complex pairs are positive)."""
+    lam = np.asarray(lam)
+    return -1 if np.sum((~is_oscillatory(lam)) & (lam.real > 0)) % 2 else 1
+
+
+def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int, method: str = "fast"):
+    """Roots at every speed and their branches.
+
+    ``method="full"``: every root in the disk at every speed (shift-and-invert Arnoldi about
+    the origin, :func:`flexbeam.flutter_track.disk_roots`).  ``method="fast"``: the disk at the
+    first speed only; from there each non-inflow root (:func:`is_tracked`) is followed by a
+    local search about its predicted position (:func:`flexbeam.flutter_track.follow_root`,
+    one sparse LU per root and speed); the converged roots the searches meet on the way (the
+    other member of a split pair, a neighbour) join as new branches when they are not inflow
+    roots.  Either way roots are matched to branches by eigenvector correlation.
 
     Where a root appears at a speed already unstable without continuing a branch (the
     correlation was lost, or it entered the disk), the step before it is halved, up to
     MAX_BISECTIONS times, so that a crossing is not lost between two grid points.
 
-    Returns (speeds, states, inputs, eigenvalues per speed, branches, points) where speeds is
-    the grid with any inserted speeds and points[b] lists (speed index, root, scaled vector)
-    of branch b.
+    Returns a :class:`_Tracked`; points[b] lists (speed index, root, scaled vector) of branch b.
     """
     x, u, J, M = first
+    x_scale, r_scale = sc
+    scale = 1.0 / x_scale
     grid = [float(U) for U in speeds]
     depth = [0] * len(grid)
-    states, used, eigs = [], [], []
+    states, used, eigs, signs = [], [], [], []
     points: list[list] = []
     open_: list[int] = []  # branch of each root at the previous speed
     prev_lam = prev_vec = None
@@ -456,8 +601,15 @@ def _track(sw: _Sweep, speeds, first, radius: float, scale, progress: bool, k: i
         U = grid[i]
         if i > 0:
             x, u, J, M = sw.linearise(U, states[-1])
-        lam, vec, _k = disk_roots(J, M, radius, k, v0=v0)
-        vec = vec * scale[:, None]
+        Jr, Mr = sw.pencil(J, M)
+        if method == "full" or i == 0:
+            lam, vec, _k = disk_roots(Jr, Mr, radius, k, v0=v0)
+            if method == "fast":
+                keep = [j for j in range(len(lam)) if is_tracked(lam[j], _structural_share(sw.system, sw.expand(vec[:, j])))]
+                lam, vec = lam[keep], vec[:, keep]
+            vec = vec * scale[:, None]
+        else:
+            lam, vec = _follow(sw, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i, sc, radius)
         cur = [-1] * len(lam)
         if prev_lam is not None:
             for a, j in assign(prev_vec, prev_lam, vec, lam):
@@ -468,9 +620,12 @@ def _track(sw: _Sweep, speeds, first, radius: float, scale, progress: bool, k: i
             grid.insert(i, 0.5 * (grid[i - 1] + U))
             depth.insert(i, depth[i])
             continue
-        # the next start vector: the span of these roots
-        v0 = np.real((vec / scale[:, None]).sum(axis=1)) + np.imag((vec / scale[:, None]).sum(axis=1))
-        k = int(len(lam) + np.sum(is_oscillatory(lam))) + 12  # both members of each pair, and a margin
+        if method == "full":
+            # the next start vector: the span of these roots
+            v0 = np.real((vec / scale[:, None]).sum(axis=1)) + np.imag((vec / scale[:, None]).sum(axis=1))
+            k = int(len(lam) + np.sum(is_oscillatory(lam))) + 12  # both members of each pair, and a margin
+        else:
+            signs.append(_det_sign(Jr) * _real_sign(lam))
         for j in range(len(lam)):
             if cur[j] < 0:
                 points.append([])
@@ -486,21 +641,118 @@ def _track(sw: _Sweep, speeds, first, radius: float, scale, progress: bool, k: i
         i += 1
     grid = np.array(grid)
     branches = [FlutterBranch(speeds_m_s=grid[[p[0] for p in pts]], eigenvalues=np.array([p[1] for p in pts]),
-                              label=_label(sw.system, pts[0][2] / scale)) for pts in points]
-    return grid, states, used, eigs, branches, points
+                              label=_label(sw.system, sw.expand(pts[0][2] / scale))) for pts in points]
+    return _Tracked(speeds=grid, states=states, inputs=used, eigs=eigs, branches=branches, points=points,
+                    last=(x, u, J, M), det_signs=signs, method=method)
+
+
+def _follow(sw: _Sweep, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i: int, sc, radius: float):
+    """The fast path's roots at grid[i]: each open branch followed from its last point.
+
+    The guess is the linear extrapolation of the branch's last two points (the last one alone
+    at its start); a real root is searched for in real arithmetic.  Every converged root met
+    by the searches is returned once (roots closer than SAME_ROOT with correlated vectors
+    are one); those not continuing a branch and labelled inflow are dropped by the caller's
+    assignment... here already: only tracked kinds are kept among the new ones.
+    """
+    x_scale, _r = sc
+    U = grid[i]
+    norms = pencil_norms(Jr, Mr, *sc)
+    found = []
+    for a, b in enumerate(open_):
+        pts = points[b]
+        l1 = pts[-1][1]
+        guess = l1
+        if len(pts) > 1 and pts[-2][0] == pts[-1][0] - 1:
+            u0, u1 = grid[pts[-2][0]], grid[pts[-1][0]]
+            guess = l1 + (l1 - pts[-2][1]) * (U - u1) / (u1 - u0)
+            if not is_oscillatory(l1):
+                guess = complex(guess.real, 0.0)
+            elif guess.imag < 0:
+                guess = complex(guess.real, 0.0)
+        ref = prev_vec[:, a] * x_scale  # unscaled
+        if not is_oscillatory(l1):
+            ref = np.real(ref) if np.abs(np.imag(ref)).max() <= 1e-12 * np.abs(ref).max() else ref
+        lam, vec, _c, more, _ok = follow_root(Jr, Mr, guess, ref, *sc, norms=norms)
+        found.extend(more)
+        if is_oscillatory(l1) and not is_oscillatory(lam):
+            # a pair split into two real roots: look for the other one, mirrored about the pair's centre
+            mirror = 2.0 * l1.real - lam.real
+            _l, _v, _c, more, _ok = follow_root(Jr, Mr, complex(mirror, 0.0), np.real(ref), *sc, norms=norms)
+            found.extend(more)
+    # one entry per root
+    lam_out, vec_out = [], []
+    for l, v in found:
+        if abs(l) >= radius:
+            continue
+        vs = v / x_scale
+        dup = False
+        for j, (lo, vo) in enumerate(zip(lam_out, vec_out)):
+            if abs(l - lo) <= SAME_ROOT * max(1.0, abs(l)) and mac(vs[:, None], vo[:, None])[0, 0] > 0.9:
+                dup = True
+                break
+        if not dup:
+            lam_out.append(complex(l))
+            vec_out.append(vs)
+    if not lam_out:
+        return np.zeros(0, complex), np.zeros((len(x_scale), 0), complex)
+    lam = np.array(lam_out)
+    vec = np.array(vec_out).T
+    # new roots (not continuing any branch) are kept only when of a tracked kind
+    matched = {j for _a, j in assign(prev_vec, prev_lam, vec, lam)}
+    keep = [j for j in range(len(lam)) if j in matched
+            or is_tracked(lam[j], _structural_share(sw.system, sw.expand(vec[:, j] * x_scale)))]
+    return lam[keep], vec[:, keep]
+
+
+def _missed(sw: _Sweep, top, dense, tr: _Tracked, radius: float, sc) -> str:
+    """What the fast path may have missed, as a sentence, or "" when nothing.
+
+    Three checks: (1) every unstable root in the disk at the highest speed (dense QZ) is a
+    followed root; (2) every non-inflow root in the disk there (Arnoldi about the origin) is a
+    followed root; (3) at every speed the sign of det J times the product of sign(-lambda) over
+    the followed real roots is the same: it flips when an odd number of real roots cross zero,
+    so an unfollowed real root that goes unstable (divergence) between the two ends is seen.
+    """
+    tracked = tr.eigs[-1]
+
+    def followed(l) -> bool:
+        c = np.conj(l) if l.imag < 0 else l
+        return bool(len(tracked)) and bool(np.min(np.abs(tracked - c)) <= 1e-5 * max(1.0, abs(c)))
+
+    uns = [l for l in dense if abs(l) < radius and l.imag >= -1e-9 and is_unstable(l) and not followed(l)]
+    if uns:
+        return (f"{len(uns)} unstable root(s) at {tr.speeds[-1]:g} m/s were not followed "
+                f"(e.g. {uns[0]:.4g} 1/s)")
+    Jr, Mr = sw.pencil(top[2], top[3])
+    lam, vec, _k = disk_roots(Jr, Mr, radius, sw.n_disk + 12)
+    new = [l for j, l in enumerate(lam) if _structural_share(sw.system, sw.expand(vec[:, j])) > 0.5 and not followed(l)]
+    if new:
+        return f"{len(new)} root(s) at {tr.speeds[-1]:g} m/s were not followed (e.g. {new[0]:.4g} 1/s)"
+    flips = [tr.speeds[i] for i in range(1, len(tr.det_signs)) if tr.det_signs[i] != tr.det_signs[i - 1]]
+    if flips:
+        return f"a real root not followed crosses zero near {flips[0]:g} m/s (sign of det J)"
+    return ""
+
+
+def _structural_share(system: System, v) -> float:
+    """s / (s + i) with s the squared nodal velocities and i the squared inflow states of the
+    (unscaled) vector: inflow states are velocities, like V (1.0 without inflow states)."""
+    L = system.layout
+    if not (L.n_strips and L.n_inflow):
+        return 1.0
+    *_, V, W, _D = L.split(v)
+    s_struct = float(np.sum(np.abs(V) ** 2) + np.sum(np.abs(W) ** 2))
+    s_in = float(np.sum(np.abs(L.inflow(v)) ** 2))
+    return s_struct / max(s_struct + s_in, 1e-300)
 
 
 def _label(system: System, v) -> str:
     """'inflow' when the inflow states dominate the (unscaled) vector, else the dominant deformation."""
     from .modes import _energy_split
 
-    L = system.layout
-    if L.n_strips and L.n_inflow:
-        *_, V, W, _D = L.split(v)
-        s_struct = np.sum(np.abs(V) ** 2) + np.sum(np.abs(W) ** 2)
-        s_in = np.sum(np.abs(L.inflow(v)) ** 2)  # inflow states are velocities, like V
-        if s_in > s_struct:
-            return "inflow"
+    if _structural_share(system, v) < 0.5:
+        return "inflow"
     energy = _energy_split(system, v)
     dom = max(energy, key=energy.get)
     return {"chordwise": "chordwise bending", "flatwise": "flatwise bending"}.get(dom, dom)
@@ -515,7 +767,7 @@ def _stable_lower_speed(sw: _Sweep, speeds, x0, radius: float) -> float | None:
         if U < 0.05 * speeds[0]:
             U = 0.05 * speeds[0]
         x, u, J, M = sw.linearise(U, x0)
-        if not len(sw.unstable_roots(J, M, radius)):
+        if not len(sw.unstable_roots(J, M, u, radius)):
             return float(U)
         if U <= 0.05 * speeds[0]:
             return None

@@ -107,6 +107,168 @@ def disk_roots(J, M, radius: float, k: int, v0=None):
     return lam, vec, k
 
 
+LOCAL_DIM = 10       # Krylov dimension of a local shift-and-invert search
+LOCAL_RESIDUAL = 1e-12  # a root is converged when its backward error is below this
+
+
+def pencil_norms(J, M, x_scale, r_scale) -> tuple[float, float]:
+    """Frobenius norms of the scaled pencil diag(1/r_scale) (J, M) diag(x_scale)."""
+    out = []
+    for A in (J, M):
+        A = A.tocoo()
+        out.append(float(np.linalg.norm(A.data * x_scale[A.col] / r_scale[A.row])))
+    return out[0], out[1]
+
+
+def _pencil_residual(J, M, lam, X, x_scale, r_scale, norms):
+    """Backward error ||(J - lam M) x|| / ((||J|| + |lam| ||M||) ||x||) per column, scaled."""
+    JX, MX = (J @ X) / r_scale[:, None], (M @ X) / r_scale[:, None]
+    num = np.linalg.norm(JX - MX * lam[None, :], axis=0)
+    den = (norms[0] + np.abs(lam) * norms[1]) * np.linalg.norm(X / x_scale[:, None], axis=0)
+    return num / np.maximum(den, 1e-300)
+
+
+def local_roots(J, M, shift, v0, x_scale, r_scale, dim: int = LOCAL_DIM, target: complex | None = None,
+                norms=None):
+    """The roots of the pencil nearest ``shift``: a short shift-and-invert Arnoldi from ``v0``.
+
+    One sparse LU of J - shift M and at most ``dim`` solves; the Ritz pairs of the Krylov
+    space of (J - shift M)^-1 M started at ``v0`` (the previous speed's eigenvector).  The roots
+    nearest the shift converge first, at the rate |lambda - shift| / |lambda' - shift| per step
+    (lambda' the next nearest root), so a shift predicted from the previous speeds gives the
+    tracked root to round-off in a few steps.  The space is built in scaled unknowns
+    (``x_scale``) so that no unit dominates the orthogonalisation; residuals are measured in
+    scaled equations.
+
+    Parameters
+    ----------
+    J, M : sparse matrices
+        The pencil J v = lambda M v.
+    shift : complex
+        1/s; a real shift with a real ``v0`` keeps the arithmetic real.
+    v0 : ndarray
+        Start vector (unscaled).
+    x_scale, r_scale : ndarray
+        Typical magnitudes of unknowns and equations (:meth:`System.scales`).
+    dim : int
+        Largest Krylov dimension.
+    target : complex, optional
+        Stop as soon as the Ritz pair best correlated with ``v0`` (nearest ``target`` among
+        equals) has converged (residual below LOCAL_RESIDUAL).
+
+    Returns
+    -------
+    lam : ndarray of complex
+        Ritz values, nearest the shift first.
+    vec : ndarray
+        Ritz vectors (unscaled), columns.
+    residual : ndarray
+        Backward error ||(J - lam M) v|| / ((||J|| + |lam| ||M||) ||v||), scaled (Frobenius
+        norms of the scaled pencil, ``norms`` when given).
+    """
+    size = J.shape[0]
+    if norms is None:
+        norms = pencil_norms(J, M, x_scale, r_scale)
+    real = np.isreal(shift) and np.isrealobj(v0)
+    dtype = float if real else complex
+    shift = float(np.real(shift)) if real else complex(shift)
+    lu = spla.splu((J - shift * M).tocsc().astype(dtype, copy=False))
+    dim = min(dim, size - 1)
+    V = np.empty((size, dim + 1), dtype)
+    H = np.zeros((dim + 1, dim), dtype)
+    w = np.asarray(v0, dtype=dtype) / x_scale
+    V[:, 0] = w / np.linalg.norm(w)
+    m = dim
+    for j in range(dim):
+        w = lu.solve(np.asarray(M @ (V[:, j] * x_scale), dtype=dtype)) / x_scale
+        for _ in range(2):  # Gram-Schmidt twice: orthogonal to round-off
+            h = V[:, :j + 1].conj().T @ w
+            w -= V[:, :j + 1] @ h
+            H[:j + 1, j] += h
+        H[j + 1, j] = np.linalg.norm(w)
+        if H[j + 1, j] <= 1e-14 * np.abs(H[:j + 2, j]).max():  # an invariant subspace: exact
+            m = j + 1
+            break
+        V[:, j + 1] = w / H[j + 1, j]
+        if target is not None and j >= 2:
+            theta, Y = np.linalg.eig(H[:j + 1, :j + 1])
+            ok = np.abs(theta) > 1e-300
+            theta, Y = theta[ok], Y[:, ok]
+            lam = shift + 1.0 / theta
+            ny = np.sqrt(np.sum(np.abs(Y) ** 2, axis=0))
+            c = np.abs(Y[0]) ** 2 / ny ** 2  # MAC with v0 = V[:, 0]
+            k = int(np.argmax(c - 1e-3 * np.abs(lam - target) / (1.0 + abs(target))))
+            # Arnoldi's residual of the shifted-inverted operator, then the pencil's own
+            if abs(H[j + 1, j] * Y[j, k]) < 1e-9 * abs(theta[k]) * ny[k]:
+                x = (V[:, :j + 1] @ Y[:, k]) * x_scale
+                if _pencil_residual(J, M, lam[k:k + 1], x[:, None], x_scale, r_scale, norms)[0] < LOCAL_RESIDUAL:
+                    m = j + 1
+                    break
+    theta, Y = np.linalg.eig(H[:m, :m])
+    ok = np.abs(theta) > 1e-300
+    theta, Y = theta[ok], Y[:, ok]
+    lam = shift + 1.0 / theta
+    X = (V[:, :m] @ Y) * x_scale[:, None]
+    res = _pencil_residual(J, M, lam, X, x_scale, r_scale, norms)
+    order = np.argsort(np.abs(lam - shift))
+    return lam[order], X[:, order], res[order]
+
+
+def follow_root(J, M, guess: complex, ref_vec, x_scale, r_scale, max_rounds: int = 4, norms=None):
+    """The root near ``guess`` whose vector correlates best with ``ref_vec``, and every other
+    converged root found on the way.
+
+    Local searches (:func:`local_roots`) about the guess; when the best-correlated Ritz pair
+    has not converged, the search is repeated about it (a Rayleigh-quotient-like step, one LU
+    each), up to ``max_rounds`` times.
+
+    Returns
+    -------
+    lam : complex
+        The followed root (Im >= 0).
+    vec : ndarray
+        Its vector (unscaled).
+    mac : float
+        Its correlation with ``ref_vec``.
+    found : list of (complex, ndarray)
+        Every converged root (Im >= 0) of the searches, the followed one included.
+    converged : bool
+    """
+    ref = np.asarray(ref_vec)
+    if norms is None:
+        norms = pencil_norms(J, M, x_scale, r_scale)
+    real = abs(complex(guess).imag) <= 1e-9 * max(1.0, abs(guess)) and np.isrealobj(ref)
+    # a small offset keeps J - shift M regular when the guess is a root (divergence: lambda = 0)
+    shift = complex(guess) - 1e-3 * (1.0 + abs(guess))
+    shift = shift.real if real else shift
+    v0 = ref
+    found = []
+    lj = vj = None
+    cj, ok = 0.0, False
+    for _ in range(max_rounds):
+        lam, vec, res = local_roots(J, M, shift, v0, x_scale, r_scale, target=guess, norms=norms)
+        conv = res < LOCAL_RESIDUAL
+        for l, v, c in zip(lam, vec.T, conv):
+            if c:
+                found.append((np.conj(l), np.conj(v)) if l.imag < 0 else (l, v))
+        c = mac((ref / x_scale)[:, None], vec / x_scale[:, None])[0]
+        score = c - 1e-3 * np.abs(lam - guess) / (1.0 + abs(guess))
+        j = int(np.argmax(score))
+        lj, vj, cj, ok = complex(lam[j]), vec[:, j], float(c[j]), bool(conv[j])
+        if ok:
+            break
+        # the search again about the best candidate: converges like inverse iteration with
+        # that shift (a slightly perturbed shift keeps the LU regular)
+        shift = lj + 1e-8 * (1.0 + abs(lj))
+        if real and abs(lj.imag) <= 1e-9 * max(1.0, abs(lj)):
+            shift, v0 = shift.real, np.real(vj)
+        else:
+            shift, v0 = complex(shift), vj
+    if lj.imag < 0:  # the conjugate member: report the upper one
+        lj, vj = np.conj(lj), np.conj(vj)
+    return lj, vj, cj, found, ok
+
+
 def mac(a, b) -> np.ndarray:
     """Modal assurance criterion |a_i^H b_j|^2 / (|a_i|^2 |b_j|^2) of two sets of columns."""
     num = np.abs(a.conj().T @ b) ** 2

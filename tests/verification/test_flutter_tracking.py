@@ -220,3 +220,94 @@ def test_lost_correlation_halves_the_step_and_never_gives_a_wrong_answer(hale, m
     assert any("already unstable" in w for w in res.warnings)
     # 34 is split at 32 (stable, kept), then 33, 32.5 and 33.5 (three levels at most, then kept)
     assert np.allclose(res.speeds_m_s, [30.0, 32.0, 32.5, 33.0, 33.5, 34.0])
+
+
+def _dense_pencil_roots(system, U, vectors=False):
+    """All finite roots of the full pencil at U about the undeformed wing, from QZ on the pencil
+    equilibrated by the typical magnitudes (same roots, more digits for the small ones)."""
+    L = system.layout
+    u = system.default_inputs()
+    u[L.u_density] = 0.0889
+    u[L.u_wind] = [-U, 0.0, 0.0]
+    x = system.initial_state()
+    xs, rs = system.scales(u)
+    J = (system.jacobian(np.zeros_like(x), x, u).toarray() * xs[None, :]) / rs[:, None]
+    M = (-system.rate_jacobian(u).toarray() * xs[None, :]) / rs[:, None]
+    if not vectors:
+        lam = sla.eig(J, M, right=False)
+        return lam[np.isfinite(lam) & (np.abs(lam) < 60.0)]
+    lam, vec = sla.eig(J, M)
+    ok = np.isfinite(lam) & (np.abs(lam) < 60.0) & (lam.imag >= -1e-9)
+    return lam[ok], vec[:, ok] * xs[:, None]
+
+
+def test_fast_tracking_equals_the_dense_spectrum(hale, sweep):
+    """The fast path (roots followed one by one) against the dense QZ spectrum of the whole
+    pencil: every followed root is a root of the pencil to 1e-8 (relative) at every speed; at
+    seven speeds every root that is not an inflow root (vector mostly structural, no gust-lag
+    component) is followed; and the crossings equal those of method="full" (every root in the
+    disk at every speed) to 1e-3 m/s."""
+    system = fb.System(hale)
+    L = system.layout
+    assert sweep.method == "fast" and not sweep.warnings
+    for U, roots in zip(sweep.speeds_m_s, sweep.eigenvalues):
+        dense = _dense_pencil_roots(system, U)
+        for lam in roots:
+            assert np.min(np.abs(dense - lam)) <= 1e-8 * max(1.0, abs(lam)), (U, lam)
+    gust = L.gust_vars().ravel()
+    for U in (20.0, 25.0, 30.0, 32.0, 37.0, 41.0, 45.0):
+        i = int(np.argmin(np.abs(sweep.speeds_m_s - U)))
+        lam, vec = _dense_pencil_roots(system, U, vectors=True)
+        for j in range(len(lam)):
+            v = vec[:, j]
+            if np.linalg.norm(v[gust] / system.scales(sweep.inputs[i])[0][gust]) > 1e-6 * np.linalg.norm(
+                    v / system.scales(sweep.inputs[i])[0]):
+                continue  # a gust-lag root: its block is decoupled, the fast path leaves it out
+            *_, V, W, _D = L.split(v)
+            struct = np.sum(np.abs(V) ** 2) + np.sum(np.abs(W) ** 2)
+            if struct > np.sum(np.abs(L.inflow(v)) ** 2):  # not an inflow root: must be followed
+                assert np.min(np.abs(sweep.eigenvalues[i] - lam[j])) <= 1e-8 * max(1.0, abs(lam[j])), (U, lam[j])
+    full = fb.flutter(hale, np.linspace(20, 45, 26), method="full")
+    assert full.method == "full"
+    assert abs(full.flutter_speed_m_s - sweep.flutter_speed_m_s) < 1e-3
+    assert abs(full.divergence_speed_m_s - sweep.divergence_speed_m_s) < 1e-3
+    assert abs(full.flutter_frequency_rad_s - sweep.flutter_frequency_rad_s) < 1e-3
+    # the full path's non-inflow branches are the fast path's
+    for b in (b for b in full.branches if b.label != "inflow"):
+        fast = [f for f in sweep.branches if len(f.speeds_m_s) == len(b.speeds_m_s)
+                and np.all(np.abs(f.eigenvalues - b.eigenvalues) <= 1e-8 * np.maximum(1.0, np.abs(b.eigenvalues)))]
+        assert len(fast) == 1, b
+
+
+def test_an_unfollowed_unstable_root_is_caught_by_the_guard(hale, sweep, monkeypatch):
+    """If the fast path did not follow the flutter root (here: told not to follow roots of
+    15..30 rad/s), the check at the highest speed finds an unstable root that no branch
+    explains, and the sweep is recomputed with every root in the disk: the same answer."""
+    import sys as _sys
+
+    mod = _sys.modules["flexbeam.flutter"]
+    orig = mod.is_tracked
+    monkeypatch.setattr(mod, "is_tracked", lambda lam, share: orig(lam, share) and not 15 < abs(lam.imag) < 30)
+    res = fb.flutter(hale, np.linspace(20, 45, 26))
+    assert res.method == "full" and any("were not followed" in w and "recomputed" in w for w in res.warnings)
+    assert abs(res.flutter_speed_m_s - sweep.flutter_speed_m_s) < 1e-3
+    assert abs(res.divergence_speed_m_s - sweep.divergence_speed_m_s) < 1e-3
+    # likewise the divergence root (real, through zero)
+    monkeypatch.setattr(mod, "is_tracked", lambda lam, share: orig(lam, share) and not abs(lam) < 1.0)
+    res = fb.flutter(hale, np.linspace(20, 45, 26))
+    assert res.method == "full" and abs(res.divergence_speed_m_s - sweep.divergence_speed_m_s) < 1e-3
+
+
+def test_sign_of_the_determinant_and_of_the_real_roots():
+    """_det_sign against numpy's slogdet; _real_sign counts the positive real roots."""
+    import sys as _sys
+
+    import scipy.sparse as sp
+
+    mod = _sys.modules["flexbeam.flutter"]
+    rng = np.random.default_rng(3)
+    for n in (5, 40, 200):
+        A = sp.random(n, n, density=0.05, random_state=rng) + sp.diags(rng.standard_normal(n))
+        assert mod._det_sign(A) == int(np.linalg.slogdet(A.toarray())[0])
+    assert mod._real_sign(np.array([-1.0, 2.0, 1 + 3j, 0.5])) == 1
+    assert mod._real_sign(np.array([-1.0, 2.0 + 0j, -1 - 3j])) == -1
