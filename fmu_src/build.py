@@ -305,15 +305,20 @@ def model_description(fmi_version: int, table: list[dict], *, model_identifier: 
     ms = ET.SubElement(root, "ModelStructure")
     if fmi_version == 2:
         # indices are 1-based positions among the ScalarVariables (= value references here)
+        # dependencies="": at a communication point no output depends directly on the inputs
+        # set there (they act from the next doStep on); omitting it would declare every output
+        # a direct function of every input, and hosts (OMSimulator) then see algebraic loops
+        # wherever an output is fed back.  InitialUnknowns keep the default (all): in
+        # initialisation mode airspeed, alpha and beta do follow the wind inputs at once.
         o = ET.SubElement(ms, "Outputs")
         for _, idx in outputs:
-            ET.SubElement(o, "Unknown", index=str(idx))
+            ET.SubElement(o, "Unknown", index=str(idx), dependencies="")
         iu = ET.SubElement(ms, "InitialUnknowns")
         for vr in initial:
             ET.SubElement(iu, "Unknown", index=str(vr))
     else:
-        for vr, _ in outputs:
-            ET.SubElement(ms, "Output", valueReference=str(vr))
+        for vr, _ in outputs:  # no direct feedthrough in step mode (see above)
+            ET.SubElement(ms, "Output", valueReference=str(vr), dependencies="")
         for vr in initial:
             ET.SubElement(ms, "InitialUnknown", valueReference=str(vr))
     ET.indent(root, space="  ")

@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# Build two independent FMU hosts from their public sources and run them on flexbeam's FMUs:
+#   * FMU Compliance Checker (modelica-tools/FMUComplianceChecker) over FMI Library 2.0.3
+#     (modelon-community/fmi-library): FMI 1.0/2.0 only;
+#   * OMSimulator (OpenModelica/OMSimulator with its 3rdParty submodule): FMI 2.0 and 3.0 CS.
+# Not run by CI (it takes ~25 min on 2 cores).  Results are recorded in fmu_src/README.md,
+# section "Checked with".
+#
+# Usage:  tools/build_fmu_hosts.sh [HOSTS_DIR]        (default /work/hosts)
+#   SRC_CHECKER, SRC_FMIL, SRC_OMS, SRC_OMS3RD: git URLs or local clones/mirrors of the four
+#   repositories (defaults: github.com).  Needs git, gcc/g++, make and a CMake 3.x (FMIL 2.0.3
+#   does not configure with CMake 4: its merge_static_libs reads the LOCATION property), plus
+#   libxml2 / ICU development headers for OMSimulator's xerces.
+# Then:  RUN=1 tools/build_fmu_hosts.sh   also builds the example FMUs and runs both hosts.
+set -euo pipefail
+
+H=${1:-/work/hosts}
+CMAKE=${CMAKE:-/usr/bin/cmake}          # a CMake 3.x
+JOBS=${JOBS:-2}
+SRC_CHECKER=${SRC_CHECKER:-https://github.com/modelica-tools/FMUComplianceChecker.git}
+SRC_FMIL=${SRC_FMIL:-https://github.com/modelon-community/fmi-library.git}
+SRC_OMS=${SRC_OMS:-https://github.com/OpenModelica/OMSimulator.git}
+SRC_OMS3RD=${SRC_OMS3RD:-https://github.com/OpenModelica/OMSimulator-3rdParty.git}
+# The versions recorded in fmu_src/README.md.
+CHECKER_COMMIT=c704b98           # master, 2023 (development discontinued upstream)
+FMIL_TAG=2.0.3
+OMS_COMMIT=b3cd4589              # v3.0.0-111, "Update 3rdParty (#1532)", 2025-11-03
+OMS3RD_COMMIT=1168b8e255c1d57563a5f90ae31df2ba62f3c676   # the 3rdParty commit it pins
+
+mkdir -p "$H"
+cd "$H"
+
+# ---------------------------------------------------------------- FMI Library + checker
+[ -d fmi-library ] || git clone -q "$SRC_FMIL" fmi-library
+git -C fmi-library checkout -q "$FMIL_TAG"
+mkdir -p fmil-build
+(cd fmil-build &&
+ nice -n 10 "$CMAKE" ../fmi-library -DCMAKE_BUILD_TYPE=Release \
+     -DFMILIB_INSTALL_PREFIX="$H/fmil-install" -DFMILIB_BUILD_TESTS=OFF \
+     -DFMILIB_GENERATE_DOXYGEN_DOC=OFF -DFMILIB_BUILD_STATIC_LIB=ON -DFMILIB_BUILD_SHARED_LIB=ON &&
+ nice -n 10 make -j"$JOBS" && make install)
+
+[ -d FMUComplianceChecker ] || git clone -q "$SRC_CHECKER" FMUComplianceChecker
+git -C FMUComplianceChecker checkout -q "$CHECKER_COMMIT"
+# The checker's CMakeLists builds FMIL from a source folder of its own (ExternalProject); it is
+# nine C files over FMIL's static library, so compile them directly against the install above.
+mkdir -p FMUComplianceChecker/build
+(cd FMUComplianceChecker/build &&
+ printf '#define FMUCHK_VERSION "%s"\n#define FMIL_VERSION "%s"\n' \
+     "$(git -C .. rev-parse --short HEAD)" "$FMIL_TAG" > fmu_checker_version.h &&
+ nice -n 10 gcc -O2 -w -I. -I../include -I"$H/fmil-install/include" \
+     ../src/Common/fmuChecker.c ../src/FMI1/*.c ../src/FMI2/*.c \
+     "$H/fmil-install/lib/libfmilib.a" -ldl -lm -o fmuCheck.linux64)
+CHK="$H/FMUComplianceChecker/build/fmuCheck.linux64"
+"$CHK" -v | head -1
+
+# ---------------------------------------------------------------- OMSimulator
+if [ ! -d OMSimulator ]; then
+    git clone -q "$SRC_OMS" OMSimulator
+    git -C OMSimulator checkout -q "$OMS_COMMIT"
+    rm -rf OMSimulator/3rdParty
+    git clone -q "$SRC_OMS3RD" OMSimulator/3rdParty
+    git -C OMSimulator/3rdParty checkout -q "$OMS3RD_COMMIT"
+fi
+(cd OMSimulator &&
+ { [ -d .git ] || echo "v3.0.0.post111-gb3cd458" > version.txt; } &&   # no git: give the version
+ nice -n 10 "$CMAKE" -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$H/OMSimulator/install" &&
+ nice -n 10 "$CMAKE" --build build --target install -j"$JOBS")
+OMS="$H/OMSimulator/install/bin/OMSimulator"
+"$OMS" --version
+
+# ---------------------------------------------------------------- run them (RUN=1)
+[ "${RUN:-0}" = 1 ] || exit 0
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+OUT=${OUT:-/tmp/fmu_hosts}
+mkdir -p "$OUT" "$OUT/tmp dir"
+for case in "flying_wing fw" "hale_wing hale" "conventional conv"; do
+    set -- $case
+    for v in 2 3; do
+        (cd "$ROOT" && PYTHONPATH="$ROOT" python -m flexbeam.cli fmu build "examples/$1.toml" \
+             -o "$OUT/$2$v.fmu" --fmi-version $v)
+    done
+    # the checker: FMI 2.0 only; once plain, once unpacked under a path with a space
+    "$CHK" -h 0.01 -s 5 -l 3 -o "$OUT/$2.chk.csv" -e "$OUT/$2.chk.log" "$OUT/${2}2.fmu"
+    "$CHK" -h 0.01 -s 5 -l 3 -t "$OUT/tmp dir" -o "$OUT/$2.chks.csv" -e "$OUT/$2.chks.log" "$OUT/${2}2.fmu"
+    grep -h -A2 "Checker reported" "$OUT/$2.chk.log" "$OUT/$2.chks.log"
+    # OMSimulator: options before the FMU; run from the folder with a space
+    for v in 2 3; do
+        cp "$OUT/${2}$v.fmu" "$OUT/tmp dir/"
+        (cd "$OUT/tmp dir" && "$OMS" --mode=cs --stopTime=5 --resultFile="${2}$v.oms.csv" "${2}$v.fmu" 2>&1 | tail -3)
+    done
+done
+# several FMUs and instances in one system, inputs, FMU state, reset, outputs fed back
+(cd "$OUT" && "$OMS" "$ROOT/tools/oms_check.lua")
