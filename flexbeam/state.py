@@ -25,8 +25,9 @@ Equations R (same count):
   with N inflow equations (seed Eq. 26) after the root equations;
 * then, per strip element with the Kuessner gust model, ``n_gust`` gust-lag states g (m/s)
   with their equations (:mod:`flexbeam.aero.gust`), after the inflow states and equations;
-* then, per strip element when a surface has dynamic stall, ``n_stall`` = 2 states
-  (alpha_F rad, f) with their equations (:mod:`flexbeam.aero.stall`), after the gust lag.
+* then, per strip element of a surface with dynamic stall (``n_stall_strips`` of them, in
+  strip order), ``n_stall`` = 2 states (alpha_F rad, f) with their equations
+  (:mod:`flexbeam.aero.stall`), after the gust lag; the other strips carry none.
 
 Inputs u: ``[gravity_factor, F_0 (3), M_0 (3), F_1, M_1, ..., density, wind (3), controls...,
 thrust...]``: a dimensionless factor on gravity; one force/moment pair per applied nodal load
@@ -57,6 +58,7 @@ class Layout:
     n_stations: int = 0
     n_gust: int = 0
     n_stall: int = 0
+    n_stall_strips: int = 0
 
     @property
     def elem_width(self) -> int:
@@ -72,13 +74,13 @@ class Layout:
     def n_x(self) -> int:
         """Number of unknowns."""
         return (12 * self.n_elements + self.node_width * self.n_nodes
-                + self.n_strips * (self.n_inflow + self.n_gust + self.n_stall))
+                + self.n_strips * (self.n_inflow + self.n_gust) + self.n_stall_strips * self.n_stall)
 
     @property
     def n_eq(self) -> int:
         """Number of equations (equal to n_x)."""
         return (self.elem_width * self.n_elements + 6 * self.n_nodes + 3 * self.n_dir
-                + self.n_strips * (self.n_inflow + self.n_gust + self.n_stall))
+                + self.n_strips * (self.n_inflow + self.n_gust) + self.n_stall_strips * self.n_stall)
 
     @property
     def n_u(self) -> int:
@@ -155,16 +157,16 @@ class Layout:
         return base + np.arange(self.n_strips * self.n_gust).reshape(self.n_strips, self.n_gust)
 
     def stall_vars(self) -> np.ndarray:
-        """(n_strips, n_stall) indices of the dynamic-stall states."""
+        """(n_stall_strips, n_stall) indices of the dynamic-stall states."""
         base = (12 * self.n_elements + self.node_width * self.n_nodes
                 + self.n_strips * (self.n_inflow + self.n_gust))
-        return base + np.arange(self.n_strips * self.n_stall).reshape(self.n_strips, self.n_stall)
+        return base + np.arange(self.n_stall_strips * self.n_stall).reshape(self.n_stall_strips, self.n_stall)
 
     def stall_eqs(self) -> np.ndarray:
-        """(n_strips, n_stall) indices of the dynamic-stall equations."""
+        """(n_stall_strips, n_stall) indices of the dynamic-stall equations."""
         base = (self.elem_width * self.n_elements + 6 * self.n_nodes + 3 * self.n_dir
                 + self.n_strips * (self.n_inflow + self.n_gust))
-        return base + np.arange(self.n_strips * self.n_stall).reshape(self.n_strips, self.n_stall)
+        return base + np.arange(self.n_stall_strips * self.n_stall).reshape(self.n_stall_strips, self.n_stall)
 
     def root_eqs(self) -> np.ndarray:
         """(3 * n_dir,) indices of the direction-vector root equations."""
@@ -194,10 +196,11 @@ class Layout:
         return x[base:base + self.n_strips * self.n_inflow].reshape(self.n_strips, self.n_inflow)
 
     def stall(self, x: np.ndarray) -> np.ndarray:
-        """(n_strips, n_stall) view of the dynamic-stall states."""
+        """(n_stall_strips, n_stall) view of the dynamic-stall states (the strips of surfaces with
+        dynamic stall, in strip order)."""
         base = (12 * self.n_elements + self.node_width * self.n_nodes
                 + self.n_strips * (self.n_inflow + self.n_gust))
-        return x[base:base + self.n_strips * self.n_stall].reshape(self.n_strips, self.n_stall)
+        return x[base:base + self.n_stall_strips * self.n_stall].reshape(self.n_stall_strips, self.n_stall)
 
     def gust(self, x: np.ndarray) -> np.ndarray:
         """(n_strips, n_gust) view of the gust-lag states."""

@@ -99,7 +99,8 @@ class System:
                              n_controls=len(aircraft.controls), n_engines=len(aircraft.engines),
                              n_stations=0 if am is None else am.strips.n + len(am.fus_elems) + am.rigid.n,
                              n_gust=0 if gust is None else gust.n_states,
-                             n_stall=STALL_STATES if n_in and am.strips.bl is not None else 0)
+                             n_stall=STALL_STATES if n_in and am.strips.bl is not None else 0,
+                             n_stall_strips=int(np.sum(am.strips.bl)) if n_in and am.strips.bl is not None else 0)
         self.aero = None if am is None else AeroCoupling(self.layout, am, peters_matrices(n_in) if n_in else None,
                                                          m.n_elements, gust)
         self.root = m.node(self.boundary.at)
@@ -148,11 +149,13 @@ class System:
             blocks.append(_block(eq_e[e, 0:6], g_v))                            # loads <- gust lag
             blocks.append(_block(lam_e, g_v))                                   # inflow <- gust lag (V_T)
             blocks.append(_block(g_e, np.concatenate([nv[a[e]], nv[b[e]], g_v], axis=1)))
-        if L.n_stall:  # dynamic stall: loads <- f; stall eqs <- nodes, inflow, gust lag, own states
+        if L.n_stall:  # dynamic stall (its strips only): loads <- f; stall eqs <- nodes, inflow, gust lag, own
             s_v, s_e = L.stall_vars(), L.stall_eqs()
-            blocks.append(_block(eq_e[e, 0:6], s_v))
-            own = [lam_v] + ([L.gust_vars()] if L.n_gust else []) + [s_v]
-            blocks.append(_block(s_e, np.concatenate([nv[a[e]], nv[b[e]], *own], axis=1)))
+            bl = self.aero.stall_strips
+            eb = e[bl]
+            blocks.append(_block(eq_e[eb, 0:6], s_v))
+            own = [lam_v[bl]] + ([L.gust_vars()[bl]] if L.n_gust else []) + [s_v]
+            blocks.append(_block(s_e, np.concatenate([nv[a[eb]], nv[b[eb]], *own], axis=1)))
         rows = np.concatenate([r for r, _ in blocks])
         cols = np.concatenate([c for _, c in blocks])
         self._pattern = _Pattern(rows, cols, (L.n_eq, L.n_x))
@@ -180,7 +183,7 @@ class System:
             parts.append(np.zeros(ns * L.n_inflow * ng) if lam_g is None else lam_g.ravel())
             parts.append(np.zeros(ns * ng * (2 * L.node_width + ng)) if g_eq is None else g_eq.ravel())
         if L.n_stall:
-            ns, nst = L.n_strips, L.n_stall
+            ns, nst = L.n_stall_strips, L.n_stall
             parts.append(np.zeros(ns * 6 * nst) if s_load is None else s_load.ravel())
             parts.append(np.zeros(ns * nst * self._stall_width()) if s_eq is None else s_eq.ravel())
         return np.concatenate(parts)
@@ -216,7 +219,7 @@ class System:
             g_eq[:, :, 2 * L.node_width:] = np.eye(L.n_gust)
         s_eq = None
         if L.n_stall:  # s' + k (s - target) = 0
-            s_eq = np.zeros((L.n_strips, L.n_stall, self._stall_width()))
+            s_eq = np.zeros((L.n_stall_strips, L.n_stall, self._stall_width()))
             s_eq[:, :, -L.n_stall:] = np.eye(L.n_stall)
         E0 = self._pattern.assemble(self._values(elem, nself=nself, root=root, lam_eq=lam_eq, g_eq=g_eq,
                                                  s_eq=s_eq))
@@ -259,16 +262,19 @@ class System:
         n, r, c = G.shape
         return np.einsum("erbj,eji->erbi", G.reshape(n, r, c // 3, 3), T).reshape(n, r, c)
 
-    def _inflow_node_blocks(self, half_dz, n_own=None):
-        """Inflow- (or gust-) equation blocks on node a and node b columns from d/dz columns 6:
-        (n, m, 2 nw + n_own), n_own the count of the strip's own states (default N)."""
+    def _inflow_node_blocks(self, half_dz, n_own=None, strips=None):
+        """Inflow- (or gust-, stall-) equation blocks on node a and node b columns from d/dz
+        columns 6: (n, m, 2 nw + n_own), n_own the count of the strip's own states (default N),
+        for the strips ``strips`` (default all)."""
         L, m = self.layout, self.mesh
         e = self.aero.am.strip_elems
+        if strips is not None:
+            e = e[strips]
         nw = L.node_width
         n_own = L.n_inflow if n_own is None else n_own
         rows = half_dz.shape[1]
-        out = np.zeros((L.n_strips, rows, 2 * nw + n_own), dtype=half_dz.dtype)
-        dz = np.zeros((L.n_strips, rows, nw), dtype=half_dz.dtype)
+        out = np.zeros((len(e), rows, 2 * nw + n_own), dtype=half_dz.dtype)
+        dz = np.zeros((len(e), rows, nw), dtype=half_dz.dtype)
         dz[:, :, :half_dz.shape[2]] = half_dz
         out[:, :, 0:nw] = self._rotate_cols(dz, m.T[e, 0])
         out[:, :, nw:2 * nw] = self._rotate_cols(dz, m.T[e, 1])
@@ -282,7 +288,7 @@ class System:
         *_, D = self.layout.split(x)
         D[:] = self._d0
         if self.layout.n_stall:
-            self.layout.stall(x)[:, 1] = np.where(self.aero.am.strips.bl, 1.0, 0.0)
+            self.layout.stall(x)[:, 1] = 1.0
         return x
 
     def default_inputs(self, load_factor: float = 1.0) -> np.ndarray:
@@ -341,7 +347,7 @@ class System:
         return L.gust(x) if L.n_gust else None
 
     def _stl(self, x):
-        """The dynamic-stall states (n_strips, 2), or None without dynamic stall."""
+        """The dynamic-stall states (n_stall_strips, 2), or None without dynamic stall."""
         L = self.layout
         return L.stall(x) if L.n_stall else None
 
@@ -498,9 +504,10 @@ class System:
             g_eq[:, :, 2 * L.node_width:] = gj["dg"]
         s_load = s_eq = None
         if L.n_stall:
-            s_load = m.dl[e, None, None] * ajac["dstall"]
+            bl = self.aero.stall_strips
+            s_load = m.dl[e[bl], None, None] * ajac["dstall"]
             _, sj = self.aero.stall_f(z, u, lam, g, st, True)
-            s_eq = self._inflow_node_blocks(0.5 * sj["dz"][:, :, 6:], self._stall_width() - 2 * L.node_width)
+            s_eq = self._inflow_node_blocks(0.5 * sj["dz"][:, :, 6:], self._stall_width() - 2 * L.node_width, bl)
             c = 2 * L.node_width
             s_eq[:, :, c:c + L.n_inflow] = sj["dlam"]
             s_eq[:, :, c + L.n_inflow:c + L.n_inflow + L.n_gust] = sj["dgust"]
@@ -576,8 +583,8 @@ class System:
                 srows = L.stall_eqs()
                 for i in range(L.n_stall):
                     J[np.ix_(srows[:, i], wcols)] += sj["dwind"][:, i, :]
-                for j in range(L.n_strips):
-                    J[np.ix_(srows[j], scols[off["strips"] + j])] += sj["dstation"][j]
+                for j, i in enumerate(self.aero.stall_strips):
+                    J[np.ix_(srows[j], scols[off["strips"] + i])] += sj["dstation"][j]
             if self._Erho and np.any(xdot != 0):
                 # the rate terms are bilinear in (density, wind); they vanish in steady states
                 base = self._aero_rate(u) @ xdot

@@ -53,6 +53,18 @@ class AeroCoupling:
         self.inflow = inflow
         self.ne = n_elements
         self.gust = gust
+        bl = am.strips.bl
+        #: strips of the surfaces with dynamic stall (the rows of the layout's stall states)
+        self.stall_strips = np.nonzero(bl)[0] if bl is not None else np.zeros(0, dtype=int)
+
+    def _stall_full(self, s):
+        """The dynamic-stall states ``s`` (n_stall_strips, 2) spread to every strip (n_strips, 2),
+        zero rows on the strips without the model (their loads do not read them)."""
+        if s is None:
+            return None
+        full = np.zeros((self.am.strips.n, s.shape[1]), dtype=s.dtype)
+        full[self.stall_strips] = s
+        return full
 
     # ----------------------------------------------------------------- helpers
     def station_offsets(self) -> dict[str, int]:
@@ -145,7 +157,8 @@ class AeroCoupling:
         """Distributed aerodynamic loads on every element (E, 6), per unit length.
 
         ``g``: the gust-lag states (n_strips, n_gust), with the Kuessner model; ``s``: the
-        dynamic-stall states (n_strips, 2) (d/ds as ``dstall`` (n_strips, 6, 2)).
+        dynamic-stall states (n_stall_strips, 2) of the strips ``stall_strips`` (d/ds of their
+        loads as ``dstall`` (n_stall_strips, 6, 2)).
         With ``with_jacobian``: also d/dz (E, 6, nz), d/d(inflow states) for strips
         (n_strips, 6, N), d/d(gust states) ``dgust`` (n_strips, 6, n_gust; Kuessner model only), and d/du as a dict
         of (E, 6[, k]) arrays for density, wind, controls (``strip_dwind``: the strips' own
@@ -157,6 +170,7 @@ class AeroCoupling:
         rho = u[L.u_density]
         ext = np.zeros((self.ne, 6), dtype=np.result_type(z, u, lam))
         jac = None
+        s = self._stall_full(s)
         if with_jacobian:
             jac = {"dz": np.zeros((self.ne, 6, nz), dtype=ext.dtype),
                    "dlam": np.zeros((am.strips.n, 6, L.n_inflow), dtype=ext.dtype),
@@ -179,7 +193,7 @@ class AeroCoupling:
                 loads, d = out
                 ext[e] += loads
                 if P.bl is not None:  # (dynamic stall: loads on the separation states)
-                    jac["dstall"] = d["dstall"]
+                    jac["dstall"] = d["dstall"][self.stall_strips]
                 jac["dz"][e, :, 6:12] += d["dY"]
                 for k in range(nd if nd == 3 else 0):
                     jac["dz"][e, :, 12 + 3 * k:15 + 3 * k] += d["dwind"] @ sw["dD"][:, k]
@@ -311,12 +325,13 @@ class AeroCoupling:
                    "dstation": c[:, :, None] * dVT["dS"][:, None, :] - rate[:, :, None] * sw["wg_dS"][:, None, :]}
 
     def stall_f(self, z, u, lam, g, s, with_jacobian=False):
-        """Non-rate part of the dynamic-stall equations (n_strips, 2) (their rate part is s';
-        :mod:`flexbeam.aero.stall`).
+        """Non-rate part of the dynamic-stall equations of the strips ``stall_strips``
+        (n_stall_strips, 2) (their rate part is s'; :mod:`flexbeam.aero.stall`); ``s`` are
+        their states (n_stall_strips, 2).
 
-        With ``with_jacobian``: d/dz (n_strips, 2, nz), d/dlam (n_strips, 2, N), d/dg
-        ``dgust`` (n_strips, 2, n_gust), d/ds (n_strips, 2, 2), d/dwind and d/d(own station
-        wind) ``dstation`` (n_strips, 2, 3).
+        With ``with_jacobian`` (rows: the strips with the model, columns: the strip's own
+        unknowns): d/dz (n_stall_strips, 2, nz), d/dlam (., 2, N), d/dg ``dgust``
+        (., 2, n_gust), d/ds (., 2, 2), d/dwind and d/d(own station wind) ``dstation`` (., 2, 3).
         """
         L, P = self.L, self.am.strips
         e = self.am.strip_elems
@@ -326,9 +341,10 @@ class AeroCoupling:
         v, om = strip_velocity(P, z[e, 6:9], z[e, 9:12], sw["wind"])
         lam0 = self._lam0(lam) + 0 * v[:, 2]
         ef = effective_flow(P, np.arange(P.n), v[:, 1], v[:, 2], om[:, 0], lam0)
-        r, dloc, ds = stall_equations(P, ef, s)
+        r, dloc, ds = stall_equations(P, ef, self._stall_full(s))
+        bl = self.stall_strips
         if not with_jacobian:
-            return r
+            return r[bl]
         d = local_to_host(P, dloc)
         dz = np.zeros((P.n, 2, z.shape[1]), dtype=np.result_type(d["dY"], ds))
         dz[:, :, 6:12] = d["dY"]
@@ -340,7 +356,7 @@ class AeroCoupling:
         if nd == 3:
             out["dwind"] = d["dwind"] @ sw["dU"]
             out["dstation"] = d["dwind"] @ sw["dS"]
-        return r, out
+        return r[bl], {k: v[bl] for k, v in out.items()}
 
     def inflow_rate_rows(self, u):
         """Rate part -c (-v3' + (b/2) omega1') of the inflow equations on the strip element's

@@ -276,9 +276,12 @@ def test_dynamic_stall_jacobians_match_complex_step(kind, axes, rng):
     s = System(stall_model(kind, 4), inertial_axes=axes)
     L = s.layout
     assert L.n_stall == 2 and s.aero.am.strips.bl.any() and not s.aero.am.strips.bl.all()
+    # only the strips with the model carry stall states (no trivial s' + s = 0 rows elsewhere)
+    assert L.n_stall_strips == int(s.aero.am.strips.bl.sum()) < L.n_strips
+    assert len(s.f(s.initial_state(), s.default_inputs())) == L.n_x == L.n_eq
     x = 0.3 * rng.normal(size=L.n_x)
     x[L.node_vars()[:, 0:3].ravel()] += np.tile([12.0, 3.0, -4.0], L.n_nodes)
-    L.stall(x)[:, 1] = rng.uniform(0, 1, L.n_strips)
+    L.stall(x)[:, 1] = rng.uniform(0, 1, L.n_stall_strips)
     xd = rng.normal(size=L.n_x)
     u = rng.normal(size=L.n_u)
     u[L.u_density] = 0.7
