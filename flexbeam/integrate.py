@@ -140,11 +140,7 @@ class Stepper:
         if cls is Stepper and engine == "native" and system is not None:
             from .engine.native import NativeStepper, available
 
-            # (the compiled engine does not carry dynamic stall, flexbeam.engine.aero_data)
-            from .engine.aero_data import uses_dynamic_stall
-
-            stall = system is not None and uses_dynamic_stall(system)
-            if available() and not stall:
+            if available():
                 return super().__new__(NativeStepper)
         return super().__new__(cls)
 

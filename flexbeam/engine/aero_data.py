@@ -45,6 +45,15 @@ aero.n_gust                int            gust-lag states per strip (0: the gust
 aero.gust_A, gust_beta     (n_gust,)      Kuessner approximation psi(s) = 1 - sum A exp(-beta s)
                                           (:mod:`flexbeam.aero.gust`; the strips' normals are
                                           the columns a3 of aero.strip.R)
+aero.n_stall               int            dynamic-stall states per strip with the model (2:
+                                          alpha_F, f; 0: none, and no further stall arrays)
+aero.stall_strips          (n_b,) int     the strips with the model (the layout's order)
+aero.stall_Tp, stall_Tf    (n_b,)         their time constants T_p, T_f (semichords)
+aero.stall_alpha0          (n_b,)         their zero-lift angles, rad
+aero.strip.tab_sep         (n_t,) int     1: table k has separation data
+aero.strip.sep_y, sep_m    (n_p, 3)       f_st, Cl_fs, 0 at the tables' angles and their
+                                          Hermite node slopes (:func:`flexbeam.aero.stall.
+                                          separation_table`; zeros for tables without)
 =========================  =============  ==================================================
 """
 from __future__ import annotations
@@ -80,31 +89,37 @@ def _tables(prefix: str, P) -> dict[str, np.ndarray]:
 
 
 def uses_dynamic_stall(system) -> bool:
-    """True if some strip or rigid surface of ``system`` uses dynamic stall, which the compiled
-    engine does not carry (it carries airfoil tables)."""
-    am = None if system.aero is None else system.aero.am
-    return am is not None and am.strips.bl is not None
+    """True if some strip of ``system`` carries dynamic-stall states (:mod:`flexbeam.aero.stall`)."""
+    return bool(system.layout.n_stall_strips)
 
 
-def refuse_dynamic_stall(system) -> None:
-    """Raise if ``system`` uses dynamic stall (:mod:`flexbeam.aero.stall`): the compiled engine
-    carries the airfoil tables but not the dynamic-stall states.
-
-    Raises
-    ------
-    ConfigError
-        Naming the surfaces with dynamic stall and what to do.
-    """
-    if not uses_dynamic_stall(system):
-        return
-    from ..errors import ConfigError
-
-    ac = system.aircraft
-    names = [f"surfaces[{i}] ({s.member})" for i, s in enumerate(ac.aero.surfaces) if s.dynamic_stall is not None]
-    raise ConfigError(f"the compiled engine does not carry dynamic stall ({', '.join(names)})", source=ac.source,
-                      key="surfaces.dynamic_stall",
-                      hint='run the Python engine (simulate(..., engine="python"); simulate falls back to it), '
-                           'or set dynamic_stall = "none" for a native FMU')
+def _stall(system) -> dict[str, np.ndarray]:
+    """The dynamic-stall arrays (module docstring): its strips, constants and, per strip table,
+    the separation data at the table's own angles (interpolated by the same C1 cubics)."""
+    L, ac = system.layout, system.aero
+    if not L.n_stall_strips:
+        return {"aero.n_stall": np.int32(0)}
+    P = ac.am.strips
+    bl = ac.stall_strips
+    n_pts = sum(len(t.alpha) for t in P.tables)
+    ys, ms, has = [], [], []
+    for t, sep in zip(P.tables, P.sep_tables):
+        if sep is None:
+            ys.append(np.zeros((len(t.alpha), 3)))
+            ms.append(np.zeros((len(t.alpha), 3)))
+            has.append(0)
+            continue
+        if not (np.array_equal(sep.alpha, t.alpha) and sep.periodic == t.periodic):
+            raise ValueError("a separation table does not share its airfoil table's angles")
+        ys.append(np.stack([sep.Cl, sep.Cd, sep.Cm], axis=1))
+        ms.append(np.asarray(sep._slopes).T)
+        has.append(1)
+    return {"aero.n_stall": np.int32(L.n_stall), "aero.stall_strips": np.asarray(bl, np.int32),
+            "aero.stall_Tp": np.asarray(P.Tp, float)[bl], "aero.stall_Tf": np.asarray(P.Tf, float)[bl],
+            "aero.stall_alpha0": np.asarray(P.alpha0, float)[bl],
+            "aero.strip.tab_sep": np.array(has, np.int32),
+            "aero.strip.sep_y": np.concatenate(ys).reshape(n_pts, 3),
+            "aero.strip.sep_m": np.concatenate(ms).reshape(n_pts, 3)}
 
 
 def aero_arrays(system) -> dict[str, np.ndarray]:
@@ -118,16 +133,10 @@ def aero_arrays(system) -> dict[str, np.ndarray]:
     -------
     dict of str -> ndarray
         ``{"aero.present": 0}`` for a system without aerodynamics.
-
-    Raises
-    ------
-    ConfigError
-        If the system uses dynamic stall (:func:`refuse_dynamic_stall`).
     """
     ac = system.aero
     if ac is None:
         return {"aero.present": np.int32(0)}
-    refuse_dynamic_stall(system)
     L, am = system.layout, ac.am
     off = ac.station_offsets()
     i32 = np.int32
@@ -166,4 +175,5 @@ def aero_arrays(system) -> dict[str, np.ndarray]:
     out["aero.n_gust"] = i32(0 if gl is None else gl.n_states)
     out["aero.gust_A"] = np.zeros(0) if gl is None else np.array(gl.A, float)
     out["aero.gust_beta"] = np.zeros(0) if gl is None else np.array(gl.beta, float)
+    out.update(_stall(system))
     return out

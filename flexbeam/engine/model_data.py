@@ -83,6 +83,8 @@ def model_arrays(system, u_ref: np.ndarray | None = None) -> dict[str, np.ndarra
         "sys.n_controls": i32(L.n_controls), "sys.n_engines": i32(L.n_engines),
         "sys.n_stations": i32(L.n_stations), "sys.n_x": i32(L.n_x), "sys.n_u": i32(L.n_u),
         "sys.n_gust": i32(L.n_gust),  # Kuessner gust-lag states per strip (after the inflow states)
+        # dynamic-stall states per strip with the model, and those strips' count (after the gust lag)
+        "sys.n_stall": i32(L.n_stall), "sys.n_stall_strips": i32(L.n_stall_strips),
         "sys.root": i32(system.root), "sys.clamped": i32(system.clamped),
         "sys.norm_row": i32(-1 if system.norm_row is None else system.norm_row),
         "sys.has_aero": i32(system.aero is not None),

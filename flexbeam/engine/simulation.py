@@ -54,8 +54,8 @@ def simulate_native(system, x0, u0, attitude, t_end: float, dt: float, inputs: d
     -------
     flexbeam.simulate.TimeHistory or None
         None when the engine cannot run this case (no C compiler, or a model it refuses: a
-        one-line warning; a gust that is not a DiscreteGust; dynamic stall, which it does not
-        carry); the caller then takes the Python path.
+        one-line warning; a gust that is not a DiscreteGust); the caller then takes the Python
+        path.
     """
     from ..integrate import IntegrationError
     from ..outputs import Signals
@@ -63,11 +63,7 @@ def simulate_native(system, x0, u0, attitude, t_end: float, dt: float, inputs: d
     from ..simulate import DiscreteGust, TimeHistory
     from .native import EngineError, NativeEngine, available
 
-    from .aero_data import uses_dynamic_stall
-
     if gust is not None and not isinstance(gust, DiscreteGust):
-        return None
-    if uses_dynamic_stall(system):  # the engine does not carry dynamic stall: the Python path does
         return None
     if not available():
         return None

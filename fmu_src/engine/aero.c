@@ -127,11 +127,14 @@ static void rd_strips(reader *r, const char *prefix, fb_strips *s, int n, int n_
 /* ------------------------------------------------------------------ airfoil tables (airfoils.py) */
 
 /* Cl, Cd, Cm of table k at alpha and their slopes: the monotone C1 cubic Hermite interpolant of
- * AirfoilTable.evaluate (periodic tables wrap, others extend linearly with their end slopes). */
-static void table_eval(const fb_strips *P, int k, double a, double val[3], double der[3])
+ * AirfoilTable.evaluate (periodic tables wrap, others extend linearly with their end slopes).
+ * Y, M: the values and node slopes (n_pts, 3) at the tables' points (P->tab_y, P->tab_m, or the
+ * separation data of dynamic stall). */
+static void table_eval(const fb_strips *P, int k, const double *Y, const double *M, double a, double val[3],
+                       double der[3])
 {
     const int o = P->tab_off[k], np_ = P->tab_off[k + 1] - o;
-    const double *x = P->tab_alpha + o, *y = P->tab_y + 3 * o, *m = P->tab_m + 3 * o;
+    const double *x = P->tab_alpha + o, *y = Y + 3 * o, *m = M + 3 * o;
     const double lo = x[0], hi = x[np_ - 1];
     const double two_pi = 6.283185307179586;
     if (P->tab_periodic[k]) a -= two_pi * floor((a - lo) / two_pi);
@@ -158,16 +161,33 @@ static void table_eval(const fb_strips *P, int k, double a, double val[3], doubl
     }
 }
 
+/* The dynamic-stall inputs of one strip's loads (flexbeam.aero.stall.dynamic_lift). */
+typedef struct stall_in {
+    const double *sep_y, *sep_m;  /* separation data (f_st, Cl_fs) at the table's points */
+    double alpha0;                /* zero-lift angle, rad */
+    double f;                     /* separation state */
+} stall_in;
+
 /* Table loads per unit density fa (a frame) of strip i and d fa / d(v2, v3, w1, lam0, delta):
- * flexbeam.aero.strip._table_loads without dynamic stall. */
+ * flexbeam.aero.strip._table_loads; with st (dynamic stall) the lift Cl_dyn and dfl = d fa / d f. */
 static void table_loads(const fb_strips *P, int i, double v2, double v3, double w1, double lam0, double delta,
-                        double fa[6], double d[6][5])
+                        const stall_in *st, double fa[6], double d[6][5], double dfl[6])
 {
     const double b = P->b[i], Cla = P->Cla[i];
     const double q = v3 + lam0, w = q - w1 * b / 2;
     const double alpha = atan2(-w, v2), U = sqrt(v2 * v2 + q * q);
     double val[3], der[3];
-    table_eval(P, P->itab[i], alpha, val, der);
+    table_eval(P, P->itab[i], P->tab_y, P->tab_m, alpha, val, der);
+    double dCl_df = 0.0;
+    if (st) {
+        /* Beddoes-Leishman lift: Cl_a (alpha - alpha_0) f + Cl_fs(alpha) (1 - f) */
+        double sv[3], sd[3];
+        table_eval(P, P->itab[i], st->sep_y, st->sep_m, alpha, sv, sd);
+        const double f = st->f, lin = alpha - st->alpha0;
+        val[0] = Cla * lin * f + sv[1] * (1 - f);
+        der[0] = Cla * f + sd[1] * (1 - f);
+        dCl_df = Cla * lin - sv[1];
+    }
     const double Cld = P->Cld[i], Cdd2 = P->Cdd2[i], Cmd = P->Cmd[i];
     const double Cl = val[0] + Cld * delta, Cd = val[1] + Cdd2 * delta * delta, Cm = val[2] + Cmd * delta;
     const double c2 = 2 * b * b;
@@ -191,6 +211,9 @@ static void table_loads(const fb_strips *P, int i, double v2, double v3, double 
         d[2][c] = b * (dU * (Cl * v2 - Cd * q) + U * (dCl * v2 + Cl * e_v2[c] - dCd * q - Cd * dq[c]));
         d[3][c] = c2 * (dCm * U * U + 2 * Cm * U * dU - b * Cla / 8 * (w1 * e_v2[c] + v2 * e_w1[c]));
     }
+    for (int r = 0; r < 6; r++) dfl[r] = 0.0;
+    dfl[1] = -b * U * q * dCl_df;
+    dfl[2] = b * U * v2 * dCl_df;
 }
 
 /* One pass over the data: sizes the block (pool NULL) or fills it. */
@@ -214,6 +237,46 @@ static void rd_all(reader *r, fb_aero *a)
     a->inflow_A = rd_f64(r, "aero.inflow_A", (int64_t)N * N);
     a->inflow_b = rd_f64(r, "aero.inflow_b", N);
     a->inflow_c = rd_f64(r, "aero.inflow_c", N);
+    if (a->n_stall && !r->rc) {
+        /* dynamic stall (flexbeam.aero.stall): its strips, constants and separation data */
+        const int nb = count_of(r, "aero.stall_strips");
+        const int n_pts = count_of(r, "aero.strip.tab_alpha");
+        a->n_bl = nb;
+        a->stall_strips = rd_idx(r, "aero.stall_strips", nb, 0, ns);
+        a->stall_Tp = rd_f64(r, "aero.stall_Tp", nb);
+        a->stall_Tf = rd_f64(r, "aero.stall_Tf", nb);
+        a->stall_alpha0 = rd_f64(r, "aero.stall_alpha0", nb);
+        a->tab_sep = rd_idx(r, "aero.strip.tab_sep", a->strips.n_tab, 0, 2);
+        a->sep_y = rd_f64(r, "aero.strip.sep_y", (int64_t)n_pts * 3);
+        a->sep_m = rd_f64(r, "aero.strip.sep_m", (int64_t)n_pts * 3);
+        a->stall_of_strip = take(r, (size_t)ns * sizeof(int));
+        if (a->stall_of_strip && a->stall_strips) {
+            for (int i = 0; i < ns; i++) a->stall_of_strip[i] = -1;
+            for (int j = 0; j < nb; j++) a->stall_of_strip[a->stall_strips[j]] = j;
+        }
+    }
+}
+
+/* The dynamic-stall data are consistent: strips increasing, each with a table that has
+ * separation data, positive time constants, and inflow states (the model needs them). */
+static int check_stall(const fb_aero *a, char *msg)
+{
+    if (a->n_stall != 2 || a->n_inflow == 0) {
+        snprintf(msg, FB_MSG_LEN, "aero data have %d dynamic-stall states per strip with %d inflow states (the "
+                 "model has 2 and needs the unsteady strips)", a->n_stall, a->n_inflow);
+        return FB_ERR_DATA;
+    }
+    for (int j = 0; j < a->n_bl; j++) {
+        const int i = a->stall_strips[j], k = a->strips.itab[i];
+        if ((j && i <= a->stall_strips[j - 1]) || k < 0 || !a->tab_sep[k] || !(a->stall_Tp[j] > 0.0)
+            || !(a->stall_Tf[j] > 0.0)) {
+            snprintf(msg, FB_MSG_LEN, "aero dynamic-stall data are inconsistent at entry %d (strip %d, table %d): "
+                     "strips must increase, use a table with separation data, and have positive time constants; "
+                     "rebuild them with flexbeam.engine.aero_data", j, i, k);
+            return FB_ERR_DATA;
+        }
+    }
+    return FB_OK;
 }
 
 int fb_aero_init(fb_aero *a, const fb_data *d, int n_elements, int elem_width, char *msg)
@@ -272,6 +335,14 @@ int fb_aero_init(fb_aero *a, const fb_data *d, int n_elements, int elem_width, c
                  a->n_elements, a->nz, a->n_dir, a->n_inflow, a->n_controls, a->n_stations, n_elements, elem_width);
         return FB_ERR_DATA;
     }
+    if (fb_data_get(d, "aero.n_stall")) {
+        rd_int(&r, "aero.n_stall", &a->n_stall);
+        if (r.rc) return r.rc;
+        if (a->n_stall < 0) {
+            snprintf(msg, FB_MSG_LEN, "aero data have %d dynamic-stall states per strip", a->n_stall);
+            return FB_ERR_DATA;
+        }
+    }
     rd_all(&r, a);                      /* sizing pass */
     if (r.rc) return r.rc;
     int ns = a->strips.n, nf = a->n_fus, nr = a->rigid.n;
@@ -297,6 +368,7 @@ int fb_aero_init(fb_aero *a, const fb_data *d, int n_elements, int elem_width, c
     r.pool = a->block;
     r.used = 0;
     rd_all(&r, a);                      /* filling pass */
+    if (!r.rc && a->n_stall) return check_stall(a, msg);
     return r.rc;
 }
 
@@ -413,6 +485,7 @@ typedef struct strip_jac {
     double dY[6][6];      /* d loads / d host [V; Omega] */
     double dwind[6][3];   /* d loads / d host-frame wind */
     double dlam0[6], drho[6], ddelta[6];
+    double dstall[6];     /* d loads / d f (dynamic stall; zero without) */
 } strip_jac;
 
 /* strip_velocity: v = R^T (V - wind + W x r_mc), om = R^T W. */
@@ -446,7 +519,7 @@ static void to_host(const fb_strips *P, int i, double G[6][6])
 
 /* strip_loads of one strip: loads[6] (host frame), optionally its Jacobian. */
 static void strip_loads(const fb_strips *P, int i, const double *V, const double *W, const double *wind,
-                        double rho, double delta, double lam0, double *loads, strip_jac *J)
+                        double rho, double delta, double lam0, const stall_in *st, double *loads, strip_jac *J)
 {
     double v[3], om[3];
     strip_velocity(P, i, V, W, wind, v, om);
@@ -462,9 +535,9 @@ static void strip_loads(const fb_strips *P, int i, const double *V, const double
     fa[1] = b * (-cl * VT * v3 + Cla * q * q - cd * VT * v2);
     fa[2] = b * (cl * VT * v2 - Cla * v2 * (q - w1 * b / 2) - cd * VT * v3);
     fa[3] = c2 * (cm * VT * VT - Cma * VT * v3 - b * Cla / 8 * v2 * w1);
-    double dt[6][5] = {{0.0}};
+    double dt[6][5] = {{0.0}}, dfl[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     const int tabled = P->itab[i] >= 0;
-    if (tabled) table_loads(P, i, v2, v3, w1, lam0, delta, fa, dt);
+    if (tabled) table_loads(P, i, v2, v3, w1, lam0, delta, st, fa, dt, dfl);
     double G[6][6], unit[6];
     to_host(P, i, G);
     for (int r = 0; r < 6; r++) {
@@ -521,6 +594,9 @@ static void strip_loads(const fb_strips *P, int i, const double *V, const double
         J->dlam0[r] = Gd[r][3];
         J->drho[r] = unit[r];
         J->ddelta[r] = Gd[r][4];
+        double sg = 0.0;
+        for (int k = 0; k < 6; k++) sg += G[r][k] * dfl[k];
+        J->dstall[r] = rho * sg;
     }
 }
 
@@ -572,9 +648,26 @@ int fb_aero_element_loads(const fb_aero *a, const double *z, const double *u, co
     return fb_aero_element_loads_g(a, z, u, lam, NULL, ext, jac, NULL, msg);
 }
 
+static int need_s(const fb_aero *a, const double *s, char *msg)
+{
+    if (a->present && a->n_stall && !s) {
+        if (msg) snprintf(msg, FB_MSG_LEN, "the model has dynamic-stall states on %d strips: call "
+                          "fb_aero_element_loads_s with them", a->n_bl);
+        return FB_ERR_INPUT;
+    }
+    return FB_OK;
+}
+
 int fb_aero_element_loads_g(const fb_aero *a, const double *z, const double *u, const double *lam,
                             const double *g, double *ext, const fb_aero_loads_jac *jac, double *dgust,
                             char *msg)
+{
+    return fb_aero_element_loads_s(a, z, u, lam, g, NULL, ext, jac, dgust, NULL, msg);
+}
+
+int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, const double *lam,
+                            const double *g, const double *s, double *ext, const fb_aero_loads_jac *jac,
+                            double *dgust, double *dstall, char *msg)
 {
     const int E = a->n_elements, nz = a->nz, nd = a->n_dir, N = a->n_inflow, nc = a->n_controls;
     const int ns = a->strips.n, nf = a->n_fus;
@@ -590,7 +683,9 @@ int fb_aero_element_loads_g(const fb_aero *a, const double *z, const double *u, 
     zero(j->strip_dwind, (size_t)ns * 6 * 3);
     zero(j->fus_dwind, (size_t)nf * 6 * 3);
     zero(dgust, (size_t)ns * 6 * a->n_gust);
+    zero(dstall, (size_t)a->n_bl * 6 * 2);
     int rc0 = need_g(a, g, msg);
+    if (!rc0) rc0 = need_s(a, s, msg);
     if (rc0) return rc0;
     if (!a->present) return FB_OK;
     const int ng = a->n_gust;
@@ -611,9 +706,20 @@ int fb_aero_element_loads_g(const fb_aero *a, const double *z, const double *u, 
             lam0 = 0.5 * s;
         }
         const int wantg = dgust && ng;
-        strip_loads(&a->strips, i, ze + 6, ze + 9, wind, rho, deflection(a, &a->strips, i, u), lam0, loads,
-                    want || wantg ? &J : NULL);
+        const int jb = a->n_stall ? a->stall_of_strip[i] : -1;
+        stall_in st;
+        if (jb >= 0) {
+            st.sep_y = a->sep_y;
+            st.sep_m = a->sep_m;
+            st.alpha0 = a->stall_alpha0[jb];
+            st.f = s[2 * (size_t)jb + 1];
+        }
+        const int wants = dstall && jb >= 0;
+        strip_loads(&a->strips, i, ze + 6, ze + 9, wind, rho, deflection(a, &a->strips, i, u), lam0,
+                    jb >= 0 ? &st : NULL, loads, want || wantg || wants ? &J : NULL);
         for (int r = 0; r < 6; r++) ext[(size_t)e * 6 + r] += loads[r];
+        if (wants)
+            for (int r = 0; r < 6; r++) dstall[((size_t)jb * 6 + r) * 2 + 1] = J.dstall[r];
         if (wantg)
             for (int r = 0; r < 6; r++)
                 for (int l = 0; l < ng; l++)
@@ -878,6 +984,128 @@ int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const dou
     return FB_OK;
 }
 
+/* ------------------------------------------------------------------ dynamic-stall equations (stall.py) */
+
+/* Rows (v2, v3, w1) per host [V; Omega] of strip i (Kv[1], Kv[2], Kw[0] of StripParams.kin_rows). */
+static void kin_rows3(const fb_strips *P, int i, double dkin[3][6])
+{
+    const double *R = P->R + 9 * i;
+    double S[3][3];
+    skew3(P->r_mc + 3 * i, S);
+    for (int row = 0; row < 2; row++) {
+        const int c = row + 1; /* column a2 or a3 of R */
+        for (int j = 0; j < 3; j++) {
+            dkin[row][j] = R[3 * j + c];
+            dkin[row][3 + j] = -(R[c] * S[0][j] + R[3 + c] * S[1][j] + R[6 + c] * S[2][j]);
+        }
+    }
+    for (int j = 0; j < 3; j++) {
+        dkin[2][j] = 0.0;
+        dkin[2][3 + j] = R[3 * j];
+    }
+}
+
+/* flexbeam.aero.stall.wrap: the angle in (-pi, pi] (rounding half to even, as numpy). */
+static double wrap_angle(double x)
+{
+    const double two_pi = 6.283185307179586;
+    return x - two_pi * nearbyint(x / two_pi);
+}
+
+int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                    const double *s, double *r, double *dz, double *dlam, double *dgust, double *ds,
+                    double *dwind, double *dstation, char *msg)
+{
+    const int nb = a->n_bl, nz = a->nz, nd = a->n_dir, N = a->n_inflow, ng = a->n_gust;
+    if (!a->present || a->n_stall == 0) return FB_OK;
+    int rc0 = need_g(a, g, msg);
+    if (!rc0) rc0 = need_s(a, s, msg);
+    if (rc0) return rc0;
+    zero(dz, (size_t)nb * 2 * nz);
+    zero(dlam, (size_t)nb * 2 * N);
+    zero(dgust, (size_t)nb * 2 * ng);
+    zero(ds, (size_t)nb * 4);
+    zero(dwind, (size_t)nb * 2 * 3);
+    zero(dstation, (size_t)nb * 2 * 3);
+    const int jac = dz || dlam || dgust || ds || dwind || dstation;
+    const fb_strips *P = &a->strips;
+    strip_wind_t sw;
+    for (int j = 0; j < nb; j++) {
+        const int i = a->stall_strips[j], e = a->strip_elems[i];
+        const double *ze = z + (size_t)e * nz, *D = ze + 12;
+        int rc = strip_wind(a, i, D, u, g, &sw, msg);
+        if (rc) return rc;
+        double v[3], om[3];
+        strip_velocity(P, i, ze + 6, ze + 9, sw.wind, v, om);
+        double lam0 = 0.0;
+        for (int k = 0; k < N; k++) lam0 += lam[(size_t)i * N + k] * a->inflow_b[k];
+        lam0 *= 0.5;
+        /* effective_flow: alpha_E and U of the table model */
+        const double b = P->b[i], v2 = v[1], w1 = om[0];
+        const double q = v[2] + lam0, w = q - w1 * b / 2;
+        const double aE = atan2(-w, v2), U = sqrt(v2 * v2 + q * q);
+        const double aF = s[2 * (size_t)j], f = s[2 * (size_t)j + 1];
+        double sv[3], sd[3];
+        table_eval(P, P->itab[i], a->sep_y, a->sep_m, aF, sv, sd);
+        const double fst = sv[0], dfst = sd[0];
+        const double Tp = a->stall_Tp[j], Tf = a->stall_Tf[j];
+        const double kp = U / (b * Tp), kf = U / (b * Tf);
+        const double dev = wrap_angle(aF - aE);
+        r[2 * (size_t)j] = kp * dev;
+        r[2 * (size_t)j + 1] = kf * (f - fst);
+        if (!jac) continue;
+        const double Us = U != 0.0 ? U : 1.0;
+        double r2 = v2 * v2 + w * w;
+        if (r2 == 0.0) r2 = 1.0;
+        const double e_v2[5] = {1, 0, 0, 0, 0};
+        const double dq[5] = {0, 1, 0, 1, 0}, dw[5] = {0, 1, -b / 2, 1, 0};
+        double dloc[2][5];
+        for (int c = 0; c < 5; c++) {
+            const double da = (w / r2) * e_v2[c] - (v2 / r2) * dw[c];
+            const double dU = (v2 / Us) * e_v2[c] + (q / Us) * dq[c];
+            dloc[0][c] = (dev / (b * Tp)) * dU - kp * da;
+            dloc[1][c] = ((f - fst) / (b * Tf)) * dU;
+        }
+        /* local_to_host and the wind chain of AeroCoupling.stall_f */
+        double dkin[3][6];
+        kin_rows3(P, i, dkin);
+        const double *R = P->R + 9 * i;
+        for (int row = 0; row < 2; row++) {
+            const size_t qr = (size_t)j * 2 + row;
+            const double *dl = dloc[row];
+            double dwh[3];
+            for (int k = 0; k < 3; k++) dwh[k] = -(dl[0] * R[3 * k + 1] + dl[1] * R[3 * k + 2]);
+            if (dz) {
+                double *o = dz + qr * nz;
+                for (int c = 0; c < 6; c++) o[6 + c] = dl[0] * dkin[0][c] + dl[1] * dkin[1][c] + dl[2] * dkin[2][c];
+                if (nd == 3)
+                    for (int k = 0; k < 3; k++)
+                        for (int c = 0; c < 3; c++)
+                            o[12 + 3 * k + c] = dwh[0] * sw.dD[k][0][c] + dwh[1] * sw.dD[k][1][c] + dwh[2] * sw.dD[k][2][c];
+            }
+            if (dlam)
+                for (int k = 0; k < N; k++) dlam[qr * N + k] = dl[3] * (0.5 * a->inflow_b[k]);
+            if (dgust)
+                for (int l = 0; l < ng; l++)
+                    dgust[qr * ng + l] = dwh[0] * sw.dg[0][l] + dwh[1] * sw.dg[1][l] + dwh[2] * sw.dg[2][l];
+            if (nd == 3)
+                for (int k = 0; k < 3; k++) {
+                    if (dwind) dwind[qr * 3 + k] = dwh[0] * sw.dU[0][k] + dwh[1] * sw.dU[1][k] + dwh[2] * sw.dU[2][k];
+                    if (dstation)
+                        dstation[qr * 3 + k] = dwh[0] * sw.dS[0][k] + dwh[1] * sw.dS[1][k] + dwh[2] * sw.dS[2][k];
+                }
+        }
+        if (ds) {
+            double *o = ds + (size_t)j * 4;
+            o[0] = kp;
+            o[1] = 0.0;
+            o[2] = -kf * dfst;
+            o[3] = kf;
+        }
+    }
+    return FB_OK;
+}
+
 /* ------------------------------------------------------------------ rigid surfaces */
 
 int fb_aero_node_loads(const fb_aero *a, const double *V, const double *W, const double *D,
@@ -905,7 +1133,7 @@ int fb_aero_node_loads(const fb_aero *a, const double *V, const double *W, const
         int rc = local_wind(a, w, Dn, wind, msg, "rigid surface", i);
         if (rc) return rc;
         strip_loads(&a->rigid, i, V + 3 * (size_t)n, W + 3 * (size_t)n, wind, rho, deflection(a, &a->rigid, i, u),
-                    0.0, l, want ? &J : NULL);
+                    0.0, NULL, l, want ? &J : NULL);
         for (int r = 0; r < 6; r++) loads[(size_t)i * 6 + r] = span * l[r];
         if (!want) continue;
         for (int r = 0; r < 6; r++) {

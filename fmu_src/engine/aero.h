@@ -86,6 +86,15 @@ typedef struct fb_aero {
     double gust_A[FB_GUST_MAX];     /* weights A_i of psi(s) = 1 - sum A_i exp(-beta_i s) */
     double gust_beta[FB_GUST_MAX];  /* rates beta_i per semichord travelled */
     double gust_direct;             /* 1 - sum A_i */
+    /* (added with dynamic stall, flexbeam/aero/stall.py: optional "aero.n_stall" and the arrays
+     * below; n_stall = 0 without them) */
+    int n_stall;          /* states per strip with the model (2: alpha_F, f), 0: no dynamic stall */
+    int n_bl;             /* strips with the model */
+    int *stall_strips;    /* (n_bl) their strip indices, increasing */
+    int *stall_of_strip;  /* (ns) index into stall_strips of each strip, -1 without the model */
+    double *stall_Tp, *stall_Tf, *stall_alpha0; /* (n_bl) time constants (semichords), zero-lift angle (rad) */
+    int *tab_sep;         /* (n_tab) 1: the strip table k has separation data */
+    double *sep_y, *sep_m; /* (n_pts, 3) f_st, Cl_fs, 0 at the strip tables' angles and their slopes */
 } fb_aero;
 
 /* Read the "aero.*" arrays of d.  n_elements and elem_width (= nz) must equal the data's.
@@ -168,5 +177,26 @@ int fb_aero_inflow_f_g(const fb_aero *a, const double *z, const double *u, const
  * Nothing when n_gust = 0.  0 or FB_ERR_INPUT. */
 int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const double *g, double *r,
                    double *dz, double *dg, double *dwind, double *dstation, char *msg);
+
+/* ---- Dynamic stall (flexbeam.aero.stall; additions, n_stall > 0 only) ----
+ * s (n_bl, 2): the states (alpha_F rad, f) of the strips stall_strips[j], in the layout's order.
+ * The strips with the model lift with Cl_dyn = Cl_a (alpha - alpha_0) f + Cl_fs(alpha) (1 - f)
+ * in place of the table's Cl; with n_stall > 0 the element-load functions above need s: use
+ * fb_aero_element_loads_s (the others refuse with FB_ERR_INPUT). */
+
+/* fb_aero_element_loads_g with the stall states s (may be NULL when n_stall = 0) and dstall
+ * (n_bl, 6, 2): d ext[strip_elems[stall_strips[j]]] / d s[j] (may be NULL). */
+int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, const double *lam,
+                            const double *g, const double *s, double *ext, const fb_aero_loads_jac *jac,
+                            double *dgust, double *dstall, char *msg);
+
+/* AeroCoupling.stall_f: non-rate part of the dynamic-stall equations, r (n_bl, 2), 1/s and rad/s:
+ *   (U / (b T_p)) wrap(alpha_F - alpha_E),  (U / (b T_f)) (f - f_st(alpha_F)).
+ * Optional: dz (n_bl, 2, nz) on the strip element's z, dlam (n_bl, 2, N), dgust (n_bl, 2, ng),
+ * ds (n_bl, 2, 2), dwind and dstation (n_bl, 2, 3; zero unless nd = 3).  Nothing when
+ * n_stall = 0.  0 or FB_ERR_INPUT. */
+int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                    const double *s, double *r, double *dz, double *dlam, double *dgust, double *ds,
+                    double *dwind, double *dstation, char *msg);
 
 #endif

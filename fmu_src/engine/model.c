@@ -26,6 +26,7 @@ struct fb_model {
     /* sizes (flexbeam.state.Layout) */
     int ne, nn, nd, nl, ns, nin, nc, neng, nst, nx, nu;
     int ng;            /* Kuessner gust-lag states per strip (flexbeam.aero.gust), 0 without */
+    int nsl, nbl;      /* dynamic-stall states per strip with the model (flexbeam.aero.stall), such strips */
     int nz, nw, ncol; /* element width 12 + 3 nd, node width 6 + 3 nd, element block width 12 + 2 nw */
     int root, clamped, norm_row, has_aero, nmassive;
     /* constants */
@@ -44,6 +45,7 @@ struct fb_model {
     int *colptr, *rowidx, *slot;
     int off_end, off_nself, off_root, off_lamload, off_lameq;
     int off_gload, off_lamg, off_geq; /* gust-lag blocks: loads <- g, inflow <- g, gust equations */
+    int off_sload, off_seq;           /* dynamic-stall blocks: loads <- s, stall equations */
     double *E0;
     /* scratch */
     double *ya, *yb, *z; /* ne * nz */
@@ -65,6 +67,8 @@ struct fb_model {
     double *ext_dg;      /* ns * 6 * ng: d ext / d g of the strips */
     double *inf_dg;      /* ns * nin * ng: d inflow equations / d g */
     double *g_r, *g_dz, *g_dg; /* ns * ng, ns * ng * nz, ns * ng * ng: gust-lag equations */
+    double *ext_ds;      /* nbl * 6 * nsl: d ext / d s of the stall strips */
+    double *s_r, *s_dz, *s_dlam, *s_dg, *s_ds; /* stall equations: nbl * nsl times 1, nz, nin, ng, nsl */
     fb_dae dae;
     char msg[FB_MSG_LEN];
     void *allocs[MAX_ALLOCS];
@@ -151,7 +155,8 @@ static int aero_setup(fb_model *m, const fb_data *d, char *msg)
     m->nr = a->rigid.n;
     m->nrc = 6 + 3 * m->nd;
     if (a->n_u != m->nu || (m->ns && (m->ns != m->ans || a->n_inflow != m->nin))
-        || (!m->ns && a->n_inflow && m->ans) || a->n_gust != m->ng) {
+        || (!m->ns && a->n_inflow && m->ans) || a->n_gust != m->ng || (m->nbl && a->n_stall != m->nsl)
+        || a->n_bl != m->nbl) {
         snprintf(msg, FB_MSG_LEN, "aero data do not fit the model: %d inputs, %d strips with %d inflow states; "
                  "the model has %d inputs, %d strips with %d inflow states", a->n_u, m->ans, a->n_inflow, m->nu,
                  m->ns, m->nin);
@@ -176,7 +181,13 @@ static int aero_setup(fb_model *m, const fb_data *d, char *msg)
         || !(m->inf_dg = grab(m, ns * nin * (size_t)m->ng, sizeof(double)))
         || !(m->g_r = grab(m, ns * (size_t)m->ng, sizeof(double)))
         || !(m->g_dz = grab(m, ns * (size_t)m->ng * nz, sizeof(double)))
-        || !(m->g_dg = grab(m, ns * (size_t)m->ng * m->ng, sizeof(double)))) {
+        || !(m->g_dg = grab(m, ns * (size_t)m->ng * m->ng, sizeof(double)))
+        || !(m->ext_ds = grab(m, (size_t)m->nbl * 6 * m->nsl, sizeof(double)))
+        || !(m->s_r = grab(m, (size_t)m->nbl * m->nsl, sizeof(double)))
+        || !(m->s_dz = grab(m, (size_t)m->nbl * m->nsl * nz, sizeof(double)))
+        || !(m->s_dlam = grab(m, (size_t)m->nbl * m->nsl * nin, sizeof(double)))
+        || !(m->s_dg = grab(m, (size_t)m->nbl * m->nsl * m->ng, sizeof(double)))
+        || !(m->s_ds = grab(m, (size_t)m->nbl * m->nsl * m->nsl, sizeof(double)))) {
         snprintf(msg, FB_MSG_LEN, "out of memory creating the aerodynamic scratch");
         return FB_ERR_MEMORY;
     }
@@ -252,10 +263,22 @@ int fb_model_open(const fb_data *d, fb_model **out, char *msg)
         rc = FB_ERR_DATA;
         goto fail;
     }
+    m->nsl = m->nbl = 0;
+    if (fb_data_get(d, "sys.n_stall")) { /* dynamic stall (flexbeam.aero.stall), on some inflow strips */
+        TRY(read_int(d, "sys.n_stall", 0, 2, &m->nsl, msg));
+        TRY(read_int(d, "sys.n_stall_strips", 0, m->ns, &m->nbl, msg));
+        if ((m->nbl > 0) != (m->nsl > 0)) {
+            snprintf(msg, FB_MSG_LEN, "model data has %d dynamic-stall states on %d strips (both or neither)",
+                     m->nsl, m->nbl);
+            rc = FB_ERR_DATA;
+            goto fail;
+        }
+    }
     m->nz = 12 + 3 * m->nd;
     m->nw = 6 + 3 * m->nd;
     m->ncol = 12 + 2 * m->nw;
-    long long nx = 12LL * m->ne + (long long)m->nw * m->nn + (long long)m->ns * (m->nin + m->ng);
+    long long nx = 12LL * m->ne + (long long)m->nw * m->nn + (long long)m->ns * (m->nin + m->ng)
+                   + (long long)m->nbl * m->nsl;
     long long nu = 1LL + 6LL * m->nl + 4 + m->nc + m->neng + 3LL * m->nst;
     if (nx != m->nx || nu != m->nu || (long long)m->nz * m->ne + 6LL * m->nn + 3LL * m->nd != 12LL * m->ne +
         (long long)m->nw * m->nn) {
@@ -330,6 +353,10 @@ int fb_model_open(const fb_data *d, fb_model **out, char *msg)
     if (m->ng) off += (long long)m->ns * m->nin * m->ng;
     m->off_geq = (int)off;
     if (m->ng) off += (long long)m->ns * m->ng * (2LL * m->nw + m->ng);
+    m->off_sload = (int)off;
+    off += (long long)m->nbl * 6 * m->nsl;
+    m->off_seq = (int)off;
+    off += (long long)m->nbl * m->nsl * (2LL * m->nw + m->nin + m->ng + m->nsl);
     if (off >= 2147483647LL) {
         snprintf(msg, FB_MSG_LEN, "model too large for the engine: %lld Jacobian block values", off);
         rc = FB_ERR_DATA;
@@ -614,8 +641,9 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
     element_ends(m, x, u);
     const double *lam = m->ns ? x + 12 * ne + (size_t)nw * m->nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
+    const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
     if (m->has_aero) {
-        rc = fb_aero_element_loads_g(&m->aero, m->z, u, lam, gl, m->ext, NULL, NULL, m->msg);
+        rc = fb_aero_element_loads_s(&m->aero, m->z, u, lam, gl, sl, m->ext, NULL, NULL, NULL, m->msg);
         if (rc) return rc;
     } else {
         memset(m->ext, 0, (size_t)ne * 6 * sizeof(double));
@@ -696,6 +724,12 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
                             m->msg);
         if (rc) return rc;
     }
+    if (m->nbl) {
+        /* dynamic-stall equations of the strips with the model: their non-rate part */
+        rc = fb_aero_stall_f(&m->aero, m->z, u, lam, gl, sl, ro + 3 * nd + (size_t)m->ns * (m->nin + m->ng), NULL,
+                             NULL, NULL, NULL, NULL, NULL, m->msg);
+        if (rc) return rc;
+    }
     return check_out(m, out, m->nx, "f");
 }
 
@@ -705,13 +739,13 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
 /* Inflow-equation blocks on the strip elements' end-node columns (System._inflow_node_blocks):
  * 0.5 * src[i, q, first + c] (row stride `width`), 3-blocks rotated by T of either end, added
  * into vals. */
-static void own_node_blocks(const fb_model *m, double *vals, const double *src, int width, int first, int nin,
-                            int off)
+static void node_blocks(const fb_model *m, double *vals, const double *src, int width, int first, int nin, int bw,
+                        int off, const int *strips, int count)
 {
-    const int nw = m->nw, bw = 2 * nw + nin;
+    const int nw = m->nw;
     const int *slot = m->slot;
-    for (int i = 0; i < m->ns; i++) {
-        const int e = m->aero.strip_elems[i];
+    for (int i = 0; i < count; i++) {
+        const int e = m->aero.strip_elems[strips ? strips[i] : i];
         const double *Ta = m->T + 18 * e, *Tb = Ta + 9;
         for (int q = 0; q < nin; q++) {
             const double *g = src + ((size_t)i * nin + q) * width + first;
@@ -726,6 +760,13 @@ static void own_node_blocks(const fb_model *m, double *vals, const double *src, 
             }
         }
     }
+}
+
+/* node_blocks of every strip, rows nin per strip, block width 2 nw + nin */
+static void own_node_blocks(const fb_model *m, double *vals, const double *src, int width, int first, int nin,
+                            int off)
+{
+    node_blocks(m, vals, src, width, first, nin, 2 * m->nw + nin, off, NULL, m->ns);
 }
 
 static void inflow_node_blocks(const fb_model *m, double *vals, const double *src, int width, int first)
@@ -746,12 +787,14 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
     element_ends(m, x, u);
     const double *lam = m->ns ? x + 12 * ne + (size_t)nw * nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
+    const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
     if (m->has_aero) {
         fb_aero_loads_jac aj;
         memset(&aj, 0, sizeof aj);
         aj.dz = m->dext;
         aj.dlam = m->ns ? m->ext_dlam : NULL;
-        rc = fb_aero_element_loads_g(&m->aero, m->z, u, lam, gl, m->ext, &aj, m->ng ? m->ext_dg : NULL, m->msg);
+        rc = fb_aero_element_loads_s(&m->aero, m->z, u, lam, gl, sl, m->ext, &aj, m->ng ? m->ext_dg : NULL,
+                                     m->nbl ? m->ext_ds : NULL, m->msg);
         if (rc) return rc;
     }
     double J[27 * 27];
@@ -908,6 +951,27 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
             for (int q = 0; q < ng; q++)
                 for (int k = 0; k < ng; k++)
                     ADD(m->off_geq + (i * ng + q) * gw + 2 * nw + k, m->g_dg[(i * ng + q) * ng + k]);
+    }
+    if (m->nbl) {
+        const int nsl = m->nsl, nin = m->nin, ng = m->ng, sw = 2 * nw + nin + ng + nsl;
+        const int *bl = m->aero.stall_strips;
+        /* element loads <- stall states of their strip: dl[e] d ext / d s */
+        for (int j = 0; j < m->nbl; j++) {
+            const double dle = m->dl[m->aero.strip_elems[bl[j]]];
+            for (int k = 0; k < 6 * nsl; k++) ADD(m->off_sload + j * 6 * nsl + k, dle * m->ext_ds[j * 6 * nsl + k]);
+        }
+        /* stall equations: 0.5 d/dz on both end nodes, then d/dlambda, d/dg, d/ds */
+        rc = fb_aero_stall_f(&m->aero, m->z, u, lam, gl, sl, m->s_r, m->s_dz, m->s_dlam, ng ? m->s_dg : NULL, m->s_ds,
+                             NULL, NULL, m->msg);
+        if (rc) return rc;
+        node_blocks(m, vals, m->s_dz, nz, 6, nsl, sw, m->off_seq, bl, m->nbl);
+        for (int j = 0; j < m->nbl; j++)
+            for (int q = 0; q < nsl; q++) {
+                const int row = m->off_seq + (j * nsl + q) * sw + 2 * nw;
+                for (int k = 0; k < nin; k++) ADD(row + k, m->s_dlam[(j * nsl + q) * nin + k]);
+                for (int k = 0; k < ng; k++) ADD(row + nin + k, m->s_dg[(j * nsl + q) * ng + k]);
+                for (int k = 0; k < nsl; k++) ADD(row + nin + ng + k, m->s_ds[(j * nsl + q) * nsl + k]);
+            }
     }
     return check_out(m, vals, m->nnz, "dR/dx");
 }

@@ -226,10 +226,10 @@ def test_files_without_tables_use_the_linear_model(tmp_path):
     assert ac.aero.surfaces[0].airfoil.table is None
 
 
-def test_compiled_engine_marches_tables_as_python_and_refuses_dynamic_stall():
-    """The C engine carries the tables (tests/engine/test_aero_tables.py: loads to 1e-12): its
-    march of a table wing near stall equals Python's; dynamic stall it refuses (naming the
-    surface), and simulate's default engine then runs the Python path."""
+def test_compiled_engine_marches_tables_and_dynamic_stall_as_python():
+    """The C engine carries the tables (tests/engine/test_aero_tables.py: loads to 1e-12) and
+    dynamic stall (tests/engine/test_stall.py): its marches of a table wing near stall, with and
+    without the model, equal Python's; simulate's default engine is the compiled one."""
     import flexbeam as fb
     from flexbeam.aero.stall import DynamicStall
     from flexbeam.engine.aero_data import aero_arrays
@@ -249,10 +249,13 @@ def test_compiled_engine_marches_tables_as_python_and_refuses_dynamic_stall():
     bl = replace(ac, aero=replace(ac.aero, inflow_states=4, gust_model="uniform",
                                   surfaces=(replace(ac.aero.surfaces[0], dynamic_stall=DynamicStall()),)))
     sb = fb.solve_static(bl)
-    with pytest.raises(ConfigError, match="dynamic stall"):
-        aero_arrays(sb.system)
-    h = fb.simulate(sb.system, sb, t_end=0.02, dt=0.01)
-    assert h.stats.get("engine") != "native"
+    assert aero_arrays(sb.system)["aero.n_stall"] == 2
+    hp = fb.simulate(sb.system, sb, t_end=0.2, dt=0.01, inputs=inputs, engine="python")
+    hn = fb.simulate(sb.system, sb, t_end=0.2, dt=0.01, inputs=inputs)
+    if available():
+        assert hn.stats.get("engine") == "native"
+        for xp, xn in zip(hp.states, hn.states):
+            assert np.abs(xp - xn).max() <= 1e-8 * np.abs(xp).max()
 
 
 def stall_model(kind: str, inflow: int):
