@@ -123,7 +123,9 @@ def _params(rows: list[dict]) -> StripParams:
                 seps[k] = separation_table(tables[k], r["Cla"], a0[j])
         extra.update(sep_tables=tuple(seps), bl=np.array([st is not None for st in stall]),
                      Tp=np.array([st.Tp if st is not None else 1.0 for st in stall]),
-                     Tf=np.array([st.Tf if st is not None else 1.0 for st in stall]), alpha0=a0)
+                     Tf=np.array([st.Tf if st is not None else 1.0 for st in stall]), alpha0=a0,
+                     K1=np.array([st.K1 if st is not None else 0.0 for st in stall]),
+                     K2=np.array([st.K2 if st is not None else 0.0 for st in stall]))
     return StripParams(R=get("R"), b=get("b"), r_mc=get("r_mc"), r_ac=get("r_ac"), Cl0=get("Cl0"),
                        Cla=get("Cla"), Cd0=get("Cd0"), Cm0=get("Cm0"), Cma=get("Cma"), Cld=get("Cld"),
                        Cmd=get("Cmd"), Cdd2=get("Cdd2"), ctrl=get("ctrl").astype(int), gain=get("gain"), **extra)

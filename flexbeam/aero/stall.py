@@ -17,18 +17,34 @@ with f_st the static separation point from the airfoil table by Kirchhoff's flow
     i.e. f_st = (clip(2 sqrt(Cl_st / (Cl_a (alpha - alpha_0))) - 1, 0, 1))^2,
 
 and the lift that replaces the table's Cl(alpha_E) ([HGM04] Eq. 19, without its non-
-circulatory term, which flexbeam's apparent mass carries):
+circulatory term, which flexbeam's apparent mass carries), written about the static state:
 
-    Cl_dyn = Cl_a (alpha_E - alpha_0) f + Cl_fs(alpha_E) (1 - f),
-    Cl_fs = (Cl_st - Cl_a (alpha - alpha_0) f_st) / (1 - f_st)  (fully separated lift;
-            Cl_st / 2 where f_st = 1, as [HGM04]).
+    Cl_dyn = Cl_st(alpha_E) + (Cl_inv(alpha_E) - Cl_fs(alpha_E)) (f - f_st(alpha_E)),
+    Cl_inv = Cl_a (alpha - alpha_0)  (inviscid lift),
+    Cl_fs = (Cl_st - Cl_inv f_st) / (1 - f_st)  (fully separated lift; Cl_st / 2 where
+            f_st = 1, as [HGM04]).
+
+Where f_st < 1 this is [HGM04]'s Cl_inv f + Cl_fs (1 - f) exactly; where the table lies above
+the inviscid line (Cl_st > Cl_inv, f_st clipped to 1, as measured sections often do just below
+stall) it keeps the table's lift in steady flow, which [HGM04]'s form would cap at Cl_inv.
+
+The quarter-chord moment adds to the table's Cm(alpha_E) the change of the Kirchhoff centre of
+pressure with the separation point of [LB89] (its Eq. for C_M^f, x_cp(f) - 1/4 = -(K0 + K1 (1 - f)
++ K2 sin(pi f^2))), taken as the difference between the lagged f and the static f_st, so that
+the table's moment stays exact in steady flow:
+
+    Cm_dyn = Cm_st(alpha_E) + Cl_a (alpha_E - alpha_0) [h(f) - h(f_st(alpha_E))],
+    h(f) = K1 (1 - f) + K2 sin(pi f^2).
+
+While separation lags on the upstroke (f > f_st) the moment stays nearer its attached value
+(delayed moment stall); on the downstroke (f < f_st) it is more nose-down (moment hysteresis).
 
 f_st and Cl_fs are evaluated at the table's angles and interpolated like the table (monotone
-C1 cubics, :mod:`flexbeam.aero.airfoils`), so in steady flow (f = f_st(alpha_E)) Cl_dyn is the
-table's Cl at its angles, and below stall (f_st = 1 around alpha_0) f stays 1 and the loads are
-the table's: the model does nothing.  Drag and moment stay the table's at alpha_E (the drag
-and moment hysteresis and the leading-edge vortex lift of [LB89] are not modelled).  Defaults
-T_p = 1.7, T_f = 3.0 semichords ([LB89], NACA 0012 at low Mach number).
+C1 cubics, :mod:`flexbeam.aero.airfoils`), so in steady flow (f = f_st(alpha_E)) Cl_dyn and
+Cm_dyn are the table's Cl and Cm at its angles, and below stall (f_st = 1 around alpha_0) f
+stays 1 and the loads are the table's: the model does nothing.  Drag stays the table's at
+alpha_E; the leading-edge vortex lift of [LB89] (and its moment) is not modelled.  Defaults
+T_p = 1.7, T_f = 3.0 semichords, K1 = -0.135, K2 = 0.04 ([LB89] Table 1, NACA 0012, M = 0.3).
 
 ``wrap`` maps an angle to (-pi, pi]: alpha_F follows alpha_E the short way round the circle.
 """
@@ -44,6 +60,10 @@ LB89_TP = 1.7
 """Pressure (lift) lag time constant T_p, semichords (Leishman & Beddoes 1989, NACA 0012)."""
 LB89_TF = 3.0
 """Separation-point lag time constant T_f, semichords (Leishman & Beddoes 1989, NACA 0012)."""
+LB89_K1 = -0.135
+"""Centre-of-pressure shift with full separation K1 (Leishman & Beddoes 1989, NACA 0012, M = 0.3)."""
+LB89_K2 = 0.04
+"""Shape of the moment break K2 (Leishman & Beddoes 1989, NACA 0012, M = 0.3)."""
 N_STATES = 2
 """States per strip: alpha_F (rad) and f (separation point, 0..1)."""
 
@@ -56,10 +76,14 @@ class DynamicStall:
     ----------
     Tp, Tf : float
         Pressure-lag and separation-lag time constants, in semichords (b / U).
+    K1, K2 : float
+        Centre-of-pressure coefficients of the moment term (K1 = K2 = 0: the table's moment).
     """
 
     Tp: float = LB89_TP
     Tf: float = LB89_TF
+    K1: float = LB89_K1
+    K2: float = LB89_K2
 
 
 def separation_table(tab: AirfoilTable, Cla: float, alpha0: float) -> AirfoilTable:
@@ -85,7 +109,7 @@ def wrap(a):
 
 def dynamic_lift(P, rows, alpha, f):
     """Cl_dyn of the strips ``rows`` at effective angle ``alpha`` and separation state ``f``,
-    with d/dalpha and d/df."""
+    with d/dalpha and d/df (the table's Cl, Cl_fs and f_st at ``alpha``; module docstring)."""
     cl = np.zeros(len(rows), dtype=np.result_type(alpha, f))
     da = np.zeros_like(cl)
     df = np.zeros_like(cl)
@@ -94,12 +118,46 @@ def dynamic_lift(P, rows, alpha, f):
         sel = itab == k
         if not np.any(sel) or sep is None:
             continue
-        (_, clfs, _), (_, dclfs, _) = sep.evaluate(alpha[sel])
+        (fst, clfs, _), (dfst, dclfs, _) = sep.evaluate(alpha[sel])
+        (clst, _, _), (dclst, _, _) = P.tables[k].evaluate(alpha[sel])
         cla, a0, ff = P.Cla[rows][sel], P.alpha0[rows][sel], f[sel]
-        cl[sel] = cla * (alpha[sel] - a0) * ff + clfs * (1 - ff)
-        da[sel] = cla * ff + dclfs * (1 - ff)
-        df[sel] = cla * (alpha[sel] - a0) - clfs
+        gap = cla * (alpha[sel] - a0) - clfs  # Cl_inv - Cl_fs
+        cl[sel] = clst + gap * (ff - fst)
+        da[sel] = dclst + (cla - dclfs) * (ff - fst) - gap * dfst
+        df[sel] = gap
     return cl, da, df
+
+
+def moment_shape(f, K1, K2):
+    """h(f) = K1 (1 - f) + K2 sin(pi f^2) and dh/df (the [LB89] centre-of-pressure terms)."""
+    return K1 * (1 - f) + K2 * np.sin(np.pi * f * f), -K1 + 2 * np.pi * f * K2 * np.cos(np.pi * f * f)
+
+
+def dynamic_moment(P, rows, alpha, f):
+    """The moment change Cl_a (alpha - alpha_0) [h(f) - h(f_st(alpha))] of the strips ``rows`` at
+    effective angle ``alpha`` and separation state ``f``, with d/dalpha and d/df (zero for
+    strips without K1, K2)."""
+    dtype = np.result_type(alpha, f)
+    dcm = np.zeros(len(rows), dtype=dtype)
+    da = np.zeros_like(dcm)
+    df = np.zeros_like(dcm)
+    if P.K1 is None:
+        return dcm, da, df
+    itab = P.itab[rows]
+    for k, sep in enumerate(P.sep_tables):
+        sel = itab == k
+        if not np.any(sel) or sep is None:
+            continue
+        (fst, _, _), (dfst, _, _) = sep.evaluate(alpha[sel])
+        cla, a0, ff = P.Cla[rows][sel], P.alpha0[rows][sel], f[sel]
+        K1, K2 = P.K1[rows][sel], P.K2[rows][sel]
+        h, dh = moment_shape(ff, K1, K2)
+        hs, dhs = moment_shape(fst, K1, K2)
+        lin = cla * (alpha[sel] - a0)
+        dcm[sel] = lin * (h - hs)
+        da[sel] = cla * (h - hs) - lin * dhs * dfst
+        df[sel] = lin * dh
+    return dcm, da, df
 
 
 def stall_equations(P, ef: dict, s):
@@ -140,5 +198,5 @@ def stall_equations(P, ef: dict, s):
     return r, dloc, ds
 
 
-__all__ = ["DynamicStall", "LB89_TF", "LB89_TP", "N_STATES", "dynamic_lift", "separation_table",
-           "stall_equations", "wrap"]
+__all__ = ["DynamicStall", "LB89_K1", "LB89_K2", "LB89_TF", "LB89_TP", "N_STATES", "dynamic_lift",
+           "dynamic_moment", "moment_shape", "separation_table", "stall_equations", "wrap"]

@@ -68,6 +68,8 @@ class StripParams:
         Strips with dynamic stall (:mod:`flexbeam.aero.stall`); None: none.
     Tp, Tf, alpha0 : ndarray or None
         Their time constants (semichords) and zero-lift angles (rad).
+    K1, K2 : ndarray or None
+        Their centre-of-pressure coefficients of the dynamic moment (None: the table's moment).
     """
 
     R: np.ndarray
@@ -91,6 +93,8 @@ class StripParams:
     Tp: np.ndarray | None = None
     Tf: np.ndarray | None = None
     alpha0: np.ndarray | None = None
+    K1: np.ndarray | None = None
+    K2: np.ndarray | None = None
 
     @property
     def has_tables(self) -> bool:
@@ -182,17 +186,23 @@ def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None):
         if np.any(sel):
             val[:, sel], der[:, sel] = tab.evaluate(alpha[sel])
     dCl_df = np.zeros(m, dtype=np.result_type(dtype, float if stall is None else stall))
-    if stall is not None and P.bl is not None:  # Beddoes-Leishman lift (flexbeam.aero.stall)
-        from .stall import dynamic_lift
+    dCm_df = np.zeros_like(dCl_df)
+    if stall is not None and P.bl is not None:  # Beddoes-Leishman lift and moment (flexbeam.aero.stall)
+        from .stall import dynamic_lift, dynamic_moment
 
         bl = P.bl[rows]
         if np.any(bl):
             cl, dcl_da, dcl_df = dynamic_lift(P, rows[bl], alpha[bl], stall[rows[bl], 1])
-            val = val.astype(np.result_type(val, cl))
+            dcm, dcm_da, dcm_df = dynamic_moment(P, rows[bl], alpha[bl], stall[rows[bl], 1])
+            val = val.astype(np.result_type(val, cl, dcm))
             der = der.astype(val.dtype)
             val[0, bl], der[0, bl] = cl, dcl_da
+            val[2, bl] += dcm
+            der[2, bl] += dcm_da
             dCl_df = dCl_df.astype(val.dtype)
+            dCm_df = dCm_df.astype(val.dtype)
             dCl_df[bl] = dcl_df
+            dCm_df[bl] = dcm_df
     Cl = val[0] + P.Cld[rows] * delta
     Cd = val[1] + P.Cdd2[rows] * delta * delta
     Cm = val[2] + P.Cmd[rows] * delta
@@ -213,9 +223,10 @@ def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None):
                         + col(U) * (dCl * col(v2) + col(Cl) * e_v2 - dCd * col(q) - col(Cd) * dq))
     d[:, 3] = col(c2) * (dCm * col(U * U) + col(2 * Cm * U) * dU
                          - col(b * Cla / 8) * (col(w1) * e_v2 + col(v2) * e_w1))
-    dstall = np.zeros((m, 6), dtype=np.result_type(fa, dCl_df))
+    dstall = np.zeros((m, 6), dtype=np.result_type(fa, dCl_df, dCm_df))
     dstall[:, 1] = -b * U * q * dCl_df
     dstall[:, 2] = b * U * v2 * dCl_df
+    dstall[:, 3] = c2 * U * U * dCm_df
     return fa, d, dstall
 
 

@@ -133,3 +133,37 @@ def test_fast_oscillation_delays_stall_with_hysteresis():
     assert cl.max() > 1.15 * cl_st.max()
     area = abs(np.trapezoid(cl, a))
     assert area > 0.05
+
+
+def test_static_state_gives_the_table_even_above_the_inviscid_line():
+    """With f = f_st(alpha) the lift and moment are the table's at any angle, also where the
+    table lies above Cl_a (alpha - alpha_0) (f_st clipped to 1, as measured sections often do
+    just below stall), and the moment term vanishes; d/dalpha and d/df match complex step."""
+    from flexbeam.aero.airfoils import AirfoilTable
+    from flexbeam.aero.oscillating import section_strip
+    from flexbeam.aero.stall import dynamic_lift, dynamic_moment
+
+    deg = np.array([-180, -30, -16, -13, -10, -6, -3, 0, 3, 6, 10, 13, 16, 30, 180.0])
+    a = np.radians(deg)
+    cl = np.where(np.abs(deg) <= 13, 0.1 * deg + 0.002 * deg * np.abs(deg), np.sign(deg) * 0.9)
+    cl[[0, -1]] = 0.0
+    cl[[1, -2]] = [-1.0, 1.0]
+    tab = AirfoilTable(a, cl, 0.01 + 0.0 * a, -0.01 * np.sin(a), "super-linear test table")
+    P = section_strip(tab, 0.5, DynamicStall())
+    x = np.radians(np.linspace(-40, 40, 161))
+    rows = np.zeros(len(x), int)
+    (fst, _, _), _ = P.sep_tables[0].evaluate(x)
+    (cl_st, _, _), _ = tab.evaluate(x)
+    assert np.any((cl_st > P.Cla[0] * x + 1e-3) & (fst == 1.0))  # the case this test is for
+    c, _, _ = dynamic_lift(P, rows, x, fst)
+    dm, _, _ = dynamic_moment(P, rows, x, fst)
+    np.testing.assert_allclose(c, cl_st, atol=1e-12)
+    np.testing.assert_allclose(dm, 0.0, atol=1e-12)
+    f = np.random.default_rng(5).uniform(0, 1, len(x))
+    h = 1e-30
+    for fun in (dynamic_lift, dynamic_moment):
+        v, da, df = fun(P, rows, x, f)
+        va, _, _ = fun(P, rows, x + 1j * h, f)
+        vf, _, _ = fun(P, rows, x, f + 1j * h)
+        np.testing.assert_allclose(da, va.imag / h, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(df, vf.imag / h, rtol=1e-10, atol=1e-12)
