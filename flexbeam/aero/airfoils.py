@@ -16,6 +16,16 @@ Built-in sections (:data:`BUILTIN`), each with its published source:
     -180..180 deg (the report's 0..180 deg table, mirrored: the section is symmetric).  The
     report gives Cl and Cd only; Cm about the quarter chord is zero (a symmetric section's
     aerodynamic centre in attached flow), so the post-stall pitching moment is absent.
+``naca0012_sk1981_re2e6``
+    NACA 0012 at a chord Reynolds number of 2e6, Sheldahl & Klimas (1981), SAND80-2114,
+    Table 2, -180..180 deg (mirrored).  Cl and Cd from the report's table (0..25 deg at
+    Re = 2e6; 30..180 deg, where the report's rows do not depend on the Reynolds number);
+    Cm from the report's measured quarter-chord moment at Re = 1.76e6, the nearest measured
+    Reynolds number, from 0 to 20 deg.  Beyond 20 deg the report gives no moment used here:
+    Cm = -C_N (x_cp - 1/4), C_N = Cl cos(alpha) + Cd sin(alpha) the normal force, with the
+    centre of pressure x_cp/c - 1/4 moving linearly from its measured value at 20 deg
+    (0.126) to 1/4 (mid-chord) at 90 deg and to 1/2 (the three-quarter chord, where the
+    reversed section's quarter chord is) at 180 deg: a derived column, as the flat plate's.
 ``flat_plate``
     The classic post-stall flat plate: normal force coefficient C_N = 2 sin(alpha) (Hoerner
     1965, ch. 3: a two-dimensional plate normal to the flow has C_D close to 2), lift
@@ -203,6 +213,34 @@ _NACA0015_RE1E6 = np.array([
     [170, -0.8500, 0.1400], [175, -0.6600, 0.0550], [180, 0.0000, 0.0250]])
 NACA0015_SOURCE = ("Sheldahl & Klimas (1981), SAND80-2114, NACA 0015, Re = 1e6 (Cl, Cd; "
                    "mirrored for negative angles; Cm = 0)")
+# Sheldahl & Klimas (1981), SAND80-2114, Table 2, NACA 0012: alpha (deg), Cl, Cd.  0..25 deg at
+# Re = 2e6; 30..180 deg the rows the report gives for every Reynolds number (its Cl at 95..180
+# deg read at Re = 1e6).  Transcribed from the report's table as quoted in public projects
+# (docs/references.md [SK81]; the drag at 0..16 deg also agrees with L. Lazauskas'
+# transcription of the same table); not every row of the report is kept (its 1-degree rows
+# at 1, 3, 5, 7, 9, 19, 21, 23, 24, 26 and 27 deg are not).
+_NACA0012_RE2E6 = np.array([
+    [0, 0.0000, 0.0064], [2, 0.2200, 0.0066], [4, 0.4400, 0.0073], [6, 0.6600, 0.0090],
+    [8, 0.8800, 0.0105], [10, 1.0727, 0.0128], [11, 1.1539, 0.0140], [12, 1.2072, 0.0155],
+    [13, 1.2169, 0.0172], [14, 1.1614, 0.0191], [15, 1.0478, 0.0213], [16, 0.9221, 0.0237],
+    [17, 0.7826, 0.1380], [18, 0.7163, 0.2520], [20, 0.7269, 0.2970], [22, 0.7981, 0.3440],
+    [25, 0.9352, 0.4200], [30, 0.9150, 0.5700], [35, 1.0200, 0.7450], [40, 1.0750, 0.9200],
+    [45, 1.0850, 1.0750], [50, 1.0400, 1.2150], [55, 0.9650, 1.3450], [60, 0.8750, 1.4700],
+    [65, 0.7650, 1.5750], [70, 0.6500, 1.6650], [75, 0.5150, 1.7350], [80, 0.3700, 1.7800],
+    [85, 0.2200, 1.8000], [90, 0.0700, 1.8000], [95, -0.0700, 1.7800], [100, -0.2200, 1.7500],
+    [105, -0.3700, 1.7000], [110, -0.5100, 1.6350], [115, -0.6250, 1.5550], [120, -0.7350, 1.4650],
+    [125, -0.8400, 1.3500], [130, -0.9100, 1.2250], [135, -0.9450, 1.0850], [140, -0.9450, 0.9250],
+    [145, -0.9100, 0.7550], [150, -0.8500, 0.5750], [155, -0.7400, 0.4200], [160, -0.6600, 0.3200],
+    [165, -0.6750, 0.2300], [170, -0.8500, 0.1400], [175, -0.6900, 0.0550], [180, 0.0000, 0.0250]])
+# Sheldahl & Klimas (1981), NACA 0012 quarter-chord moment measured at Re = 1.76e6 (from L.
+# Lazauskas' transcription of the report): alpha (deg), Cm, at the angles of the table above.
+_NACA0012_CM_RE176E6 = np.array([
+    [0, 0.000], [2, 0.000], [4, 0.003], [6, 0.004], [8, 0.000], [10, 0.009], [11, 0.013],
+    [12, 0.017], [13, 0.020], [14, 0.021], [15, -0.050], [16, -0.053], [17, -0.062], [18, -0.054],
+    [20, -0.099]])
+NACA0012_SOURCE = ("Sheldahl & Klimas (1981), SAND80-2114, Table 2, NACA 0012, Re = 2e6 (Cl, Cd; "
+                   "Cm measured at Re = 1.76e6 to 20 deg, derived from a moving centre of pressure "
+                   "beyond; mirrored for negative angles)")
 FLAT_PLATE_SOURCE = "flat plate, C_N = 2 sin(alpha) (Hoerner 1965, Fluid-Dynamic Drag, ch. 3)"
 
 
@@ -219,6 +257,32 @@ def _symmetric(half: np.ndarray, source: str) -> AirfoilTable:
 def naca0015_sk1981() -> AirfoilTable:
     """NACA 0015 at Re = 1e6 over -180..180 deg (Sheldahl & Klimas 1981)."""
     return _symmetric(_NACA0015_RE1E6, NACA0015_SOURCE)
+
+
+def _naca0012_moment(half: np.ndarray) -> np.ndarray:
+    """Cm of the NACA 0012 half table: measured to 20 deg, beyond it -C_N (x_cp - 1/4) with the
+    centre of pressure moving linearly to the mid-chord at 90 deg and to 3/4 at 180 deg."""
+    deg, cl, cd = half[:, 0], half[:, 1], half[:, 2]
+    a = np.radians(deg)
+    cn = cl * np.cos(a) + cd * np.sin(a)
+    measured = dict(map(tuple, _NACA0012_CM_RE176E6))
+    last = _NACA0012_CM_RE176E6[-1, 0]
+    d_last = -measured[last] / float(cn[deg == last][0])  # x_cp - 1/4 at the last measured angle
+    d = np.where(deg <= 90.0, d_last + (0.25 - d_last) * (deg - last) / (90.0 - last),
+                 0.25 + 0.25 * (deg - 90.0) / 90.0)
+    cm = -cn * d
+    cm[-1] = 0.0  # 180 deg: no normal force (cl = 0, sin = 0); exact zero for the periodic ends
+    for k, dk in enumerate(deg):
+        if dk <= last:
+            cm[k] = measured[dk]
+    return cm
+
+
+def naca0012_sk1981() -> AirfoilTable:
+    """NACA 0012 at Re = 2e6 over -180..180 deg (Sheldahl & Klimas 1981; Cm as described in
+    the module docstring)."""
+    half = np.column_stack([_NACA0012_RE2E6, _naca0012_moment(_NACA0012_RE2E6)])
+    return _symmetric(half, NACA0012_SOURCE)
 
 
 def flat_plate(step_deg: float = 5.0) -> AirfoilTable:
@@ -238,7 +302,8 @@ def flat_plate(step_deg: float = 5.0) -> AirfoilTable:
     return _symmetric(half, FLAT_PLATE_SOURCE)
 
 
-BUILTIN = {"naca0015_sk1981_re1e6": naca0015_sk1981, "flat_plate": flat_plate}
+BUILTIN = {"naca0015_sk1981_re1e6": naca0015_sk1981, "naca0012_sk1981_re2e6": naca0012_sk1981,
+           "flat_plate": flat_plate}
 """Built-in airfoil tables by name (the ``data`` key of an ``[airfoils.NAME]`` table)."""
 
 
@@ -247,4 +312,4 @@ def builtin(name: str) -> AirfoilTable:
     return BUILTIN[name]()
 
 
-__all__ = ["AirfoilTable", "BUILTIN", "builtin", "flat_plate", "naca0015_sk1981"]
+__all__ = ["AirfoilTable", "BUILTIN", "builtin", "flat_plate", "naca0012_sk1981", "naca0015_sk1981"]

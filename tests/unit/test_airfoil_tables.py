@@ -1,7 +1,7 @@
 """Airfoil tables over the full range of angle of attack: data, interpolation, loads, Newton.
 
-Sources: Sheldahl & Klimas (1981), SAND80-2114 (NACA 0015 at Re = 1e6, docs/references.md
-[SK81]); the flat plate's C_N = 2 sin(alpha) (Hoerner 1965, [Hoe65]); Fritsch & Carlson (1980)
+Sources: Sheldahl & Klimas (1981), SAND80-2114 (NACA 0015 at Re = 1e6, NACA 0012 at Re = 2e6,
+docs/references.md [SK81]); the flat plate's C_N = 2 sin(alpha) (Hoerner 1965, [Hoe65]); Fritsch & Carlson (1980)
 for the monotone C1 interpolant ([FC80]).
 """
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flexbeam.aero.airfoils import AirfoilTable, builtin, flat_plate, naca0015_sk1981
+from flexbeam.aero.airfoils import AirfoilTable, builtin, flat_plate, naca0012_sk1981, naca0015_sk1981
 from flexbeam.aero.data import Aerodynamics, Airfoil, ControlEffect, Flight, LiftingSurface
 from flexbeam.errors import ConfigError
 from flexbeam.model import Control
@@ -40,6 +40,38 @@ def test_naca0015_reproduces_the_published_table():
     assert abs(np.degrees(tab.stall_alpha()) - 12.5) < 0.5  # Cl max between 12 and 13 deg
 
 
+# a few rows of SAND80-2114's NACA 0012 table (Table 2; Re = 2e6 to 25 deg, all Reynolds
+# numbers beyond): alpha (deg), Cl, Cd; and its moment measured at Re = 1.76e6 (deg, Cm)
+SK81_0012_ROWS = [(0, 0.0, 0.0064), (8, 0.88, 0.0105), (13, 1.2169, 0.0172), (16, 0.9221, 0.0237),
+                  (17, 0.7826, 0.138), (25, 0.9352, 0.42), (45, 1.085, 1.075), (90, 0.07, 1.80),
+                  (135, -0.945, 1.085), (170, -0.85, 0.14), (180, 0.0, 0.025)]
+SK81_0012_CM = [(4, 0.003), (10, 0.009), (14, 0.021), (15, -0.050), (20, -0.099)]
+
+
+def test_naca0012_reproduces_the_published_table():
+    """NACA 0012 at the report's angles: Cl, Cd (to rounding) mirrored for negative angles;
+    the measured Cm to 20 deg; beyond it the derived moment -C_N (x_cp - 1/4) (centre of
+    pressure at the mid-chord at 90 deg: -0.45 = -1.8 / 4, and at the three-quarter chord at
+    180 deg); attached slope 0.11 per deg and stall at 13 deg as in the table."""
+    tab = naca0012_sk1981()
+    for deg, cl, cd in SK81_0012_ROWS:
+        for sign in (1, -1):
+            (v_cl, v_cd, _), _ = tab.evaluate(np.array(np.radians(sign * deg)))
+            assert abs(v_cl - sign * cl) < 1e-12 and abs(v_cd - cd) < 1e-12
+    for deg, cm in SK81_0012_CM:
+        (_, _, v_cm), _ = tab.evaluate(np.radians(np.array([deg, -deg])))
+        np.testing.assert_allclose(v_cm, [cm, -cm], atol=1e-12)
+    a = np.radians(np.array([20.0, 45.0, 90.0, 135.0, 170.0]))
+    (cl, cd, cm), _ = tab.evaluate(a)
+    cn = cl * np.cos(a) + cd * np.sin(a)
+    xcp = 0.25 + np.where(a <= np.pi / 2, 0.126 + (0.25 - 0.126) * (np.degrees(a) - 20) / 70,
+                          0.25 + 0.25 * (np.degrees(a) - 90) / 90)
+    np.testing.assert_allclose(cm, -cn * (xcp - 0.25), atol=2e-3)  # 0.126: rounded at 20 deg
+    assert abs(cm[2] + 0.45) < 1e-12
+    assert abs(tab.lift_slope() - 0.11 * 180 / np.pi) < 1e-9 and abs(tab.zero_lift_alpha()) < 1e-12
+    assert abs(np.degrees(tab.stall_alpha()) - 13.0) < 0.5
+
+
 def test_flat_plate_normal_force():
     """Cl = 2 sin a cos a, Cd = 2 sin^2 a at the nodes; between them the cubic stays within
     2e-3 of the formula (5 deg spacing)."""
@@ -56,7 +88,7 @@ def test_flat_plate_normal_force():
     np.testing.assert_allclose(cm, [-0.5, 0.5], atol=1e-12)  # C_N = 2 at the mid-chord
 
 
-@pytest.mark.parametrize("name", ["naca0015_sk1981_re1e6", "flat_plate"])
+@pytest.mark.parametrize("name", ["naca0015_sk1981_re1e6", "naca0012_sk1981_re2e6", "flat_plate"])
 def test_interpolant_is_c1_and_its_slope_is_exact(name):
     """Values and slopes agree from both sides of every node (C1), across +-180 deg too, and
     the analytic slope equals the complex-step derivative."""
