@@ -50,6 +50,7 @@ aero.n_stall               int            dynamic-stall states per strip with th
 aero.stall_strips          (n_b,) int     the strips with the model (the layout's order)
 aero.stall_Tp, stall_Tf    (n_b,)         their time constants T_p, T_f (semichords)
 aero.stall_alpha0          (n_b,)         their zero-lift angles, rad
+aero.stall_K1, stall_K2    (n_b,)         their moment coefficients K1, K2 (zeros: the table's)
 aero.strip.tab_sep         (n_t,) int     1: table k has separation data
 aero.strip.sep_y, sep_m    (n_p, 3)       f_st, Cl_fs, 0 at the tables' angles and their
                                           Hermite node slopes (:func:`flexbeam.aero.stall.
@@ -117,6 +118,8 @@ def _stall(system) -> dict[str, np.ndarray]:
     return {"aero.n_stall": np.int32(L.n_stall), "aero.stall_strips": np.asarray(bl, np.int32),
             "aero.stall_Tp": np.asarray(P.Tp, float)[bl], "aero.stall_Tf": np.asarray(P.Tf, float)[bl],
             "aero.stall_alpha0": np.asarray(P.alpha0, float)[bl],
+            "aero.stall_K1": np.zeros(len(bl)) if P.K1 is None else np.asarray(P.K1, float)[bl],
+            "aero.stall_K2": np.zeros(len(bl)) if P.K2 is None else np.asarray(P.K2, float)[bl],
             "aero.strip.tab_sep": np.array(has, np.int32),
             "aero.strip.sep_y": np.concatenate(ys).reshape(n_pts, 3),
             "aero.strip.sep_m": np.concatenate(ms).reshape(n_pts, 3)}

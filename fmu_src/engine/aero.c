@@ -165,11 +165,13 @@ static void table_eval(const fb_strips *P, int k, const double *Y, const double 
 typedef struct stall_in {
     const double *sep_y, *sep_m;  /* separation data (f_st, Cl_fs) at the table's points */
     double alpha0;                /* zero-lift angle, rad */
+    double K1, K2;                /* centre-of-pressure coefficients of the moment term */
     double f;                     /* separation state */
 } stall_in;
 
 /* Table loads per unit density fa (a frame) of strip i and d fa / d(v2, v3, w1, lam0, delta):
- * flexbeam.aero.strip._table_loads; with st (dynamic stall) the lift Cl_dyn and dfl = d fa / d f. */
+ * flexbeam.aero.strip._table_loads; with st (dynamic stall) the lift Cl_dyn, the moment Cm_dyn
+ * (flexbeam.aero.stall.dynamic_lift, dynamic_moment) and dfl = d fa / d f. */
 static void table_loads(const fb_strips *P, int i, double v2, double v3, double w1, double lam0, double delta,
                         const stall_in *st, double fa[6], double d[6][5], double dfl[6])
 {
@@ -178,15 +180,28 @@ static void table_loads(const fb_strips *P, int i, double v2, double v3, double 
     const double alpha = atan2(-w, v2), U = sqrt(v2 * v2 + q * q);
     double val[3], der[3];
     table_eval(P, P->itab[i], P->tab_y, P->tab_m, alpha, val, der);
-    double dCl_df = 0.0;
+    double dCl_df = 0.0, dCm_df = 0.0;
     if (st) {
-        /* Beddoes-Leishman lift: Cl_a (alpha - alpha_0) f + Cl_fs(alpha) (1 - f) */
+        /* Beddoes-Leishman lift about the static state: Cl_st + (Cl_inv - Cl_fs) (f - f_st) */
         double sv[3], sd[3];
         table_eval(P, P->itab[i], st->sep_y, st->sep_m, alpha, sv, sd);
-        const double f = st->f, lin = alpha - st->alpha0;
-        val[0] = Cla * lin * f + sv[1] * (1 - f);
-        der[0] = Cla * f + sd[1] * (1 - f);
-        dCl_df = Cla * lin - sv[1];
+        const double f = st->f, fst = sv[0], dfst = sd[0], clfs = sv[1], dclfs = sd[1];
+        const double gap = Cla * (alpha - st->alpha0) - clfs; /* Cl_inv - Cl_fs */
+        const double clst = val[0], dclst = der[0];
+        val[0] = clst + gap * (f - fst);
+        der[0] = dclst + (Cla - dclfs) * (f - fst) - gap * dfst;
+        dCl_df = gap;
+        /* and the moment of the Kirchhoff centre of pressure: Cl_inv [h(f) - h(f_st)],
+         * h(f) = K1 (1 - f) + K2 sin(pi f^2) */
+        const double K1 = st->K1, K2 = st->K2;
+        const double h = K1 * (1 - f) + K2 * sin(FB_PI * f * f);
+        const double dh = -K1 + 2 * FB_PI * f * K2 * cos(FB_PI * f * f);
+        const double hs = K1 * (1 - fst) + K2 * sin(FB_PI * fst * fst);
+        const double dhs = -K1 + 2 * FB_PI * fst * K2 * cos(FB_PI * fst * fst);
+        const double lin = Cla * (alpha - st->alpha0);
+        val[2] += lin * (h - hs);
+        der[2] += Cla * (h - hs) - lin * dhs * dfst;
+        dCm_df = lin * dh;
     }
     const double Cld = P->Cld[i], Cdd2 = P->Cdd2[i], Cmd = P->Cmd[i];
     const double Cl = val[0] + Cld * delta, Cd = val[1] + Cdd2 * delta * delta, Cm = val[2] + Cmd * delta;
@@ -214,6 +229,7 @@ static void table_loads(const fb_strips *P, int i, double v2, double v3, double 
     for (int r = 0; r < 6; r++) dfl[r] = 0.0;
     dfl[1] = -b * U * q * dCl_df;
     dfl[2] = b * U * v2 * dCl_df;
+    dfl[3] = c2 * U * U * dCm_df;
 }
 
 /* One pass over the data: sizes the block (pool NULL) or fills it. */
@@ -246,6 +262,8 @@ static void rd_all(reader *r, fb_aero *a)
         a->stall_Tp = rd_f64(r, "aero.stall_Tp", nb);
         a->stall_Tf = rd_f64(r, "aero.stall_Tf", nb);
         a->stall_alpha0 = rd_f64(r, "aero.stall_alpha0", nb);
+        a->stall_K1 = rd_f64(r, "aero.stall_K1", nb);
+        a->stall_K2 = rd_f64(r, "aero.stall_K2", nb);
         a->tab_sep = rd_idx(r, "aero.strip.tab_sep", a->strips.n_tab, 0, 2);
         a->sep_y = rd_f64(r, "aero.strip.sep_y", (int64_t)n_pts * 3);
         a->sep_m = rd_f64(r, "aero.strip.sep_m", (int64_t)n_pts * 3);
@@ -712,6 +730,8 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
             st.sep_y = a->sep_y;
             st.sep_m = a->sep_m;
             st.alpha0 = a->stall_alpha0[jb];
+            st.K1 = a->stall_K1[jb];
+            st.K2 = a->stall_K2[jb];
             st.f = s[2 * (size_t)jb + 1];
         }
         const int wants = dstall && jb >= 0;

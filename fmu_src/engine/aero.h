@@ -93,6 +93,7 @@ typedef struct fb_aero {
     int *stall_strips;    /* (n_bl) their strip indices, increasing */
     int *stall_of_strip;  /* (ns) index into stall_strips of each strip, -1 without the model */
     double *stall_Tp, *stall_Tf, *stall_alpha0; /* (n_bl) time constants (semichords), zero-lift angle (rad) */
+    double *stall_K1, *stall_K2; /* (n_bl) centre-of-pressure coefficients of the dynamic moment */
     int *tab_sep;         /* (n_tab) 1: the strip table k has separation data */
     double *sep_y, *sep_m; /* (n_pts, 3) f_st, Cl_fs, 0 at the strip tables' angles and their slopes */
 } fb_aero;
@@ -180,8 +181,9 @@ int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const dou
 
 /* ---- Dynamic stall (flexbeam.aero.stall; additions, n_stall > 0 only) ----
  * s (n_bl, 2): the states (alpha_F rad, f) of the strips stall_strips[j], in the layout's order.
- * The strips with the model lift with Cl_dyn = Cl_a (alpha - alpha_0) f + Cl_fs(alpha) (1 - f)
- * in place of the table's Cl; with n_stall > 0 the element-load functions above need s: use
+ * The strips with the model lift with Cl_dyn = Cl_st + (Cl_inv - Cl_fs) (f - f_st) in place of the
+ * table's Cl and add Cl_inv [h(f) - h(f_st)] to its Cm (Cl_inv = Cl_a (alpha - alpha_0),
+ * h(f) = K1 (1 - f) + K2 sin(pi f^2)); with n_stall > 0 the element-load functions above need s: use
  * fb_aero_element_loads_s (the others refuse with FB_ERR_INPUT). */
 
 /* fb_aero_element_loads_g with the stall states s (may be NULL when n_stall = 0) and dstall
