@@ -7,7 +7,7 @@ stall equations) equal Python's to 1e-12 relative (globally and row by row) at r
 through stall (every angle of attack, alpha_F beyond +-pi, f in 0..1), with the model on one
 surface of a two-surface aircraft and on all, with and without the Kuessner gust lag and the
 three inertial axes; a march of the flying wing with the NACA 0015 table and the model through
-a 7 m/s gust that stalls it (alpha to ~21 deg, f down to ~0.4) equals the Python march to 1e-9
+a 7 m/s gust that stalls it (alpha to ~21 deg, f down to ~0.15) equals the Python march to 1e-9
 of each output's peak with the same Newton counts; the stall path runs under AddressSanitizer /
 UBSan (model_host.c, engine_check.c); bad stall data are refused.
 """
@@ -137,6 +137,24 @@ def test_bad_stall_data_refused():
         bad[key] = value
         with pytest.raises(EngineError, match=match):
             NativeModel(data=to_bytes(bad))
+
+
+@needs_cc
+def test_element_loads_without_stall_states_refused():
+    """aero.c's element-load functions that take no stall states refuse a model with them
+    (FB_ERR_INPUT, a message naming the function to call)."""
+    from test_aero import AeroError, CAero, _random_state
+
+    s = _system("conventional/one")
+    assert s.layout.n_gust == 0
+    c = CAero(s)
+    try:
+        z, u, lam = _random_state(s, np.random.default_rng(2))
+        with pytest.raises(AeroError, match="fb_aero_element_loads_s") as err:
+            c.element_loads(z, u, lam)
+        assert err.value.code == 1
+    finally:
+        c.close()
 
 
 def _stalled_flying_wing():
