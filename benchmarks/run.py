@@ -12,8 +12,9 @@ below 0.5 s and trim plus stability below 1 s (issue 3); real-time factor at lea
 every step at least 100 x real time, goal 300, and the 16-element HALE cantilever at most
 0.15 ms per step, goal 0.05 (issue 11); the native FMU's real-time factor with every output read
 each 0.01 s step (at least 100, goal 300) and its cost over the engine stepped directly (at most
-1.1; issue 12); the co-simulation over the FMU alone reading its outputs (at most 1.2; issues 6,
-12); a gust-loads campaign's throughput on a Dask LocalCluster of 1
+1.1; issue 12); the co-simulation over the FMU alone fed the same inputs (those the master set,
+replayed: the same FMU work) and reading every output each macro step (at most 1.2; issues 6,
+12), and over the FMU left at trim with its inputs held, for reference; a gust-loads campaign's throughput on a Dask LocalCluster of 1
 and of 2 workers (issue 13: speed-up at least 1.7 with 2 workers on 2 cores).
 
 Usage::
@@ -21,6 +22,7 @@ Usage::
     python benchmarks/run.py            # table
     python benchmarks/run.py --json     # machine-readable
     python benchmarks/run.py --campaign-only --json    # the campaign entry alone
+    python benchmarks/run.py --cosim-only               # the co-simulation's cost alone
 """
 from __future__ import annotations
 
@@ -230,7 +232,18 @@ def main() -> None:
     p.add_argument("--repeat", type=int, default=10)
     p.add_argument("--t-end", type=float, default=60.0, help="simulated time per aircraft, s")
     p.add_argument("--campaign-only", action="store_true", help="only the campaign throughput (issue 13)")
+    p.add_argument("--cosim-only", action="store_true", help="only the co-simulation cost (issue 12)")
     args = p.parse_args()
+    if args.cosim_only:
+        from cosim.master import cost_ratio
+
+        r = cost_ratio(ROOT / "examples" / "scenarios" / "flying_wing_gust.toml", details=True)
+        r["load_average_1min"] = round(__import__("os").getloadavg()[0], 2)
+        print(json.dumps({"cosim": r}) if args.json else
+              f"co-simulation over the FMU fed the same inputs: {r['ratio']:.3f} (target <= 1.2; "
+              f"{1e3 * r['cosim_step_s']:.3f} / {1e3 * r['fmu_step_s']:.3f} ms per macro step); over the FMU "
+              f"with its inputs held: {r['ratio_held_inputs']:.3f}; load average {r['load_average_1min']}")
+        return
     if args.campaign_only:
         r = campaign_throughput()
         print(json.dumps({"campaign_gusts": r}) if args.json else
@@ -258,9 +271,15 @@ def main() -> None:
     try:
         from cosim.master import cost_ratio
 
-        res["cosim_over_fmu"] = round(cost_ratio(ROOT / "examples" / "scenarios" / "flying_wing_gust.toml"), 3)
+        r = cost_ratio(ROOT / "examples" / "scenarios" / "flying_wing_gust.toml", details=True)
+        res["cosim_over_fmu"] = round(r["ratio"], 3)
+        # the same co-simulation over the FMU left at trim with its inputs held (no input change,
+        # so no restart and one Newton iteration per step): not the same work, for reference
+        res["cosim_over_fmu_held_inputs"] = round(r["ratio_held_inputs"], 3)
+        res["cosim_macro_step_ms"] = round(1e3 * r["cosim_step_s"], 3)
+        res["cosim_fmu_macro_step_ms"] = round(1e3 * r["fmu_step_s"], 3)
     except ImportError:  # the cosim extra is not installed
-        res["cosim_over_fmu"] = None
+        res["cosim_over_fmu"] = res["cosim_over_fmu_held_inputs"] = None
     if args.json:
         print(json.dumps(res))
         return
@@ -271,6 +290,8 @@ def main() -> None:
     fmu_rtf = res.pop("fmu_real_time_factor")
     fmu_ratio = res.pop("fmu_over_engine")
     cosim_ratio = res.pop("cosim_over_fmu")
+    cosim_held = res.pop("cosim_over_fmu_held_inputs")
+    cosim_ms = (res.pop("cosim_macro_step_ms", None), res.pop("cosim_fmu_macro_step_ms", None))
     cant = res.pop("hale_cantilever_march")
     for name, r in res.items():
         extra = (f"{r.get('trim_ms', float('nan')):>9.1f}{r.get('trim_stability_ms', float('nan')):>13.1f}"
@@ -306,8 +327,9 @@ def main() -> None:
         print(f"native FMU, doStep + every output each 0.01 s step: {fmu_rtf:.0f} x real time (goal >= 100); "
               f"cost over the engine stepped directly: {fmu_ratio:.3f} (target <= 1.1)")
     if cosim_ratio is not None:
-        print(f"co-simulation cost over the FMU alone reading its outputs (gust scenario, per macro step): "
-              f"{cosim_ratio:.3f} (target <= 1.2)")
+        print(f"co-simulation cost over the FMU alone fed the same inputs and reading every output (gust "
+              f"scenario, per 0.1 s macro step: {cosim_ms[0]:.3f} / {cosim_ms[1]:.3f} ms): {cosim_ratio:.3f} "
+              f"(target <= 1.2); over the FMU left at trim, inputs held: {cosim_held:.3f}")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ Propulsion (``engines > 0``): a probe aircraft with that many electric motors
 """
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -346,19 +347,18 @@ class JSBSimAtmosphere:
         -------
         AtmosphereSample
         """
-        if not np.isfinite(altitude_m):
+        if not math.isfinite(altitude_m):
             raise ValueError(f"altitude {altitude_m!r} m is not finite")
-        self.fdm["position/h-sl-ft"] = altitude_m / FT
+        f = self.fdm
+        f["position/h-sl-ft"] = altitude_m / FT
         self.altitude_m = float(altitude_m)
         if advance:
             for _ in range(self.substeps):
-                if not self.fdm.run():
+                if not f.run():
                     raise RuntimeError("JSBSim stopped (FGFDMExec.run returned false)")
-        f = self.fdm
-        wind = np.array([f["atmosphere/total-wind-north-fps"], f["atmosphere/total-wind-east-fps"],
-                         f["atmosphere/total-wind-down-fps"]]) * FT
-        if self.airspeed_m_s:
-            wind[0] += self.airspeed_m_s
+        # (plain floats, one array: this runs at every macro step)
+        wind = np.array((f["atmosphere/total-wind-north-fps"] * FT + self.airspeed_m_s,
+                         f["atmosphere/total-wind-east-fps"] * FT, f["atmosphere/total-wind-down-fps"] * FT))
         return AtmosphereSample(density_kg_m3=f["atmosphere/rho-slugs_ft3"] * SLUG_FT3,
                                 temperature_K=f["atmosphere/T-R"] * RANKINE,
                                 speed_of_sound_m_s=f["atmosphere/a-fps"] * FT,

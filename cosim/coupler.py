@@ -92,7 +92,7 @@ class Coupler:
             self._sample = self.atm.sample(alt)
         a = self._sample
         rho = sc.density_kg_m3 if sc.density_kg_m3 is not None else a.density_kg_m3
-        wind = np.array(a.wind_ned_m_s, dtype=float)
+        wind = [float(w) for w in a.wind_ned_m_s]
         # controllers first: they may command the throttle that the propulsion needs
         ctrl, sps = {}, {}
         if self.blocks:

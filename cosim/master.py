@@ -36,7 +36,7 @@ from .coupler import Coupler
 from .recording import RECORDED, Recorder, Recording
 from .scenario import Scenario, load_scenario
 
-__all__ = ["RECORDED", "Recording", "cost_ratio", "fmu_for", "run", "trim_jsbsim_throttle"]
+__all__ = ["RECORDED", "Recording", "cost_ratio", "fmu_for", "replay", "run", "trim_jsbsim_throttle"]
 
 
 def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density_kg_m3: float | None = None) -> Path:
@@ -143,25 +143,38 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
             trim_throttle = trim_jsbsim_throttle(prop, trim_thrust)
         y0 = dict(zip(slave.outputs, slave.get(slave.outputs)))
         coupler = Coupler(sc, ports, atm, trim, trim_thrust, y0, prop=prop, trim_throttle=trim_throttle)
-        recorder = Recorder(slave.outputs, slave.inputs, coupler.setpoint_names)
+        recorder = Recorder(slave.outputs, slave.inputs, coupler.setpoint_names, rows=n_steps + 1)
+        # per step: one fmi2GetReal of every output and one fmi2SetReal of every input the
+        # coupler gives, on arrays allocated once; the rollback state is updated in place
+        out_port = slave.port(slave.outputs)
+        out_names = out_port.names
+        in_port = None  # the inputs the coupler gives (the same every step), known at the first
+        saved = [None]
         retries: list = []
         status, message = "ok", ""
         t_loop = time.perf_counter()
-        with Progress(n_steps, "cosim", unit="step", enabled=progress) as bar:
-            for k in range(n_steps + 1):
-                t = k * H
-                y = slave.get(slave.outputs)
-                u, throttle, thrust, sps = coupler.inputs(t, dict(zip(slave.outputs, y)), final=k == n_steps)
-                recorder.add(t, y, u, throttle, thrust, sps)
-                if k == n_steps:
-                    break
-                slave.set(**{n: u[n] for n in slave.inputs if n in u})
-                failure = _macro_step(slave, t, H, sc.rollback, retries)
-                if failure:
-                    status, message = "stopped", failure
-                    break
-                bar.advance(1)
-        stepping = time.perf_counter() - t_loop
+        try:
+            with Progress(n_steps, "cosim", unit="step", enabled=progress) as bar:
+                for k in range(n_steps + 1):
+                    t = k * H
+                    y = out_port.read()
+                    u, throttle, thrust, sps = coupler.inputs(t, dict(zip(out_names, y.tolist())),
+                                                              final=k == n_steps)
+                    recorder.add(t, y, u, throttle, thrust, sps)
+                    if k == n_steps:
+                        break
+                    if in_port is None:
+                        in_port = slave.port([n for n in slave.inputs if n in u])
+                    in_port.write([u[n] for n in in_port.names])
+                    failure = _macro_step(slave, t, H, sc.rollback, retries, saved)
+                    if failure:
+                        status, message = "stopped", failure
+                        break
+                    bar.advance(1)
+            stepping = time.perf_counter() - t_loop
+        finally:
+            if saved[0] is not None:
+                slave.fmu.freeFMUState(saved[0])
     finally:
         slave.close()
     rec = recorder.recording(status, message, retries, sc.record, stepping)
@@ -172,12 +185,21 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
     return rec
 
 
-def _macro_step(slave, t: float, H: float, rollback: bool, retries: list) -> str:
+def _macro_step(slave, t: float, H: float, rollback: bool, retries: list, saved: list | None = None) -> str:
     """One macro step of the FMU; with ``rollback`` a refused step is redone from the FMU state
-    saved before it, in 2, 4 and 8 sub-steps (inputs held).  Returns "" or why it failed."""
+    saved before it, in 2, 4 and 8 sub-steps (inputs held).  Returns "" or why it failed.
+
+    ``saved`` (a one-element list) carries the state object from step to step, so it is
+    updated in place (FMI 2.0) rather than allocated and freed every step; the caller frees
+    ``saved[0]``.  Without it the state is freed here."""
     from fmpy.fmi1 import FMICallException
 
-    state = slave.fmu.getFMUState() if rollback else None
+    own = saved is None
+    if own:
+        saved = [None]
+    if rollback:
+        saved[0] = slave.save_state(saved[0])
+    state = saved[0] if rollback else None
     try:
         try:
             slave.do_step(t, H)
@@ -201,8 +223,8 @@ def _macro_step(slave, t: float, H: float, rollback: bool, retries: list) -> str
                     "sub-steps: refused too)")
         return f"doStep at t = {t:.6g} s returned {first}: {reason}"
     finally:
-        if state is not None:
-            slave.fmu.freeFMUState(state)
+        if own and saved[0] is not None:
+            slave.fmu.freeFMUState(saved[0])
 
 
 def trim_jsbsim_throttle(prop: JSBSimAtmosphere, thrust_N: float, tol: float = 1e-4) -> float:
@@ -245,13 +267,64 @@ def trim_jsbsim_throttle(prop: JSBSimAtmosphere, thrust_N: float, tol: float = 1
     return th
 
 
-def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None) -> float:
-    """Wall time per macro step of the co-simulation over that of the FMU stepped alone.
+def replay(fmu_file, sc: Scenario, rec: Recording, rho0: float, held: bool = False) -> tuple[float, np.ndarray]:
+    """The FMU alone through a recorded co-simulation's macro steps: per step, set the inputs
+    the master set (``held``: none, they stay at their start values), ``doStep`` and read
+    every output, each with one FMI call on preallocated arrays (the cheapest master).
 
-    Both runs use the same FMU, macro step and number of steps; the FMU alone is stepped with
-    its inputs held at their start values and every output read after each step.  Set-up (FMU instantiation, JSBSim loading, trim,
-    propeller spin-up) is excluded from both: the co-simulation's time is the recording's
-    :attr:`~cosim.recording.Recording.stepping_wall_time_s`.
+    Parameters
+    ----------
+    fmu_file : path-like
+    sc : Scenario
+        The scenario of ``rec`` (parameters, macro step).
+    rec : Recording
+        A completed co-simulation run of ``sc`` on ``fmu_file``.
+    rho0 : float
+        Trim density, kg/m^3.
+    held : bool
+
+    Returns
+    -------
+    wall_s : float
+        Wall time of the loop (set-up excluded), s.
+    outputs : ndarray, shape (steps + 1, n_outputs)
+        The outputs at every macro-step boundary (those of ``rec`` unless ``held``).
+    """
+    H, n_steps = sc.macro_step_s, len(rec.time_s) - 1
+    slave = _open_slave(Path(fmu_file), sc, rho0)
+    try:
+        out = slave.port(slave.outputs)
+        names = [n for n in slave.inputs if n in rec.inputs]
+        inp = slave.port(names)
+        U = np.column_stack([rec.inputs[n] for n in names])
+        Y = np.empty((n_steps + 1, len(out.names)))
+        Y[0] = out.read()
+        do_step, comp = slave.fmu.fmi2DoStep, slave.fmu.component
+        t0 = time.perf_counter()
+        for k in range(n_steps):
+            if not held:
+                inp.write(U[k])
+            do_step(comp, k * H, H, 1)
+            Y[k + 1] = out.read()
+        wall = time.perf_counter() - t0
+    finally:
+        slave.close()
+    return wall, Y
+
+
+def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None, repeats: int = 3, details: bool = False):
+    """Wall time per macro step of the co-simulation over that of the FMU stepped alone through
+    the same inputs.
+
+    The co-simulation is run (``repeats`` times); then the same FMU is stepped alone over the
+    same macro steps by :func:`replay`: the inputs the master set at each step are set again
+    (so the FMU does the same work: the same input changes, Newton iterations and restarts)
+    and every output is read after each step.  The ratio is thus the master's own cost
+    (JSBSim, coupler, controllers, recording, rollback states, Python) over the bare FMU's.
+    Set-up (FMU instantiation, JSBSim loading, trim, propeller spin-up) is excluded from both:
+    the co-simulation's time is the recording's
+    :attr:`~cosim.recording.Recording.stepping_wall_time_s`.  Each time is the fastest of
+    ``repeats`` (runs alternate), against a loaded machine.
 
     Parameters
     ----------
@@ -260,15 +333,23 @@ def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None) -> float:
         Macro steps timed (the scenario's duration is replaced by ``n_steps * macro_step_s``).
     fmu_path : path-like, optional
         Use this FMU instead of the scenario's.
+    repeats : int
+    details : bool
+        Return a dict with the times and the ratio over the FMU with its inputs held at their
+        start values (trim: no input change, no restart; the figure before issue 12's
+        like-with-like comparison) as well.
 
     Returns
     -------
-    float
+    float or dict
+        The ratio (target <= 1.2, issue 12), or with ``details``: ``ratio``,
+        ``ratio_held_inputs``, ``cosim_step_s``, ``fmu_step_s``, ``fmu_held_step_s`` (per macro
+        step), ``n_steps``, ``repeats``.
 
     Raises
     ------
     RuntimeError
-        If the co-simulation stops early.
+        If the co-simulation stops early, or the FMU alone does not reproduce its outputs.
     """
     import dataclasses
 
@@ -278,21 +359,25 @@ def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None) -> float:
     rho0 = sc.density_kg_m3 if sc.density_kg_m3 is not None else JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m)
     fmu_file = Path(fmu_path) if fmu_path else (sc.fmu if sc.fmu else
                                                 fmu_for(sc.aircraft, airspeed_m_s=sc.airspeed_m_s, density_kg_m3=rho0))
-    slave = _open_slave(fmu_file, sc, rho0)
-    try:
-        outputs = [slave.vr[n] for n in slave.outputs]
-        t0 = time.perf_counter()
-        for _ in range(n_steps):  # as a master recording it would: step, then read every output
-            slave.step(H)
-            slave.fmu.getReal(outputs)
-        alone = (time.perf_counter() - t0) / n_steps
-    finally:
-        slave.close()
-    rec = run(sc, progress=False, fmu_path=fmu_file)
-    if rec.status != "ok":
-        raise RuntimeError(f"the co-simulation stopped: {rec.message}")
-    if len(rec.time_s) != n_steps + 1 or abs(rec.time_s[-1] - n_steps * H) > 1e-9 * n_steps * H:
-        # the two timings compare like with like only over the same macro steps
-        raise RuntimeError(f"the co-simulation recorded {len(rec.time_s) - 1} macro steps to "
-                           f"t = {rec.time_s[-1]:g} s, the FMU alone {n_steps} to {n_steps * H:g} s")
-    return rec.stepping_wall_time_s / n_steps / alone
+    t_cosim, t_alone, t_held = [], [], []
+    for _ in range(max(int(repeats), 1)):
+        rec = run(sc, progress=False, fmu_path=fmu_file)
+        if rec.status != "ok":
+            raise RuntimeError(f"the co-simulation stopped: {rec.message}")
+        if len(rec.time_s) != n_steps + 1 or abs(rec.time_s[-1] - n_steps * H) > 1e-9 * n_steps * H:
+            # the two timings compare like with like only over the same macro steps
+            raise RuntimeError(f"the co-simulation recorded {len(rec.time_s) - 1} macro steps to "
+                               f"t = {rec.time_s[-1]:g} s, the FMU alone {n_steps} to {n_steps * H:g} s")
+        t_cosim.append(rec.stepping_wall_time_s)
+        wall, Y = replay(fmu_file, sc, rec, rho0)
+        t_alone.append(wall)
+        ref = np.column_stack(list(rec.outputs.values()))
+        if not np.array_equal(Y, ref, equal_nan=True):
+            raise RuntimeError("the FMU alone, given the co-simulation's inputs, did not reproduce its outputs "
+                               f"(largest difference {np.nanmax(np.abs(Y - ref)):.3g}): not the same work")
+        t_held.append(replay(fmu_file, sc, rec, rho0, held=True)[0])
+    c, a, h = min(t_cosim) / n_steps, min(t_alone) / n_steps, min(t_held) / n_steps
+    if not details:
+        return c / a
+    return {"ratio": c / a, "ratio_held_inputs": c / h, "cosim_step_s": c, "fmu_step_s": a, "fmu_held_step_s": h,
+            "n_steps": n_steps, "repeats": max(int(repeats), 1)}

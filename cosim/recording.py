@@ -130,7 +130,8 @@ class Recording:
 
 
 class Recorder:
-    """Rows of a run as they come, assembled into a :class:`Recording` at the end.
+    """Rows of a run as they come, written into arrays allocated once and assembled into a
+    :class:`Recording` at the end.
 
     Parameters
     ----------
@@ -138,11 +139,24 @@ class Recorder:
         The FMU's output and input names.
     setpoints : list of str
         Controller inputs whose set-points are recorded.
+    rows : int
+        Rows expected (the arrays grow when more come).
     """
 
-    def __init__(self, outputs, inputs, setpoints):
+    def __init__(self, outputs, inputs, setpoints, rows: int = 64):
         self.out_names, self.in_names, self.sp_names = list(outputs), list(inputs), list(setpoints)
-        self.times, self.rows_out, self.rows_in, self.rows_sp = [], [], [], []
+        rows = max(int(rows), 1)
+        self.n = 0
+        self.times = np.empty(rows)
+        self.Y = np.empty((rows, len(self.out_names)))
+        # the inputs, then throttle and thrust
+        self.U = np.empty((rows, len(self.in_names) + 2))
+        self.S = np.empty((rows, len(self.sp_names)))
+
+    def _grow(self):
+        for k in ("times", "Y", "U", "S"):
+            a = getattr(self, k)
+            setattr(self, k, np.concatenate([a, np.empty_like(a)]))
 
     def add(self, t: float, y, u: dict, throttle: float, thrust: float, setpoints: dict | None) -> None:
         """Record one macro-step boundary.
@@ -152,7 +166,7 @@ class Recorder:
         t : float
             s.
         y : array_like
-            The FMU outputs there.
+            The FMU outputs there (copied).
         u : dict
             The inputs set for the step that starts there.
         throttle, thrust : float
@@ -160,11 +174,18 @@ class Recorder:
         setpoints : dict or None
             The controllers' set-points.
         """
-        self.times.append(t)
-        self.rows_out.append(np.asarray(y, float))
-        self.rows_in.append([u.get(n, np.nan) for n in self.in_names] + [throttle, thrust])
-        if self.sp_names:
-            self.rows_sp.append([setpoints[n] for n in self.sp_names])
+        if self.n == len(self.times):
+            self._grow()
+        i = self.n
+        self.times[i] = t
+        self.Y[i] = y
+        row = self.U[i]
+        for j, name in enumerate(self.in_names):
+            row[j] = u.get(name, np.nan)
+        row[-2], row[-1] = throttle, thrust
+        for j, name in enumerate(self.sp_names):
+            self.S[i, j] = setpoints[name]
+        self.n = i + 1
 
     def recording(self, status: str, message: str, retries: list, record, stepping_wall_time_s: float) -> Recording:
         """The :class:`Recording` of the rows so far.
@@ -180,18 +201,15 @@ class Recorder:
         -------
         Recording
         """
-        n = len(self.times)
-        Y = np.array(self.rows_out).reshape(n, len(self.out_names))
-        U = np.array(self.rows_in, float).reshape(n, len(self.in_names) + 2)
+        n = self.n
+        Y, U, S = self.Y[:n].copy(), self.U[:n].copy(), self.S[:n].copy()
         outputs = {name: Y[:, j] for j, name in enumerate(self.out_names)}
         inputs = {name: U[:, j] for j, name in enumerate(self.in_names)}
         inputs["throttle"] = U[:, -2]
-        if self.sp_names:
-            S = np.array(self.rows_sp)
-            for j, name in enumerate(self.sp_names):
-                inputs[f"setpoint:{name}"] = S[:, j]
+        for j, name in enumerate(self.sp_names):
+            inputs[f"setpoint:{name}"] = S[:, j]
         missing = np.full(n, np.nan)
-        return Recording(time_s=np.array(self.times), altitude_m=outputs["altitude_m"],
+        return Recording(time_s=self.times[:n].copy(), altitude_m=outputs["altitude_m"],
                          airspeed_m_s=outputs["airspeed_m_s"], alpha_rad=outputs["alpha_rad"],
                          pitch_rad=outputs["pitch_rad"], tip_dz_wing_m=outputs.get("tip_dz_wing_m", missing),
                          thrust_N=U[:, -1], density_kg_m3=inputs["density_kg_m3"], outputs=outputs, inputs=inputs,

@@ -130,6 +130,19 @@ class FMUSlave:
         """
         return float(self.fmu.getReal([self.vr[name]])[0])
 
+    def port(self, names) -> "RealPort":
+        """A fixed list of Real variables read or written with one FMI call on preallocated arrays.
+
+        Parameters
+        ----------
+        names : list of str
+
+        Returns
+        -------
+        RealPort
+        """
+        return RealPort(self, names)
+
     def set(self, **values) -> None:
         """Set Real variables by name (inputs, or parameters before initialisation).
 
@@ -166,6 +179,27 @@ class FMUSlave:
             s.
         """
         self.do_step(self.time_s, h)
+
+    def save_state(self, state=None):
+        """``fmi2GetFMUstate``: the FMU's state, written into ``state`` when given (the FMI 2.0
+        update in place: no allocation) or into a new one.
+
+        Parameters
+        ----------
+        state : fmpy.fmi2.fmi2FMUstate, optional
+            A state this slave returned before and that was not freed.
+
+        Returns
+        -------
+        fmpy.fmi2.fmi2FMUstate
+            Free it with ``self.fmu.freeFMUState`` when done.
+        """
+        if state is None:
+            return self.fmu.getFMUState()
+        import ctypes
+
+        self.fmu.fmi2GetFMUstate(self.fmu.component, ctypes.byref(state))
+        return state
 
     def messages(self, last: int | None = None) -> list[str]:
         """The text of the logged messages (the ``last`` ones only, if given).
@@ -209,3 +243,64 @@ class FMUSlave:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+class RealPort:
+    """Some Real variables of a :class:`FMUSlave` read or written with one ``fmi2GetReal`` /
+    ``fmi2SetReal`` call on arrays allocated once (a master's per-step I/O without per-call
+    lists or conversions).
+
+    Parameters
+    ----------
+    slave : FMUSlave
+    names : list of str
+
+    Attributes
+    ----------
+    names : list of str
+    values : ndarray
+        The buffer :meth:`read` fills and :meth:`write` sends (overwritten by each call).
+    """
+
+    def __init__(self, slave: FMUSlave, names):
+        import ctypes
+
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+
+        self.names = list(names)
+        self._n = len(self.names)
+        self._vr = (fmi2ValueReference * self._n)(*[slave.vr[n] for n in self.names])
+        self.values = np.zeros(self._n)
+        self._ptr = self.values.ctypes.data_as(ctypes.POINTER(fmi2Real))
+        fmu = slave.fmu
+        self._comp, self._get, self._set = fmu.component, fmu.fmi2GetReal, fmu.fmi2SetReal
+
+    def read(self) -> np.ndarray:
+        """The variables' values now (the :attr:`values` buffer itself: copy it to keep it).
+
+        Returns
+        -------
+        ndarray
+
+        Raises
+        ------
+        fmpy.fmi1.FMICallException
+            When the FMU refuses.
+        """
+        self._get(self._comp, self._vr, self._n, self._ptr)
+        return self.values
+
+    def write(self, values) -> None:
+        """Set the variables to ``values`` (in :attr:`names` order).
+
+        Parameters
+        ----------
+        values : array_like of float
+
+        Raises
+        ------
+        fmpy.fmi1.FMICallException
+            When the FMU refuses.
+        """
+        self.values[:] = values
+        self._set(self._comp, self._vr, self._n, self._ptr)

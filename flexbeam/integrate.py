@@ -6,7 +6,9 @@ input jumps by the implicit Euler step; ``method="trapezoid"`` (second order, no
 damping: free vibration energy is conserved for linear motion) is offered for checks.
 Each step solves G(x) = E(u) (a x + c) + f(x, u) = 0 by Newton's method on the analytic sparse
 Jacobian a E + dR/dx, with the LU factor reused across iterations and steps (modified Newton)
-and refreshed when convergence slows or the step size changes; a step that still fails is
+and refreshed when convergence slows or the step size changes (the factors of the last two
+coefficients a are kept: a restart's Euler step and the BDF2 steps after it each find theirs
+again); a step that still fails is
 retried with halved sub-steps, and after the retries an :class:`IntegrationError` reports the
 time, the step size and the residual.
 
@@ -27,6 +29,9 @@ import scipy.sparse.linalg as spla
 from .errors import FlexbeamError
 from .kernels import kinematics_step, matrix_quat, quat_matrix
 from .system import System
+
+#: Newton factors a Stepper keeps (as the compiled march, fmu_src/engine/march.c N_FACTORS).
+N_FACTORS = 2
 
 
 class IntegrationError(FlexbeamError, RuntimeError):
@@ -162,8 +167,10 @@ class Stepper:
         self.max_halvings = max_halvings
         self.stats = StepStats()
         self.trace = None  # a list to record accepted steps into (for sensitivities), or None
-        self._lu = None
-        self._lu_key = None
+        # the Newton factors kept, (key, LU) with the one in use first: two, so that after an
+        # input jump the implicit Euler restart (a = 1 / dt) and the BDF2 steps after it
+        # (a = 3 / (2 dt)) each find theirs again instead of refactorising twice per restart
+        self._factors: list = []
         self._E_key = None
         self._E = None
         u0 = system.default_inputs()
@@ -263,6 +270,15 @@ class Stepper:
             x_prev = xk
         return replace(trace[-1][0], x=x_prev, position=pos, quaternion=q)
 
+    def _factor(self, key):
+        """The kept factor of ``key``, moved first (in use), or None."""
+        for i, (k, lu) in enumerate(self._factors):
+            if k == key:
+                if i:
+                    self._factors.insert(0, self._factors.pop(i))
+                return lu
+        return None
+
     def _solve(self, st: MarchState, u, dt, first):
         s = self.s
         a, c = self._coefficients(st, dt, first)
@@ -277,17 +293,20 @@ class Stepper:
             if not np.all(np.isfinite(r)):
                 return None, it, np.inf
             key = (a, self.method)
-            if self._lu is None or not self.reuse or self._lu_key != key or rate > 0.3:
+            lu = self._factor(key)
+            if lu is None or not self.reuse or rate > 0.3:
                 A = (a * E + s.jacobian(zeros, x, u)).tocsc()
                 self.stats.jacobians += 1
+                if lu is not None:
+                    self._factors.pop(0)  # refactorised in place
                 try:
-                    self._lu = spla.splu(A)
+                    lu = spla.splu(A)
                 except RuntimeError:
                     return None, it, np.inf
+                self._factors = [(key, lu)] + self._factors[:N_FACTORS - 1]
                 self.stats.factorizations += 1
-                self._lu_key = key
                 rate = 0.0
-            dx = self._lu.solve(-r)
+            dx = lu.solve(-r)
             x = x + dx
             self.stats.iterations += 1
             norm = float(np.max(np.abs(dx) / self.x_scale))
@@ -298,7 +317,7 @@ class Stepper:
                 return x, it + 1, norm
             if not np.isfinite(norm) or norm > 1e6:
                 return None, it + 1, norm
-        self._lu = None  # force a fresh factorisation next time
+        self._factors = []  # force a fresh factorisation next time
         return None, self.max_iter, dx_prev if dx_prev is not None else np.inf
 
     def _advance_kinematics(self, st: MarchState, x_new, dt, first: bool = False):
@@ -338,7 +357,7 @@ class Stepper:
         x_new, iters, res = self._solve(st, u, dt, restart)
         if x_new is None:
             self.stats.rejected += 1
-            self._lu = None
+            self._factors = []
             if depth >= self.max_halvings:
                 raise IntegrationError(
                     f"time step from t = {st.t:.6g} s failed after {depth} halvings (step {dt:.3g} s, "

@@ -479,8 +479,7 @@ int fb_engine_reset(fb_engine *e)
     if ((rc = fb_march_init(e->march, 0.0, e->x0, NULL, e->ustep, e->pos0, e->q0)))
         return fail(e, rc, "%s", fb_march_message(e->march));
     fb_march_save(e->march, e->save, e->save_len);
-    e->save[e->ms_len] = 0.0;              /* no E cached */
-    e->save[e->ms_len + 1 + e->nu] = 0.0;  /* no factor */
+    fb_march_forget_caches(e->march, e->save);
     if ((rc = fb_march_restore(e->march, e->save, e->save_len))) return fail(e, rc, "%s", fb_march_message(e->march));
     fb_march_reset_stats(e->march);
     mirror(e);

@@ -14,6 +14,7 @@
 #define FB_MARCH_VERSION 1.0
 #define HEADER 7               /* magic, version, n, nu, t, dt_prev, has_prev */
 #define FAILED (-1)            /* internal: this attempt did not converge (halve the step) */
+#define N_FACTORS 2            /* Newton factors kept, one per coefficient a (see factor) */
 
 /* One march state: what MarchState holds. */
 typedef struct state {
@@ -22,6 +23,17 @@ typedef struct state {
     double *x, *xdot, *x_prev, *u; /* n, n, n, nu */
     double position[3], quaternion[4];
 } state;
+
+/* A factor of a E(uE_fac) + dR/dx(x_jac, u_jac) with its key a.  Two are kept, the one in
+ * use (cur) and the one used before it: after an input jump the implicit Euler restart
+ * (a = 1 / dt) and the BDF2 steps that follow (a = 3 / (2 dt)) each find their own factor
+ * again, instead of refactorising twice per restart (Stepper._factors). */
+typedef struct factor {
+    fb_lu *lu;
+    int valid;
+    double a;
+    double *x_jac, *u_jac, *uE_fac;
+} factor;
 
 struct fb_march {
     fb_dae dae;                    /* copy; colptr/rowidx point to our copies */
@@ -32,13 +44,11 @@ struct fb_march {
     double *x_scale;               /* n */
     int *keys;                     /* n_keys input indices E depends on */
     fb_kinematics kin;
-    fb_lu *lu;
     double *Ev, *Jv, *Sv;          /* E values, Jacobian / Newton matrix values, scratch (nnz) */
     int E_valid;                   /* Ev holds E(u_E) */
     double *u_E;                   /* nu */
-    int lu_valid;                  /* lu holds a E(uE_fac) + dR/dx(x_jac, u_jac), a = lu_a */
-    double lu_a;
-    double *x_jac, *u_jac, *uE_fac;
+    factor fac[N_FACTORS];         /* fac[cur] in use, the other the one used before it */
+    int cur;
     state s, backup;               /* the march state, and a copy kept during a step */
     int has_state;
     double *xn, *c, *xd, *r, *fx;  /* Newton iterate, history term, rates, residual / step, f (n each) */
@@ -195,9 +205,11 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     m->Jv = alloc_doubles((size_t)nnz, &ok);
     m->Sv = alloc_doubles((size_t)nnz, &ok);
     m->u_E = alloc_doubles((size_t)nu, &ok);
-    m->x_jac = alloc_doubles((size_t)n, &ok);
-    m->u_jac = alloc_doubles((size_t)nu, &ok);
-    m->uE_fac = alloc_doubles((size_t)nu, &ok);
+    for (int k = 0; k < N_FACTORS; k++) {
+        m->fac[k].x_jac = alloc_doubles((size_t)n, &ok);
+        m->fac[k].u_jac = alloc_doubles((size_t)nu, &ok);
+        m->fac[k].uE_fac = alloc_doubles((size_t)nu, &ok);
+    }
     m->xn = alloc_doubles((size_t)n, &ok);
     m->c = alloc_doubles((size_t)n, &ok);
     m->xd = alloc_doubles((size_t)n, &ok);
@@ -216,10 +228,12 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     memcpy(m->x_scale, opt->x_scale, sizeof(double) * (size_t)n);
     m->dae.colptr = m->colptr;
     m->dae.rowidx = m->rowidx;
-    rc = fb_lu_create(n, m->colptr, m->rowidx, &m->lu, msg);
-    if (rc) {
-        fb_march_destroy(m);
-        return rc;
+    for (int k = 0; k < N_FACTORS; k++) {
+        rc = fb_lu_create(n, m->colptr, m->rowidx, &m->fac[k].lu, msg);
+        if (rc) {
+            fb_march_destroy(m);
+            return rc;
+        }
     }
     *out = m;
     return FB_OK;
@@ -230,7 +244,12 @@ void fb_march_destroy(fb_march *m)
     if (!m) {
         return;
     }
-    fb_lu_destroy(m->lu);
+    for (int k = 0; k < N_FACTORS; k++) {
+        fb_lu_destroy(m->fac[k].lu);
+        free(m->fac[k].x_jac);
+        free(m->fac[k].u_jac);
+        free(m->fac[k].uE_fac);
+    }
     free(m->colptr);
     free(m->rowidx);
     free(m->keys);
@@ -239,9 +258,6 @@ void fb_march_destroy(fb_march *m)
     free(m->Jv);
     free(m->Sv);
     free(m->u_E);
-    free(m->x_jac);
-    free(m->u_jac);
-    free(m->uE_fac);
     free(m->xn);
     free(m->c);
     free(m->xd);
@@ -354,10 +370,37 @@ static int residual(fb_march *m, const double *x, const double *xd, const double
     return FB_OK;
 }
 
-/* Factorise a E(uE) + dR/dx(x, u) with E values Ev (which may be m->Sv).  Returns FB_OK,
- * FAILED (singular: the factor is dropped) or a callback's code. */
+/* Forget every factor (a failed step: the next one factorises afresh). */
+static void drop_factors(fb_march *m)
+{
+    for (int k = 0; k < N_FACTORS; k++) {
+        m->fac[k].valid = 0;
+    }
+}
+
+/* Make fac[cur] the factor of key a if one is kept (returns 1), else the slot to factorise
+ * into: the one not in use if the one in use is valid, so that it is kept (returns 0). */
+static int select_factor(fb_march *m, double a)
+{
+    int k;
+    for (k = 0; k < N_FACTORS; k++) {
+        int j = (m->cur + k) % N_FACTORS;
+        if (m->fac[j].valid && m->fac[j].a == a) {
+            m->cur = j;
+            return 1;
+        }
+    }
+    if (m->fac[m->cur].valid) {
+        m->cur = (m->cur + 1) % N_FACTORS;
+    }
+    return 0;
+}
+
+/* Factorise a E(uE) + dR/dx(x, u) with E values Ev (which may be m->Sv) into fac[cur].
+ * Returns FB_OK, FAILED (singular: the factor is dropped) or a callback's code. */
 static int factorize(fb_march *m, double a, const double *Ev, const double *x, const double *u, const double *uE)
 {
+    factor *f = &m->fac[m->cur];
     int k, rc = callback_code(m->dae.jac(m->dae.ctx, x, u, m->Jv));
     if (rc) {
         snprintf(m->msg, FB_MSG_LEN, "march: the model's Jacobian callback failed (code %d) at t = %g s", rc,
@@ -368,16 +411,16 @@ static int factorize(fb_march *m, double a, const double *Ev, const double *x, c
     for (k = 0; k < m->nnz; k++) {
         m->Jv[k] = a * Ev[k] + m->Jv[k];
     }
-    m->lu_valid = 0;
-    if (fb_lu_factor(m->lu, m->Jv)) {
+    f->valid = 0;
+    if (fb_lu_factor(f->lu, m->Jv)) {
         return FAILED;
     }
     m->stats.factorizations++;
-    m->lu_valid = 1;
-    m->lu_a = a;
-    memcpy(m->x_jac, x, sizeof(double) * (size_t)m->n);
-    memcpy(m->u_jac, u, sizeof(double) * (size_t)m->nu);
-    memcpy(m->uE_fac, uE, sizeof(double) * (size_t)m->nu);
+    f->valid = 1;
+    f->a = a;
+    memcpy(f->x_jac, x, sizeof(double) * (size_t)m->n);
+    memcpy(f->u_jac, u, sizeof(double) * (size_t)m->nu);
+    memcpy(f->uE_fac, uE, sizeof(double) * (size_t)m->nu);
     return FB_OK;
 }
 
@@ -424,7 +467,7 @@ static int solve_step(fb_march *m, const double *u, double dt, int first, double
             *res = INFINITY;
             return FAILED;
         }
-        if (!m->lu_valid || !m->reuse || m->lu_a != a || rate > 0.3) {
+        if (!select_factor(m, a) || !m->reuse || rate > 0.3) {
             rc = factorize(m, a, m->Ev, x, u, m->u_E);
             if (rc) {
                 *res = INFINITY;
@@ -435,7 +478,7 @@ static int solve_step(fb_march *m, const double *u, double dt, int first, double
         for (i = 0; i < n; i++) {
             m->r[i] = -m->r[i];
         }
-        fb_lu_solve(m->lu, m->r);
+        fb_lu_solve(m->fac[m->cur].lu, m->r);
         for (i = 0; i < n; i++) {
             x[i] = x[i] + m->r[i];
         }
@@ -454,7 +497,7 @@ static int solve_step(fb_march *m, const double *u, double dt, int first, double
             return FAILED;
         }
     }
-    m->lu_valid = 0; /* force a fresh factorisation next time */
+    drop_factors(m); /* force a fresh factorisation next time */
     return FAILED;
 }
 
@@ -511,7 +554,7 @@ static int advance(fb_march *m, const double *u, double dt, int restart, int dep
         return rc;
     }
     m->stats.rejected++;
-    m->lu_valid = 0;
+    drop_factors(m);
     if (depth >= m->max_halvings) {
         m->fail_t = m->s.t, m->fail_dt = dt, m->fail_res = res;
         snprintf(m->msg, FB_MSG_LEN, "time step from t = %.6g s failed after %d halvings (step %.3g s, scaled "
@@ -560,7 +603,7 @@ size_t fb_march_state_len(const fb_march *m)
 
 size_t fb_march_save_len(const fb_march *m)
 {
-    return fb_march_state_len(m) + 1 + (size_t)m->nu + 2 + (size_t)m->n + 2 * (size_t)m->nu;
+    return fb_march_state_len(m) + 1 + (size_t)m->nu + N_FACTORS * (2 + (size_t)m->n + 2 * (size_t)m->nu);
 }
 
 /* Write n doubles from src at *p and advance it. */
@@ -645,11 +688,14 @@ int fb_march_save(const fb_march *m, double *buf, size_t len)
     p = buf + fb_march_state_len(m);
     *p++ = m->E_valid;
     put(&p, m->u_E, m->nu);
-    *p++ = m->lu_valid;
-    *p++ = m->lu_a;
-    put(&p, m->x_jac, m->n);
-    put(&p, m->u_jac, m->nu);
-    put(&p, m->uE_fac, m->nu);
+    for (int k = 0; k < N_FACTORS; k++) { /* the factor in use first */
+        const factor *f = &m->fac[(m->cur + k) % N_FACTORS];
+        *p++ = f->valid;
+        *p++ = f->valid ? f->a : 0.0;
+        put(&p, f->x_jac, m->n);
+        put(&p, f->u_jac, m->nu);
+        put(&p, f->uE_fac, m->nu);
+    }
     return FB_OK;
 }
 
@@ -659,36 +705,74 @@ static int same_bits(const double *a, const double *b, int n)
     return memcmp(a, b, sizeof(double) * (size_t)n) == 0;
 }
 
+/* 1 if factor f is the one of the saved slot at p (valid, a, x_jac, u_jac, uE_fac). */
+static int same_factor(const fb_march *m, const factor *f, const double *p)
+{
+    return f->valid && f->a == p[1] && same_bits(f->x_jac, p + 2, m->n) && same_bits(f->u_jac, p + 2 + m->n, m->nu)
+           && same_bits(f->uE_fac, p + 2 + m->n + m->nu, m->nu);
+}
+
 int fb_march_restore(fb_march *m, const double *buf, size_t len)
 {
     const int n = m->n, nu = m->nu;
-    const double *p = buf + fb_march_state_len(m), *uE, *xj, *uj, *uEf;
-    double a;
-    int has_E, has_fac, rc = check_state_buffer(m, buf, len, fb_march_save_len(m));
+    const size_t slot = 2 + (size_t)n + 2 * (size_t)nu;
+    const double *p = buf + fb_march_state_len(m), *uE, *saved[N_FACTORS];
+    factor old[N_FACTORS];
+    int has_E, taken[N_FACTORS] = {0}, placed[N_FACTORS] = {0}, k, j, rc = check_state_buffer(m, buf, len, fb_march_save_len(m));
     if (rc) {
         return rc;
     }
-    has_E = p[0] != 0.0, uE = p + 1, has_fac = p[1 + nu] != 0.0, a = p[2 + nu];
-    xj = p + 3 + nu, uj = xj + n, uEf = uj + nu;
+    has_E = p[0] != 0.0, uE = p + 1;
     if (!all_finite(p, (int)(len - fb_march_state_len(m)))) {
         set_msg(m->msg, "march: unreadable saved caches (non-finite values)");
         return FB_ERR_STATE;
     }
+    for (k = 0; k < N_FACTORS; k++) {
+        saved[k] = p + 1 + nu + k * slot;
+    }
     read_state(m, buf);
-    if (has_fac && !(m->lu_valid && m->lu_a == a && same_bits(m->x_jac, xj, n) && same_bits(m->u_jac, uj, nu)
-                     && same_bits(m->uE_fac, uEf, nu))) {
+    /* saved slot k goes to fac[k] (fac[0] in use): a factor already held is moved there, the
+     * others are factorised again from what they were computed from */
+    for (k = 0; k < N_FACTORS; k++) {
+        old[k] = m->fac[k];
+    }
+    for (k = 0; k < N_FACTORS; k++) {
+        for (j = 0; j < N_FACTORS && saved[k][0] != 0.0; j++) {
+            if (!taken[j] && same_factor(m, &old[j], saved[k])) {
+                m->fac[k] = old[j];
+                taken[j] = placed[k] = 1;
+                break;
+            }
+        }
+    }
+    for (k = 0; k < N_FACTORS; k++) {
+        if (placed[k]) {
+            continue;
+        }
+        for (j = 0; taken[j]; j++) {
+        }
+        m->fac[k] = old[j];
+        taken[j] = 1;
+        m->fac[k].valid = 0;
+    }
+    for (k = 0; k < N_FACTORS; k++) {
+        const double *f = saved[k];
+        if (placed[k] || f[0] == 0.0) {
+            continue;
+        }
+        const double *xj = f + 2, *uj = xj + n, *uEf = uj + nu;
         if ((rc = callback_code(m->dae.rate(m->dae.ctx, uEf, m->Sv)))) {
             set_msg(m->msg, "march: the model's rate-matrix callback failed while restoring");
             return rc;
         }
-        rc = factorize(m, a, m->Sv, xj, uj, uEf);
+        m->cur = k;
+        rc = factorize(m, f[1], m->Sv, xj, uj, uEf);
         if (rc) {
             set_msg(m->msg, "march: the saved Newton matrix could not be factorised again");
             return rc == FAILED ? FB_ERR_SINGULAR : rc;
         }
-    } else if (!has_fac) {
-        m->lu_valid = 0;
     }
+    m->cur = 0;
     if (has_E && !(m->E_valid && same_bits(m->u_E, uE, nu))) {
         m->E_valid = 0;
         if ((rc = callback_code(m->dae.rate(m->dae.ctx, uE, m->Ev)))) {
@@ -701,6 +785,16 @@ int fb_march_restore(fb_march *m, const double *buf, size_t len)
         m->E_valid = 0;
     }
     return FB_OK;
+}
+
+void fb_march_forget_caches(const fb_march *m, double *buf)
+{
+    const size_t slot = 2 + (size_t)m->n + 2 * (size_t)m->nu;
+    double *p = buf + fb_march_state_len(m);
+    p[0] = 0.0; /* no E cached */
+    for (int k = 0; k < N_FACTORS; k++) {
+        p[1 + m->nu + k * slot] = 0.0; /* no factor */
+    }
 }
 
 /* ------------------------------------------------------------------ diagnostics */
@@ -735,8 +829,8 @@ void fb_march_reset_stats(fb_march *m)
 
 void fb_march_solver_info(const fb_march *m, int *kl, int *ku, size_t *bytes)
 {
-    fb_lu_bandwidth(m->lu, kl, ku);
+    fb_lu_bandwidth(m->fac[0].lu, kl, ku);
     if (bytes) {
-        *bytes = fb_lu_memory(m->lu);
+        *bytes = N_FACTORS * fb_lu_memory(m->fac[0].lu);
     }
 }

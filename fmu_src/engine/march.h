@@ -5,7 +5,8 @@
  *     history fall back to implicit Euler), or the trapezoidal rule;
  *   - each step solves G(x) = E(u) (a x + c) + f(x, u) = 0 by modified Newton on
  *     A = a E + dR/dx, the factor (lu.h) reused while its key a is unchanged and the contraction
- *     rate stays <= 0.3, converged when max |dx_i| / x_scale_i < tol, abandoned after max_iter
+ *     rate stays <= 0.3 (two factors are kept, the last two keys used: an implicit Euler restart
+ *     and the BDF2 steps after it find theirs again), converged when max |dx_i| / x_scale_i < tol, abandoned after max_iter
  *     iterations, on a non-finite residual, or when that norm is non-finite or > 1e6;
  *   - a failed step drops the factor and is redone as two half steps, recursively, up to
  *     max_halvings times, then FB_ERR_NEWTON with a message (time, step, scaled Newton step);
@@ -79,12 +80,16 @@ int fb_march_get_state(const fb_march *m, double *buf, size_t len);
  * Stepper.step).  FB_ERR_STATE: wrong length, magic, sizes or non-finite values. */
 int fb_march_set_state(fb_march *m, const double *buf, size_t len);
 
-/* The march state followed by what the caches were computed from ([has_E, u_E (nu),
- * has_factor, a, x_jac (n), u_jac (nu), u_E of the factor (nu)]): restoring rebuilds any cache
- * that differs (evaluations counted in the stats), so the next steps repeat the saved run. */
+/* The march state followed by what the caches were computed from ([has_E, u_E (nu), then for
+ * each of the two Newton factors, the one in use first: has_factor, a, x_jac (n), u_jac (nu),
+ * u_E of the factor (nu)]): restoring rebuilds any cache that differs (evaluations counted in
+ * the stats), so the next steps repeat the saved run. */
 size_t fb_march_save_len(const fb_march *m);
 int fb_march_save(const fb_march *m, double *buf, size_t len);
 int fb_march_restore(fb_march *m, const double *buf, size_t len);
+/* Mark the caches of a fb_march_save image absent (no E, no factor): restoring it then starts
+ * with fresh caches, as a new stepper. */
+void fb_march_forget_caches(const fb_march *m, double *buf);
 
 /* Message of the last error ("" after success). */
 const char *fb_march_message(const fb_march *m);

@@ -212,6 +212,41 @@ def test_cost_ratio_times_the_same_macro_steps(fmu):
     assert np.isfinite(r) and r > 0.0
 
 
+def test_fmu_alone_replays_the_cosimulation_bit_for_bit(fmu):
+    """The reference of cost_ratio does the co-simulation's FMU work: fed the inputs the master
+    set (gust: the density and vertical wind change at every macro step), the FMU alone gives
+    the recorded outputs exactly; with the inputs held it does not (the gust is missing)."""
+    from cosim.master import replay
+
+    sc = dataclasses.replace(load_scenario(SCENARIOS / "flying_wing_gust.toml"), duration_s=1.5)
+    rec = run(sc, fmu_path=fmu, progress=False)
+    assert rec.status == "ok" and len(rec.time_s) == 16
+    assert np.count_nonzero(np.diff(rec.inputs["wind_down_m_s"])) >= 4
+    ref = np.column_stack(list(rec.outputs.values()))
+    rho0 = JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m)  # the trim density, as run takes it
+    _, Y = replay(fmu, sc, rec, rho0)
+    np.testing.assert_array_equal(Y, ref)
+    _, Yh = replay(fmu, sc, rec, rho0, held=True)
+    k = list(rec.outputs).index("tip_dz_wing_m")
+    assert np.max(np.abs(Yh[:, k] - ref[:, k])) > 1e-3  # the gust bent the wing in the co-simulation only
+
+
+def test_recorder_grows_past_its_preallocated_rows():
+    """Rows beyond the preallocated count are kept, in order."""
+    from cosim.recording import Recorder
+
+    r = Recorder(["altitude_m", "airspeed_m_s", "alpha_rad", "pitch_rad"], ["density_kg_m3", "flap_rad"],
+                 ["pitch_rad"], rows=2)
+    for k in range(5):
+        r.add(0.1 * k, [k, 20.0, 0.0, 0.0], {"density_kg_m3": 1.0 + k}, np.nan, 3.0, {"pitch_rad": -k})
+    rec = r.recording("ok", "", [], None, 0.0)
+    np.testing.assert_array_equal(rec.altitude_m, np.arange(5.0))
+    np.testing.assert_array_equal(rec.density_kg_m3, 1.0 + np.arange(5.0))
+    assert np.all(np.isnan(rec.inputs["flap_rad"]))  # an input the coupler did not give
+    np.testing.assert_array_equal(rec.inputs["setpoint:pitch_rad"], -np.arange(5.0))
+    np.testing.assert_array_equal(rec.thrust_N, np.full(5, 3.0))
+
+
 def test_jsbsim_cosine_gust_follows_the_one_minus_cosine_profile():
     """JSBSim's cosine gust (FGWinds), armed and started as the master does, gives the 1-cos
     profile of Gust.wind_down at every macro-step sample (to 1e-9 m/s)."""
