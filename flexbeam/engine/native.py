@@ -59,6 +59,10 @@ def lib():
             "fb_engine_step_u": ([vp, F64, d, i], i),
             "fb_engine_set_march_state": ([vp, d, F64, F64, F64, d, F64, F64, F64], i),
             "fb_engine_march_state": ([vp, F64, F64, F64, F64, F64, F64, F64], i),
+            "fb_engine_can_trim": ([vp], i),
+            "fb_engine_trim": ([vp, d, d, d, F64], i),
+            "fb_engine_trim_report": ([vp, F64], i),
+            "fb_engine_start_reset": ([vp], i),
         }
         for name, (args, res) in sig.items():
             f = getattr(L, name)
@@ -94,6 +98,9 @@ class NativeEngine:
     system : flexbeam.System
     x0, u0 : ndarray
         Start unknowns and inputs.
+    trim : flexbeam.trim.TrimResult, optional
+        A converged trim of ``system``: its "trim.*" arrays (:mod:`flexbeam.engine.trim_data`)
+        go into the model data, so :meth:`trim` can re-trim at other conditions from it.
     **kwargs
         Passed to :func:`flexbeam.engine.data.engine_arrays` (attitude, position, method,
         internal_step_s, tol, max_iter, max_halvings, initial_altitude_m).
@@ -104,10 +111,17 @@ class NativeEngine:
         The engine refused the data (the reason is in the message).
     """
 
-    def __init__(self, system, x0, u0, **kwargs):
+    def __init__(self, system, x0, u0, trim=None, **kwargs):
         self.system = system
         self._lib = lib()
-        self.image = engine_image(system, x0, u0, **kwargs)
+        if trim is None:
+            self.image = engine_image(system, x0, u0, **kwargs)
+        else:
+            from . import datafile
+            from .data import engine_arrays
+            from .trim_data import trim_arrays
+
+            self.image = datafile.to_bytes({**engine_arrays(system, x0, u0, **kwargs), **trim_arrays(system, trim)})
         msg = ct.create_string_buffer(MSG_LEN)
         self._e = self._lib.fb_engine_create(self.image, len(self.image), msg)
         if not self._e:
@@ -248,6 +262,40 @@ class NativeEngine:
         has_prev = self._lib.fb_engine_march_state(self._e, f64(t), f64(x), f64(xdot), f64(xp), f64(u), f64(pos), f64(q))
         return MarchState(t=float(t[0]), x=x, xdot=xdot, x_prev=xp if has_prev else None, dt_prev=float(t[1]), u=u,
                           position=pos, quaternion=q)
+
+    #: names of the fb_engine_trim report (fb_engine.h)
+    TRIM_REPORT = ("angle_of_attack_rad", "pitch_angle_rad", "thrust_N", "control_rad", "flight_path_angle_rad",
+                   "airspeed_m_s", "density_kg_m3", "residual_norm", "iterations", "steps")
+
+    def trim(self, airspeed_m_s: float, density_kg_m3: float, flight_path_angle_rad: float = 0.0) -> dict:
+        """Trim again at another flight condition from the build-time trim (fb_engine_trim); the
+        trim becomes the start (the engine is reset).
+
+        Returns
+        -------
+        dict
+            :attr:`TRIM_REPORT` names -> values.
+
+        Raises
+        ------
+        EngineError
+            FB_ERR_NEWTON when the trim fails (the reason in the message), FB_ERR_STATE without
+            trim data.
+        """
+        rep = np.zeros(len(self.TRIM_REPORT))
+        self._check(self._lib.fb_engine_trim(self._e, float(airspeed_m_s), float(density_kg_m3),
+                                             float(flight_path_angle_rad), f64(rep)), "trim")
+        return dict(zip(self.TRIM_REPORT, map(float, rep)))
+
+    def trim_report(self) -> dict:
+        """The report of the trim the start is (fb_engine_trim_report)."""
+        rep = np.zeros(len(self.TRIM_REPORT))
+        self._check(self._lib.fb_engine_trim_report(self._e, f64(rep)), "trim_report")
+        return dict(zip(self.TRIM_REPORT, map(float, rep)))
+
+    def start_reset(self):
+        """Back to the build-time start (fb_engine_start_reset)."""
+        self._check(self._lib.fb_engine_start_reset(self._e), "start_reset")
 
     def step_u(self, u: np.ndarray, dt: float, restart: bool = False):
         """One step of ``dt`` with the internal input vector ``u`` (no sub-steps, no gust)."""

@@ -18,6 +18,7 @@
 #include "march.h"
 #include "model.h"
 #include "outputs.h"
+#include "trim.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -75,6 +76,11 @@ struct fb_engine {
      * (flexbeam.simulate._input_schedule), the outputs see it as the uniform wind */
     int n_gust;
     double *ufield, *uout;        /* nu: the gust field's station winds; the outputs' inputs */
+    /* re-trim at another flight condition (trim.c; NULL without "trim.*" data): the start
+     * above is then the last trim's, the build-time start is kept here */
+    fb_trim *trim;
+    double *x0b, *u0b, *in_start_b, q0b[4], *tx, *tu;
+    double trim_rep[FB_TRIM_REPORT_LEN];
 };
 
 /* ------------------------------------------------------------------ helpers */
@@ -330,6 +336,18 @@ static int build(fb_engine *e, const fb_data *d)
     /* station positions from the start state's shape (as flexbeam.simulate) */
     if ((rc = fb_stations_set_from_state(&e->stations, &e->out, e->x0)))
         return fail(e, rc, "%s", "the start state's shape could not be recovered");
+    if ((rc = fb_trim_create(d, e->model, &e->trim, e->msg))) return rc;
+    e->x0b = zalloc(e, n, &rc);
+    e->u0b = zalloc(e, nu, &rc);
+    e->in_start_b = zalloc(e, e->n_in, &rc);
+    e->tx = zalloc(e, n, &rc);
+    e->tu = zalloc(e, nu, &rc);
+    if (rc) return rc;
+    memcpy(e->x0b, e->x0, sizeof(double) * n);
+    memcpy(e->u0b, e->u0, sizeof(double) * nu);
+    memcpy(e->in_start_b, e->in_start, sizeof(double) * e->n_in);
+    memcpy(e->q0b, e->q0, sizeof e->q0b);
+    if (e->trim) fb_trim_start_report(e->trim, e->trim_rep, NULL);
     return fb_engine_reset(e);
 }
 
@@ -368,11 +386,13 @@ void fb_engine_free(fb_engine *e)
 {
     if (!e) return;
     fb_march_destroy(e->march);
+    fb_trim_free(e->trim);
     if (e->model) fb_model_free(e->model);
     if (e->stations_ready) fb_stations_free(&e->stations);
     if (e->out_ready) fb_outputs_free(&e->out);
     double *bufs[] = {e->x0, e->u0, e->x_scale, e->dir_axes, e->in_sign, e->in_start, e->ms, e->save, e->inval,
-                      e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout};
+                      e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout, e->x0b, e->u0b, e->in_start_b,
+                      e->tx, e->tu};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
     free(e->dir_cols);
     free(e->in_slot);
@@ -830,4 +850,56 @@ int fb_engine_march_state(const fb_engine *e, double *t_dtprev, double *x, doubl
     if (position) memcpy(position, e->pos, sizeof(double) * 3);
     if (quaternion) memcpy(quaternion, e->quat, sizeof(double) * 4);
     return e->ms[6] != 0.0;
+}
+
+/* ------------------------------------------------------------------ re-trim (trim.c) */
+
+/* (x, u, q) as the start: the named inputs' start values follow u, the stations the shape;
+ * then a reset */
+static int set_start(fb_engine *e, const double *x, const double *u, const double *q)
+{
+    memcpy(e->x0, x, sizeof(double) * e->n);
+    memcpy(e->u0, u, sizeof(double) * e->nu);
+    memcpy(e->q0, q, sizeof e->q0);
+    for (int i = 0; i < e->n_in; i++) {
+        int slot = e->in_slot[i];
+        int wind = slot >= e->u_wind && slot < e->u_wind + 3;
+        e->in_start[i] = wind ? e->in_start_b[i] : e->in_sign[i] * u[slot];
+    }
+    int rc = fb_stations_set_from_state(&e->stations, &e->out, e->x0);
+    if (rc) return fail(e, rc, "%s", "the start state's shape could not be recovered");
+    return fb_engine_reset(e);
+}
+
+int fb_engine_can_trim(const fb_engine *e) { return e && e->trim; }
+
+int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
+                   double *report)
+{
+    if (!e) return FB_ERR_INPUT;
+    if (!e->trim)
+        return fail(e, FB_ERR_STATE, "%s", "this model data has no trim arrays (a clamped structure, or data written "
+                    "without flexbeam.engine.trim_data): it cannot be trimmed at another condition");
+    double q[4], rep[FB_TRIM_REPORT_LEN];
+    int rc = fb_trim_solve(e->trim, e->u0b, airspeed_m_s, density_kg_m3, flight_path_angle_rad, e->tx, e->tu, q, rep,
+                           e->msg);
+    if (rc) return rc;
+    if ((rc = set_start(e, e->tx, e->tu, q))) return rc;
+    memcpy(e->trim_rep, rep, sizeof rep);
+    if (report) memcpy(report, rep, sizeof rep);
+    return FB_OK;
+}
+
+int fb_engine_trim_report(const fb_engine *e, double *report)
+{
+    if (!e || !e->trim || !report) return FB_ERR_INPUT;
+    memcpy(report, e->trim_rep, sizeof e->trim_rep);
+    return FB_OK;
+}
+
+int fb_engine_start_reset(fb_engine *e)
+{
+    if (!e) return FB_ERR_INPUT;
+    if (e->trim) fb_trim_start_report(e->trim, e->trim_rep, NULL);
+    return set_start(e, e->x0b, e->u0b, e->q0b);
 }

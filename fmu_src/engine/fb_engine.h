@@ -133,4 +133,24 @@ int fb_engine_set_march_state(fb_engine *e, double t, const double *x, const dou
 int fb_engine_march_state(const fb_engine *e, double *t_dtprev, double *x, double *xdot, double *x_prev, double *u,
                           double *position, double *quaternion);
 
+/* ---- Re-trim at another flight condition (trim.c, trim.h) ----
+ * Model data with the "trim.*" arrays (flexbeam.engine.trim_data: a free aircraft and its
+ * build-time trim) can be trimmed again at another airspeed (m/s), density (kg/m^3) and
+ * flight-path angle (rad, climb positive; ignored in a glide: no engines, the angle is solved
+ * for), from the build-time trim, as flexbeam.trim.trim(..., initial=) does.  On success the
+ * trim is the new start: unknowns, attitude, input vector (density, thrust per engine, trim
+ * control) and the named inputs' start values; then the engine is reset (time 0, no history,
+ * start inputs, no gust).  report (FB_TRIM_REPORT_LEN = 10 doubles, may be NULL): angle of
+ * attack rad, pitch rad, total thrust N, trim control rad, flight-path angle rad, airspeed,
+ * density, scaled residual, Newton iterations, continuation steps.  Errors: FB_ERR_STATE (no
+ * trim data), FB_ERR_INPUT (a condition out of range), FB_ERR_NEWTON (no convergence, the
+ * control beyond its limits or |alpha| > 25 deg), the engine unchanged, the reason in the
+ * message.  fb_engine_start_reset goes back to the build-time start (and resets). */
+int fb_engine_can_trim(const fb_engine *e);
+int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
+                   double *report);
+/* The report of the trim the start is (the build-time one until fb_engine_trim succeeds). */
+int fb_engine_trim_report(const fb_engine *e, double *report);
+int fb_engine_start_reset(fb_engine *e);
+
 #endif

@@ -1,0 +1,140 @@
+"""The trim problem as data for the compiled engine (``fmu_src/engine/trim.c``).
+
+:func:`trim_arrays` writes the "trim.*" arrays with which the engine re-trims a free aircraft
+at another flight condition (airspeed, density, flight-path angle) from a converged trim, the
+problem of :class:`flexbeam.trim._TrimProblem` (same unknowns, residual, scaling and Newton
+rules; the C side makes no modelling choice of its own):
+
+========================  =======  ==========================================================
+name                      dtype    meaning
+========================  =======  ==========================================================
+trim.format               int32    :data:`FORMAT` (checked by trim.c)
+trim.glide                int32    1: no engines, the flight-path angle is solved for
+trim.x0                   f64 n    the start trim's unknowns
+trim.start                f64 6    its airspeed m/s, density kg/m^3, flight-path angle rad,
+                                   angle of attack rad, total thrust N, trim control rad
+trim.slots                int32 4  index in u of the density, of the first engine's thrust, the
+                                   number of engines, index of the trim control
+trim.limits               f64 3    trim control limits (lo, hi) rad, largest |angle of attack| rad
+trim.newton               f64 4    tol, max_iter, divergence factor (flexbeam.newton.newton),
+                                   smallest continuation step (flexbeam.newton.continuation)
+trim.node_rows            int32 6  equations of the reference node (the multipliers' rows)
+trim.root_rows            int32 3d its direction equations (replaced by D - target)
+trim.v_cols, trim.w_cols  int32 3  its V and Omega in x
+trim.d_cols               int32 3d its carried directions in x (direction k, component i: 3k+i)
+trim.vel_cols             int32    every node's V in x (rescaled by U_new / U_start at a restart)
+trim.control_name         int32    the trim control's name, bytes, NUL-terminated
+trim.dir_axes             f64 d,3  the carried directions' inertial (file-frame) unit vectors
+trim.axes                 f64 3,3  body forward, up and pitch axes (rows), file frame
+trim.C_ref                f64 3,3  undeformed frame of the reference node (node -> file frame)
+trim.force                f64 2    F = max(force[0], force[1] rho max(1, U)^2): the force scale
+                                   of System.scales at (U, rho) with no thrust
+trim.x_scale              f64 3,n  per unknown (c, a, b): scale = c F^a max(1, U)^b
+trim.r_scale              f64 3,n  per equation, the same
+========================  =======  ==========================================================
+
+``trim.x_scale`` and ``trim.r_scale`` are System.scales written as monomials in the force and
+speed scales, found by evaluating System.scales at a few conditions and checked at two more.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: Version of the "trim.*" array set (checked by trim.c).
+FORMAT = 1
+#: The largest |angle of attack| a trim may need (flexbeam.trim._result), rad.
+ALPHA_MAX_RAD = float(np.radians(25))
+
+
+def _scales(prob, U: float, rho: float):
+    """System.scales at airspeed U and density rho with the trim's inputs at zero thrust and
+    control (as flexbeam.trim.trim computes them)."""
+    u = prob.inputs(np.zeros(prob.n))
+    u[prob.L.u_density] = rho
+    return prob.s.scales(u, airspeed=U)
+
+
+def _monomials(prob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(force, x_mono, r_mono): the force-scale constants and per entry (c, a, b) with
+    scale = c F^a S^b, S = max(1, U)."""
+    f_base = float(_scales(prob, 1.0, 0.0)[0][0])  # x_scale[0]: the first element force
+    rho_big = 1e8 * f_base
+    f_aero = float(_scales(prob, 1.0, rho_big)[0][0])
+    k_aero = f_aero / rho_big if f_aero > 1.5 * f_base else 0.0
+    force = np.array([f_base, k_aero])
+
+    def F(U, rho):
+        return max(f_base, k_aero * rho * max(1.0, U) ** 2)
+
+    # three conditions where the force and the speed scales change independently
+    r0 = rho_big if k_aero > 0 else 1.0
+    conds = [(2.0, r0), (4.0, r0), (2.0, 2 * r0)]
+    sx, sr = zip(*[_scales(prob, U, rho) for U, rho in conds])
+    out = []
+    for s in (sx, sr):
+        A, B, C = (np.asarray(v, float) for v in s)
+        if k_aero > 0:
+            a = np.log2(C / A)
+            b = np.log2(B / A) - 2 * a
+        else:  # no lifting area: the force scale is constant
+            a = np.zeros_like(A)
+            b = np.log2(B / A)
+        a, b = np.round(a), np.round(b)
+        c = A / (F(*conds[0]) ** a * 2.0 ** b)
+        out.append(np.vstack([c, a, b]))
+    # check at two other conditions (the low-speed one on the constant force branch)
+    for U, rho in ((0.5, 0.0), (37.0, 0.3)):
+        sx_, sr_ = _scales(prob, U, rho)
+        for (c, a, b), ref in zip(out, (sx_, sr_)):
+            got = c * F(U, rho) ** a * max(1.0, U) ** b
+            if not np.allclose(got, ref, rtol=1e-12, atol=0.0):
+                raise ValueError("System.scales is no longer a monomial in the force and speed scales: "
+                                 "update flexbeam.engine.trim_data")
+    return force, out[0], out[1]
+
+
+def trim_arrays(system, tr) -> dict[str, np.ndarray]:
+    """The "trim.*" arrays of ``system`` with ``tr`` as the start of every re-trim.
+
+    Parameters
+    ----------
+    system : flexbeam.System
+        A free aircraft with one trim control (what :func:`flexbeam.trim.trim` accepts).
+    tr : flexbeam.trim.TrimResult
+        A converged trim of ``system`` (the build-time trim of an FMU).
+
+    Returns
+    -------
+    dict of str -> ndarray
+    """
+    from ..trim import _TrimProblem
+
+    ac = system.aircraft
+    name = ac.flight.trim_controls[0]
+    prob = _TrimProblem(system, tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad, name)
+    L = system.layout
+    lo, hi = (float(v) for v in {c.name: c.limits for c in ac.controls}[name])
+    force, xm, rm = _monomials(prob)
+    nd = system.directions.n_dir
+    i32 = lambda v: np.asarray(v, np.int32).reshape(-1)  # noqa: E731
+    return {
+        "trim.format": np.int32(FORMAT),
+        "trim.glide": np.int32(prob.glide),
+        "trim.x0": np.asarray(tr.x, float),
+        "trim.start": np.array([tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad,
+                                tr.angle_of_attack_rad, tr.thrust_N, tr.controls_rad[name]], float),
+        "trim.slots": i32([L.u_density, L.u_thrust.start, L.n_engines, L.u_controls.start + prob.ctrl]),
+        "trim.limits": np.array([lo, hi, ALPHA_MAX_RAD]),
+        "trim.newton": np.array([1e-9, 30, 1e8, 1.0 / 256]),  # flexbeam.trim.trim's tol, max_iter
+        "trim.node_rows": i32(prob.node_rows),
+        "trim.root_rows": i32(prob.root_rows),
+        "trim.v_cols": i32(prob.v_cols), "trim.w_cols": i32(prob.w_cols), "trim.d_cols": i32(prob.d_cols),
+        "trim.vel_cols": i32(L.node_vars()[:, 0:3]),
+        "trim.control_name": np.frombuffer(name.encode("utf-8") + b"\0", np.uint8).astype(np.int32),
+        "trim.dir_axes": np.asarray(system.directions.axes, float).reshape(nd, 3),
+        "trim.axes": np.vstack([prob.fwd, prob.up, prob.pitch_axis]),
+        "trim.C_ref": np.asarray(prob.C_ref, float),
+        "trim.force": force,
+        "trim.x_scale": xm,
+        "trim.r_scale": rm,
+    }

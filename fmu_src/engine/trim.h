@@ -1,0 +1,64 @@
+/* Trim of a free aircraft at a flight condition, compiled: flexbeam.trim.trim's problem
+ * (flexbeam/trim.py, _TrimProblem) solved by Newton's method from a converged trim.
+ *
+ * Unknowns z = [x (n), lambda (6), alpha, thrust (or the flight-path angle gamma in a glide: no
+ * engines), trim control]; residual: f(x, u) with the six multipliers added on the reference
+ * node's equations, its direction equations replaced by D_ref - target(alpha + gamma), then
+ * V_ref - U (cos a fwd - sin a up) (node frame), Omega_ref = 0 and the longitudinal multipliers
+ * (forward, vertical force, pitching moment) = 0.  The Newton matrix is bordered: the sparse
+ * part M0 (x and lambda against f, V and Omega rows: the aircraft held at its reference node)
+ * is factorised by the banded LU of lu.c, the three columns of alpha, thrust / gamma and the
+ * control (finite differences of f for the inputs, closed forms for the targets) and the three
+ * longitudinal rows are eliminated through a 3 x 3 Schur complement, so each step is Newton's
+ * step on the full Jacobian, as flexbeam.newton.newton takes it (same scaling, tolerance,
+ * divergence and iteration limits).
+ *
+ * From the start trim (the model data's "trim.*" arrays, flexbeam.engine.trim_data) the solve
+ * first restarts at the new condition with the velocities scaled by U_new / U_start (as
+ * flexbeam.trim.trim does from `initial`); if that fails it marches the condition from the
+ * start's to the new one (continuation: the step halved on failure, doubled on success, as
+ * flexbeam.newton.continuation, down to the smallest step of the data).  A converged trim
+ * whose control is beyond its limits or whose |angle of attack| exceeds the data's limit (25
+ * deg) is refused, as flexbeam.trim.trim refuses it.
+ *
+ * All memory is allocated by fb_trim_create; fb_trim_solve allocates nothing.
+ * C99, libc and libm only.
+ */
+#ifndef FB_TRIM_H
+#define FB_TRIM_H
+
+#include "fb_data.h"
+#include "model.h"
+
+/* Version of the "trim.*" array set this engine reads. */
+#define FB_TRIM_FORMAT 1
+
+/* Report of a trim (fb_trim_solve, fb_trim_start_report), doubles:
+ *   0 angle of attack rad, 1 pitch angle rad, 2 total thrust N, 3 trim control rad,
+ *   4 flight-path angle rad, 5 airspeed m/s, 6 density kg/m^3, 7 scaled residual norm,
+ *   8 Newton iterations, 9 accepted continuation steps (1: the restart converged directly). */
+#define FB_TRIM_REPORT_LEN 10
+
+typedef struct fb_trim fb_trim;
+
+/* Read the "trim.*" arrays for the model (whose f and dR/dx the solve uses; it must outlive
+ * the trim).  Data without "trim.*" arrays give FB_OK and *out = NULL (a model that cannot be
+ * re-trimmed: clamped, or written without them); inconsistent arrays give FB_ERR_DATA. */
+int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg);
+void fb_trim_free(fb_trim *t);
+
+/* Trim at airspeed U (m/s), density rho (kg/m^3) and flight-path angle gamma (rad, climb
+ * positive; ignored in a glide) from the start trim.  u_base[nu]: the start trim's input vector
+ * (density, thrust and trim control are replaced).  On success (FB_OK): x[n], u[nu], the
+ * reference node's attitude q[4] (unit quaternion [w, x, y, z], node frame -> inertial, the
+ * pitch rotation of the trim times the node's undeformed frame, as TrimResult.attitude) and
+ * report[FB_TRIM_REPORT_LEN].  Errors: FB_ERR_INPUT (a condition out of range), FB_ERR_NEWTON
+ * (no convergence, a control beyond its limits, too large an angle of attack), with the reason
+ * in msg (FB_MSG_LEN); the outputs are then unchanged. */
+int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
+                  double q[4], double *report, char *msg);
+
+/* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL). */
+void fb_trim_start_report(const fb_trim *t, double *report, double q[4]);
+
+#endif

@@ -1,0 +1,122 @@
+"""The compiled trim (fmu_src/engine/trim.c, fb_engine_trim) equals flexbeam.trim.trim.
+
+Oracle: flexbeam.trim.trim restarted from the same start trim (``initial=``), whose problem
+(flexbeam.trim._TrimProblem) the C solver takes over unknown for unknown; both take Newton's
+step on the same Jacobian (the C one by a bordered elimination), so they agree to round-off.
+Tolerances: angle of attack, thrust, control and flight-path angle within 1e-8 (relative, or
+absolute in rad for angles near zero), every unknown within 1e-7 of its typical magnitude
+(System.scales), the input vector and the start attitude's quaternion within 1e-10.  Also: a
+trim the Python side refuses (the control beyond its limits) is refused with its message and
+leaves the engine unchanged; a model written without trim data says it cannot re-trim.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flexbeam as fb
+from flexbeam.engine import build
+from flexbeam.system import System
+
+EX = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.fixture(scope="module")
+def native():
+    try:
+        build.library()
+    except build.CompilerNotFound as exc:
+        pytest.skip(str(exc))
+    from flexbeam.engine import native
+
+    return native
+
+
+def _case(glide: bool):
+    ac = fb.load_aircraft(EX / "flying_wing.toml")
+    if glide:
+        ac = replace(ac, engines=())
+    system = System(ac, inertial_axes=True)
+    return system, fb.trim(system)
+
+
+@pytest.fixture(scope="module")
+def powered():
+    return _case(False)
+
+
+@pytest.fixture(scope="module")
+def glider():
+    return _case(True)
+
+
+def _check(native, system, tr, U, rho, gamma):
+    from flexbeam.integrate import matrix_to_quat
+
+    eng = native.NativeEngine(system, tr.x, tr.u, trim=tr, attitude=tr.attitude())
+    rep = eng.trim(U, rho, gamma)
+    ref = fb.trim(system, airspeed=U, density=rho, flight_path_angle=gamma, initial=tr)
+    name = system.aircraft.flight.trim_controls[0]
+    assert rep["angle_of_attack_rad"] == pytest.approx(ref.angle_of_attack_rad, rel=1e-8, abs=1e-10)
+    assert rep["pitch_angle_rad"] == pytest.approx(ref.pitch_angle_rad, rel=1e-8, abs=1e-10)
+    assert rep["flight_path_angle_rad"] == pytest.approx(ref.flight_path_angle_rad, rel=1e-8, abs=1e-10)
+    assert rep["thrust_N"] == pytest.approx(ref.thrust_N, rel=1e-8, abs=1e-10)
+    assert rep["control_rad"] == pytest.approx(ref.controls_rad[name], rel=1e-8, abs=1e-10)
+    assert rep["residual_norm"] < 1e-9
+    # far from the start: not a trivial restart
+    assert abs(ref.angle_of_attack_rad - tr.angle_of_attack_rad) > 1e-3
+    x_scale, _ = system.scales(ref.u, airspeed=U)
+    st = eng.march_state()
+    assert np.max(np.abs(st.x - ref.x) / x_scale) < 1e-7
+    assert np.max(np.abs(st.u - ref.u) / np.maximum(1.0, np.abs(ref.u))) < 1e-10
+    assert np.allclose(st.quaternion, matrix_to_quat(ref.attitude()), rtol=0, atol=1e-10)
+    assert st.t == 0.0 and st.x_prev is None
+    # the named inputs start at the new trim
+    assert eng.get_input("density_kg_m3") == pytest.approx(rho, rel=1e-15)
+    assert eng.get_input(f"{name}_rad") == pytest.approx(ref.controls_rad[name], rel=1e-8)
+    assert eng.trim_report() == rep
+    return eng
+
+
+def test_powered_trim_at_another_condition_equals_python(native, powered):
+    system, tr = powered
+    eng = _check(native, system, tr, 26.0, 0.075, 0.04)
+    thrusts = [n for n in eng.input_names if n.startswith("thrust_")]
+    assert sum(eng.get_input(n) for n in thrusts) == pytest.approx(eng.trim_report()["thrust_N"], rel=1e-14)
+    # back to the build-time start
+    eng.start_reset()
+    assert np.array_equal(eng.x, tr.x)
+    assert eng.trim_report()["airspeed_m_s"] == tr.airspeed_m_s
+
+
+def test_glide_trim_at_another_condition_equals_python(native, glider):
+    system, tr = glider
+    eng = _check(native, system, tr, 24.0, 0.1, 0.3)  # the flight-path angle is solved for
+    assert eng.trim_report()["thrust_N"] == 0.0
+
+
+def test_saturating_trim_is_refused_as_in_python(native, powered):
+    system, tr = powered
+    eng = native.NativeEngine(system, tr.x, tr.u, trim=tr, attitude=tr.attitude())
+    x_before = eng.x
+    with pytest.raises(fb.errors.ConvergenceError, match="outside its limits"):
+        fb.trim(system, airspeed=8.0, initial=tr)
+    with pytest.raises(native.EngineError, match=r"trim needs flap = .* deg, outside its limits") as exc:
+        eng.trim(8.0, tr.density_kg_m3, 0.0)
+    assert exc.value.code == 5  # FB_ERR_NEWTON
+    assert np.array_equal(eng.x, x_before)
+    assert eng.trim_report()["airspeed_m_s"] == tr.airspeed_m_s
+    with pytest.raises(native.EngineError, match="must be positive") as exc:
+        eng.trim(-1.0, tr.density_kg_m3, 0.0)
+    assert exc.value.code == 1
+
+
+def test_model_without_trim_data_cannot_trim(native, powered):
+    system, tr = powered
+    eng = native.NativeEngine(system, tr.x, tr.u, attitude=tr.attitude())
+    with pytest.raises(native.EngineError, match="no trim arrays") as exc:
+        eng.trim(25.0, tr.density_kg_m3, 0.0)
+    assert exc.value.code == 7
