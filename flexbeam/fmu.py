@@ -9,9 +9,10 @@ stepping the compiled engine directly.
 
 Interface of the FMU (names, units; built from the aircraft file, :mod:`flexbeam.signals`):
 
-* parameters: ``internal_step_s`` (0.01 s), ``initial_altitude_m`` and the build-time trim's
-  flight condition ``trim_airspeed_m_s``, ``trim_density_kg_m3``,
-  ``trim_flight_path_angle_rad`` (other values are refused: rebuild the FMU);
+* parameters: ``internal_step_s`` (0.01 s), ``initial_altitude_m`` and the flight condition
+  of the trim the run starts from, ``trim_airspeed_m_s``, ``trim_density_kg_m3``,
+  ``trim_flight_path_angle_rad`` (default: the build-time trim's; other values: the FMU trims
+  in C at initialisation, a failing trim is an error with the reason logged);
 * inputs: ``<control>_rad`` per control (refused outside the file's limits),
   ``thrust_<engine>_N`` per engine, ``density_kg_m3`` (>= 0), ``wind_north_m_s``,
   ``wind_east_m_s``, ``wind_down_m_s`` (north is the initial heading); inputs the master leaves
@@ -20,8 +21,8 @@ Interface of the FMU (names, units; built from the aircraft file, :mod:`flexbeam
   ``yaw_rad``, body (x forward, y right, z down) velocities ``u_m_s``, ``v_m_s``, ``w_m_s``
   and rates ``p_rad_s``, ``q_rad_s``, ``r_rad_s``, ``airspeed_m_s``, ``alpha_rad``,
   ``beta_rad``, ``load_factor``, ``tip_dz_<member>_m``, ``root_M1/2/3_<member>_Nm`` and the
-  trim as constants: ``trim_thrust_N``, ``trim_<control>_rad``, ``trim_alpha_rad``,
-  ``trim_pitch_rad``.
+  trim as calculated parameters: ``trim_thrust_N``, ``trim_<control>_rad``, ``trim_alpha_rad``,
+  ``trim_pitch_rad`` (a glider's ``trim_flight_path_angle_rad`` too: its glide angle).
 
 A clamped file with aerodynamics gives a wind-tunnel FMU: it starts from the static aeroelastic
 equilibrium in the tunnel flow (:func:`flexbeam.solve_static` at the file's airspeed, computed

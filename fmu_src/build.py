@@ -18,9 +18,13 @@ needs nothing beyond libc and libm.  Its parts:
 
 Parameters: ``internal_step_s`` (largest internal step), ``initial_altitude_m`` (offsets the
 ``altitude_m`` output), and ``trim_airspeed_m_s``, ``trim_density_kg_m3``,
-``trim_flight_path_angle_rad``: the flight condition of the trim the run starts from, computed
-at build time from the aircraft file's ``[flight]`` table.  The compiled FMU does not trim: it
-refuses any other value of those three with a message saying to rebuild.
+``trim_flight_path_angle_rad``: the flight condition of the trim the run starts from.  Their
+defaults are the trim computed at build time (the aircraft file's ``[flight]`` table, or the
+``build_fmu`` arguments); other values make the FMU trim again in C at initialisation from that
+trim (``fmu_src/engine/trim.c``, the "trim.*" arrays of :mod:`flexbeam.engine.trim_data`); a trim
+that fails is an error with the reason logged.  The trim's values (``trim_thrust_N``,
+``trim_<trim control>_rad``, ``trim_alpha_rad``, ``trim_pitch_rad``; a glider's
+``trim_flight_path_angle_rad``, solved for) are calculated parameters.
 
 A clamped file with aerodynamics is a wind-tunnel model: the FMU starts from the static
 aeroelastic equilibrium in the tunnel flow (``flexbeam.solve_static``), its parameters are
@@ -51,7 +55,9 @@ AIRCRAFT_FILE = "aircraft.toml"
 FMU_FORMAT = 1  # FB_FMU_FORMAT of fmi_common.h
 
 # variable kinds and parameter ids of fmi_common.h
-KIND = {"parameter": 0, "input": 1, "output": 2, "constant": 3}
+KIND = {"parameter": 0, "input": 1, "output": 2, "constant": 3, "calculatedParameter": 4}
+# entries of the engine's trim report (fb_engine_trim) the calculated parameters read
+TRIM_REPORT = {"alpha": 0, "pitch": 1, "thrust": 2, "control": 3, "flight_path_angle": 4}
 PARAM_IDS = {"internal_step_s": 0, "initial_altitude_m": 1, "trim_airspeed_m_s": 2, "trim_density_kg_m3": 3,
              "trim_flight_path_angle_rad": 4}
 
@@ -141,15 +147,25 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         step,
         dict(name="initial_altitude_m", causality="parameter", unit="m", start=0.0, min=-inf, max=inf,
              description="Altitude at the start (offsets the altitude_m output only)"),
-        dict(name="trim_airspeed_m_s", causality="parameter", unit="m/s", start=float(tr.airspeed_m_s), min=-inf,
-             max=inf, description="Airspeed of the trim the run starts from (computed when the FMU was built; "
-                                  "another value is refused: rebuild the FMU)"),
-        dict(name="trim_density_kg_m3", causality="parameter", unit="kg/m3", start=float(tr.density_kg_m3), min=-inf,
-             max=inf, description="Air density of the trim the run starts from (fixed at build time)"),
-        dict(name="trim_flight_path_angle_rad", causality="parameter", unit="rad",
-             start=float(tr.flight_path_angle_rad), min=-inf, max=inf,
-             description="Flight-path angle (climb positive) of the trim the run starts from (fixed at build time)"),
+        dict(name="trim_airspeed_m_s", causality="parameter", unit="m/s", start=float(tr.airspeed_m_s), min=0.0,
+             max=inf, description="Airspeed of the trim the run starts from: at initialisation the FMU trims at "
+                                  "this airspeed, trim_density_kg_m3 and trim_flight_path_angle_rad, starting from "
+                                  "the trim computed at build time (the default); a trim that fails is an error"),
+        dict(name="trim_density_kg_m3", causality="parameter", unit="kg/m3", start=float(tr.density_kg_m3), min=0.0,
+             max=inf, description="Air density of the trim the run starts from (trimmed at initialisation); the "
+                                  "density_kg_m3 input starts at it unless set"),
     ]
+    glide = system.layout.n_engines == 0
+    gamma = dict(name="trim_flight_path_angle_rad", unit="rad", start=float(tr.flight_path_angle_rad),
+                 min=-np.pi / 2, max=np.pi / 2)
+    if glide:  # no engines: the glide angle is solved for
+        gamma.update(causality="calculatedParameter", report=TRIM_REPORT["flight_path_angle"], min=-inf, max=inf,
+                     description="Flight-path angle (climb positive) of the glide the run starts from (no engines: "
+                                 "solved by the trim at trim_airspeed_m_s, trim_density_kg_m3)")
+    else:
+        gamma.update(causality="parameter", description="Flight-path angle (climb positive) of the trim the run "
+                                                         "starts from (trimmed at initialisation)")
+    v.append(gamma)
     limits = {f"{identifier(c.name)}_rad": tuple(map(float, c.limits)) for c in ac.controls}
     for s in input_signals(system, tr.u):
         lo, hi = limits.get(s["name"], (0.0, inf) if s["kind"] == "density" else (-inf, inf))
@@ -158,13 +174,20 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
     for o in output_signals(system):
         v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
                       start=0.0, min=-inf, max=inf))
-    consts = [("trim_thrust_N", "N", float(tr.thrust_N), "Total trim thrust (engines share it equally)")]
+    # the trim's values: calculated parameters (the trim at initialisation), other controls 0
+    trim_ctl = ac.flight.trim_controls[0]
+    consts = [("trim_thrust_N", "N", float(tr.thrust_N), "Total trim thrust (engines share it equally)", "thrust")]
     consts += [(f"trim_{identifier(c.name)}_rad", "rad", float(tr.controls_rad[c.name]),
-                f"Trim deflection of control {c.name!r}") for c in ac.controls]
-    consts += [("trim_alpha_rad", "rad", float(tr.angle_of_attack_rad), "Trim angle of attack"),
-               ("trim_pitch_rad", "rad", float(tr.pitch_angle_rad), "Trim pitch angle")]
-    for name, unit, value, desc in consts:
-        v.append(dict(name=name, causality="constant", unit=unit, start=value, min=-inf, max=inf, description=desc))
+                f"Trim deflection of control {c.name!r}", "control" if c.name == trim_ctl else None)
+               for c in ac.controls]
+    consts += [("trim_alpha_rad", "rad", float(tr.angle_of_attack_rad), "Trim angle of attack", "alpha"),
+               ("trim_pitch_rad", "rad", float(tr.pitch_angle_rad), "Trim pitch angle", "pitch")]
+    for name, unit, value, desc, rep in consts:
+        entry = dict(name=name, causality="constant", unit=unit, start=value, min=-inf, max=inf, description=desc)
+        if rep is not None:
+            entry.update(causality="calculatedParameter", report=TRIM_REPORT[rep],
+                         description=desc + " (of the trim at initialisation)")
+        v.append(entry)
     names = [x["name"] for x in v]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -212,6 +235,8 @@ def fmu_arrays(table: list[dict], engine_inputs: list[str], engine_outputs: list
             index.append(engine_inputs.index(v["name"]))
         elif c == "output":
             index.append(engine_outputs.index(v["name"]))
+        elif c == "calculatedParameter":
+            index.append(v["report"])
         else:
             index.append(0)
     return {
@@ -284,6 +309,11 @@ def model_description(fmi_version: int, table: list[dict], *, model_identifier: 
         elif c == "output":
             attrs.update(causality="output", variability="continuous")
             initial.append(vr)
+        elif c == "calculatedParameter":  # computed at initialisation (the trim)
+            attrs.update(causality="calculatedParameter", variability="fixed")
+            if fmi_version == 2:
+                attrs["initial"] = "calculated"
+            initial.append(vr)
         else:
             attrs.update(causality="output", variability="constant")
             typed["start"] = _num(v["start"])
@@ -303,6 +333,7 @@ def model_description(fmi_version: int, table: list[dict], *, model_identifier: 
         else:
             ET.SubElement(mv, "Float64", {**attrs, **typed})
     ms = ET.SubElement(root, "ModelStructure")
+    initial.sort()
     if fmi_version == 2:
         # indices are 1-based positions among the ScalarVariables (= value references here)
         o = ET.SubElement(ms, "Outputs")
@@ -403,6 +434,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     from flexbeam import load_aircraft
     from flexbeam.engine import datafile
     from flexbeam.engine.data import engine_arrays
+    from flexbeam.engine.trim_data import trim_arrays
     from flexbeam.signals import identifier
     from flexbeam.system import System
     from flexbeam.trim import trim
@@ -426,6 +458,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     else:
         tr = trim(system, airspeed=airspeed_m_s, density=density_kg_m3, flight_path_angle=flight_path_angle_rad)
         arrays = engine_arrays(system, tr.x, tr.u, attitude=tr.attitude(), internal_step_s=internal_step_s)
+        arrays.update(trim_arrays(system, tr))  # the FMU trims again at other trim_* parameters
     in_names = bytes(arrays["engine.in_names"].astype(np.uint8)).decode("ascii").split("\0")[:-1]
     out_names = bytes(arrays["engine.out_names"].astype(np.uint8)).decode("ascii").split("\0")[:-1]
     table = variables(system, tr, internal_step_s)

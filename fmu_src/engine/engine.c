@@ -854,6 +854,8 @@ int fb_engine_march_state(const fb_engine *e, double *t_dtprev, double *x, doubl
 
 /* ------------------------------------------------------------------ re-trim (trim.c) */
 
+typedef char fb_trim_report_size_check[FB_TRIM_REPORT_LEN == FB_ENGINE_TRIM_REPORT ? 1 : -1];
+
 /* (x, u, q) as the start: the named inputs' start values follow u, the stations the shape;
  * then a reset */
 static int set_start(fb_engine *e, const double *x, const double *u, const double *q)

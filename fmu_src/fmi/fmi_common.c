@@ -209,13 +209,15 @@ static int load_tables(fb_instance *c, const fb_data *d, const char *token, char
         v->max = hi[k];
         v->start = start[k];
         int bound = v->kind == FB_VAR_PARAMETER ? FB_N_PARAMS : v->kind == FB_VAR_INPUT ? c->n_in
-                    : v->kind == FB_VAR_OUTPUT ? c->n_out : 1;
-        if (v->kind < 0 || v->kind > FB_VAR_CONSTANT || (v->kind != FB_VAR_CONSTANT && (v->index < 0 || v->index >= bound))) {
+                    : v->kind == FB_VAR_OUTPUT ? c->n_out : v->kind == FB_VAR_TRIM ? FB_ENGINE_TRIM_REPORT : 1;
+        if (v->kind == FB_VAR_TRIM && !fb_engine_can_trim(c->eng)) bound = 0;
+        if (v->kind < 0 || v->kind > FB_VAR_TRIM || (v->kind != FB_VAR_CONSTANT && (v->index < 0 || v->index >= bound))) {
             snprintf(msg, FB_MSG_LEN, "variable '%s' of the model data has kind %d index %d, outside the engine's tables",
                      v->name, v->kind, v->index);
             return 1;
         }
         if (v->kind == FB_VAR_PARAMETER) c->par[v->index] = v->start;
+        if (v->kind == FB_VAR_PARAMETER && v->index == FB_PAR_TRIM_GAMMA) c->has_gamma = 1;
     }
     return 0;
 }
@@ -227,6 +229,7 @@ static void set_defaults(fb_instance *c)
     for (int i = 0; i < c->n_in; i++) {
         c->in_value[i] = fb_engine_get_input(c->eng, i);
         c->in_change[i] = 0.0;
+        c->in_set[i] = 0;
     }
     c->time = c->start_time = 0.0;
     c->y_valid = 0;
@@ -286,10 +289,11 @@ fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const ch
         c->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
         c->in_change = calloc((size_t)c->n_in + 1, sizeof(double));
         c->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
+        c->in_set = calloc((size_t)c->n_in + 1, sizeof(int));
         c->y = calloc((size_t)c->n_out + 1, sizeof(double));
         c->y_pert = calloc((size_t)c->n_out + (size_t)c->n_in + 1, sizeof(double));
         c->dd_state = malloc(c->state_size + 1);
-        if (!c->in_value || !c->in_change || !c->in_last || !c->y || !c->y_pert || !c->dd_state) {
+        if (!c->in_value || !c->in_change || !c->in_last || !c->in_set || !c->y || !c->y_pert || !c->dd_state) {
             snprintf(msg, FB_MSG_LEN, "out of memory");
             rc = 1;
         }
@@ -313,6 +317,7 @@ void fb_free_instance(fb_instance *c)
     free(c->in_value);
     free(c->in_change);
     free(c->in_last);
+    free(c->in_set);
     free(c->y);
     free(c->y_pert);
     free(c->dd_state);
@@ -375,12 +380,36 @@ static int push_inputs(fb_instance *c)
     return FBS_OK;
 }
 
+/* Trim at the trim_* parameters when they differ from the condition of the trim the engine
+ * starts from (the build-time one at first): fb_engine_trim from the build-time trim.  The
+ * inputs the importer has not set take the new trim's values (density, thrust, trim control). */
+static int ensure_trim(fb_instance *c)
+{
+    double rep[FB_ENGINE_TRIM_REPORT];
+    if (!fb_engine_can_trim(c->eng) || fb_engine_trim_report(c->eng, rep)) return FBS_OK;
+    double U = c->par[FB_PAR_TRIM_AIRSPEED], rho = c->par[FB_PAR_TRIM_DENSITY];
+    double gamma = c->has_gamma ? c->par[FB_PAR_TRIM_GAMMA] : rep[4];
+    if (U == rep[5] && rho == rep[6] && gamma == rep[4]) return FBS_OK;
+    if (fb_engine_trim(c->eng, U, rho, gamma, rep)) {
+        fb_log(c, FBS_ERROR, "the trim at trim_airspeed_m_s = %g, trim_density_kg_m3 = %g, "
+               "trim_flight_path_angle_rad = %g failed: %s", U, rho, gamma, fb_engine_message(c->eng));
+        return FBS_ERROR;
+    }
+    for (int i = 0; i < c->n_in; i++)
+        if (!c->in_set[i]) c->in_value[i] = fb_engine_get_input(c->eng, i);
+    c->y_valid = 0;
+    fb_log(c, FBS_OK, "trimmed at %g m/s, %g kg/m^3, flight-path angle %g rad: angle of attack %g rad, thrust %g N, "
+           "trim control %g rad (%g Newton iterations)", U, rho, rep[4], rep[0], rep[2], rep[3], rep[8]);
+    return FBS_OK;
+}
+
 int fb_exit_init(fb_instance *c)
 {
     if (fb_engine_set_option(c->eng, "internal_step_s", c->par[FB_PAR_INTERNAL_STEP]))
         return engine_fail(c, "parameter internal_step_s");
     if (fb_engine_set_option(c->eng, "initial_altitude_m", c->par[FB_PAR_INITIAL_ALTITUDE]))
         return engine_fail(c, "parameter initial_altitude_m");
+    if (ensure_trim(c)) return FBS_ERROR;
     int k;
     if (bad_input(c, &k) >= 0) {
         log_bad_input(c, FBS_ERROR, k, ": the initial inputs must be within them");
@@ -397,7 +426,7 @@ int fb_exit_init(fb_instance *c)
 
 int fb_reset(fb_instance *c)
 {
-    if (fb_engine_reset(c->eng)) return engine_fail(c, "reset");
+    if (fb_engine_start_reset(c->eng)) return engine_fail(c, "reset");
     if (fb_engine_set_option(c->eng, "auto_restart", 0.0)) return engine_fail(c, "reset");
     set_defaults(c);
     if (fb_engine_set_option(c->eng, "internal_step_s", c->par[FB_PAR_INTERNAL_STEP]) ||
@@ -497,6 +526,7 @@ static int outputs(fb_instance *c)
     if (c->y_valid) return FBS_OK;
     if (c->state == FBM_INIT || c->state == FBM_INSTANTIATED) {
         int k;
+        if (ensure_trim(c)) return FBS_ERROR;
         if (bad_input(c, &k) < 0 && push_inputs(c)) return FBS_ERROR;
     }
     if (fb_engine_outputs(c->eng, c->y)) return engine_fail(c, "computing the outputs");
@@ -528,6 +558,13 @@ int fb_get_real(fb_instance *c, const uint32_t *vr, size_t n, double *value)
         case FB_VAR_PARAMETER: value[j] = c->par[v->index]; break;
         case FB_VAR_INPUT: value[j] = c->in_value[v->index]; break;
         case FB_VAR_CONSTANT: value[j] = v->start; break;
+        case FB_VAR_TRIM: {
+            double rep[FB_ENGINE_TRIM_REPORT];
+            if ((c->state & (FBM_INSTANTIATED | FBM_INIT)) && ensure_trim(c)) return FBS_ERROR;
+            if (fb_engine_trim_report(c->eng, rep)) return engine_fail(c, "getReal");
+            value[j] = rep[v->index];
+            break;
+        }
         default:
             if (outputs(c)) return FBS_ERROR;
             value[j] = c->y[v->index];
@@ -546,12 +583,15 @@ static int set_parameter(fb_instance *c, const fb_var *v, double x)
         fb_log(c, FBS_ERROR, "parameter '%s' = %g is outside [%g, %g]", v->name, x, v->min, v->max);
         return FBS_ERROR;
     }
-    if (v->index >= FB_PAR_TRIM_AIRSPEED && fabs(x - v->start) > 1e-12 * fabs(v->start)) {
-        fb_log(c, FBS_ERROR, "parameter '%s' = %g: this FMU starts from the operating point (trim, or static "
-               "equilibrium of a clamped wing) computed at build time (%s = %g); recomputing it at other "
-               "conditions at initialisation is not implemented in the compiled FMU: change the "
-               "[flight] table of the aircraft file and rebuild it (flexbeam fmu build)", v->name, x,
-               v->name, v->start);
+    if (v->index >= FB_PAR_TRIM_AIRSPEED && !fb_engine_can_trim(c->eng) && fabs(x - v->start) > 1e-12 * fabs(v->start)) {
+        fb_log(c, FBS_ERROR, "parameter '%s' = %g: this FMU starts from the operating point computed at build time "
+               "(the static aeroelastic equilibrium of a clamped wing, %s = %g); re-solving it at another tunnel "
+               "flow at initialisation is not implemented in the compiled FMU: change the [flight] table of "
+               "the aircraft file and rebuild it (flexbeam fmu build)", v->name, x, v->name, v->start);
+        return FBS_ERROR;
+    }
+    if ((v->index == FB_PAR_TRIM_AIRSPEED || v->index == FB_PAR_TRIM_DENSITY) && !(x > 0)) {
+        fb_log(c, FBS_ERROR, "parameter '%s' = %g must be > 0", v->name, x);
         return FBS_ERROR;
     }
     if (v->index == FB_PAR_INTERNAL_STEP && !(x > 0)) {
@@ -580,6 +620,7 @@ int fb_set_real(fb_instance *c, const uint32_t *vr, size_t n, const double *valu
             if (rc) return rc;
         } else if (v->kind == FB_VAR_INPUT) {
             c->in_value[v->index] = value[j];  /* checked against its limits by the step using it */
+            c->in_set[v->index] = 1;           /* a trim at initialisation keeps it */
             c->y_valid = 0;
         } else {
             fb_log(c, FBS_ERROR, "variable '%s' is an output: it cannot be set", v->name);
@@ -784,7 +825,7 @@ int fb_directional(fb_instance *c, const uint32_t *unknown, size_t nu, const uin
     for (size_t j = 0; j < nu; j++) {
         const fb_var *v = var_of(c, unknown[j], "getDirectionalDerivative");
         if (!v) return FBS_ERROR;
-        if (v->kind != FB_VAR_OUTPUT && v->kind != FB_VAR_CONSTANT) {
+        if (v->kind != FB_VAR_OUTPUT && v->kind != FB_VAR_CONSTANT && v->kind != FB_VAR_TRIM) {
             fb_log(c, FBS_ERROR, "getDirectionalDerivative: '%s' is not an output", v->name);
             return FBS_ERROR;
         }

@@ -9,8 +9,9 @@
  *   fmu.format      int32     FB_FMU_FORMAT
  *   fmu.guid        int32     the GUID / instantiation token, bytes, NUL-terminated
  *   fmu.var_names   int32     variable names, bytes, each NUL-terminated (table order)
- *   fmu.var_kind    int32 nv  FB_VAR_PARAMETER / INPUT / OUTPUT / CONSTANT
- *   fmu.var_index   int32 nv  parameter id (FB_PAR_*), engine input or output index
+ *   fmu.var_kind    int32 nv  FB_VAR_PARAMETER / INPUT / OUTPUT / CONSTANT / TRIM
+ *   fmu.var_index   int32 nv  parameter id (FB_PAR_*), engine input or output index, or for
+ *                             FB_VAR_TRIM the entry of the engine's trim report (fb_engine_trim)
  *   fmu.var_min     f64 nv    allowed range of a parameter or input (-inf/inf: none)
  *   fmu.var_max     f64 nv
  *   fmu.var_start   f64 nv    start value (a constant's value)
@@ -45,15 +46,17 @@ enum {
 };
 #define FBM_LIVE (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_STEP_FAILED | FBM_TERMINATED | FBM_ERROR)
 
-enum { FB_VAR_PARAMETER = 0, FB_VAR_INPUT = 1, FB_VAR_OUTPUT = 2, FB_VAR_CONSTANT = 3 };
+/* FB_VAR_TRIM: a calculated parameter, a value of the trim the run starts from (the trim at the
+ * trim_* parameters, computed at initialisation) */
+enum { FB_VAR_PARAMETER = 0, FB_VAR_INPUT = 1, FB_VAR_OUTPUT = 2, FB_VAR_CONSTANT = 3, FB_VAR_TRIM = 4 };
 
 /* parameters the wrapper knows */
 enum {
     FB_PAR_INTERNAL_STEP = 0,   /* internal_step_s -> engine option */
     FB_PAR_INITIAL_ALTITUDE,    /* initial_altitude_m -> engine option */
-    FB_PAR_TRIM_AIRSPEED,       /* trim_airspeed_m_s: the build-time trim's, fixed */
+    FB_PAR_TRIM_AIRSPEED,       /* trim_airspeed_m_s: trimmed at initialisation (fb_engine_trim) */
     FB_PAR_TRIM_DENSITY,        /* trim_density_kg_m3 */
-    FB_PAR_TRIM_GAMMA,          /* trim_flight_path_angle_rad */
+    FB_PAR_TRIM_GAMMA,          /* trim_flight_path_angle_rad (not a parameter of a glider's FMU) */
     FB_N_PARAMS
 };
 
@@ -81,6 +84,8 @@ typedef struct fb_instance {
     double *in_value;            /* per engine input: the value set by the importer */
     double *in_last;             /* the values the last step used */
     double *in_change;           /* their change at the last internal step (restart rule) */
+    int *in_set;                 /* per engine input: set by the importer since instantiation/reset */
+    int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
     double *y, *y_pert;          /* outputs at the current time; scratch */
     int y_valid;
     double par[FB_N_PARAMS];

@@ -59,6 +59,7 @@ typedef struct {
     fmi2ExitInitializationModeTYPE *exit2;
     fmi2DoStepTYPE *step2;
     fmi2GetRealTYPE *get2;
+    fmi2SetRealTYPE *set2;
     fmi2TerminateTYPE *term2;
     fmi2ResetTYPE *reset2;
     fmi2GetFMUstateTYPE *gs2;
@@ -74,6 +75,7 @@ typedef struct {
     fmi3ExitInitializationModeTYPE *exit3;
     fmi3DoStepTYPE *step3;
     fmi3GetFloat64TYPE *get3;
+    fmi3SetFloat64TYPE *set3;
     fmi3TerminateTYPE *term3;
     fmi3ResetTYPE *reset3;
     fmi3GetFMUStateTYPE *gs3;
@@ -105,6 +107,7 @@ static void load(fmu *f, int version, const char *dir, const char *id, const cha
         f->setup2 = sym(f->lib, "fmi2SetupExperiment"); f->enter2 = sym(f->lib, "fmi2EnterInitializationMode");
         f->exit2 = sym(f->lib, "fmi2ExitInitializationMode"); f->step2 = sym(f->lib, "fmi2DoStep");
         f->get2 = sym(f->lib, "fmi2GetReal"); f->term2 = sym(f->lib, "fmi2Terminate");
+        f->set2 = sym(f->lib, "fmi2SetReal");
         f->reset2 = sym(f->lib, "fmi2Reset"); f->gs2 = sym(f->lib, "fmi2GetFMUstate");
         f->ss2 = sym(f->lib, "fmi2SetFMUstate"); f->fs2 = sym(f->lib, "fmi2FreeFMUstate");
         f->sz2 = sym(f->lib, "fmi2SerializedFMUstateSize"); f->ser2 = sym(f->lib, "fmi2SerializeFMUstate");
@@ -114,6 +117,7 @@ static void load(fmu *f, int version, const char *dir, const char *id, const cha
         f->i3 = sym(f->lib, "fmi3InstantiateCoSimulation"); f->free3 = sym(f->lib, "fmi3FreeInstance");
         f->enter3 = sym(f->lib, "fmi3EnterInitializationMode"); f->exit3 = sym(f->lib, "fmi3ExitInitializationMode");
         f->step3 = sym(f->lib, "fmi3DoStep"); f->get3 = sym(f->lib, "fmi3GetFloat64");
+        f->set3 = sym(f->lib, "fmi3SetFloat64");
         f->term3 = sym(f->lib, "fmi3Terminate"); f->reset3 = sym(f->lib, "fmi3Reset");
         f->gs3 = sym(f->lib, "fmi3GetFMUState"); f->ss3 = sym(f->lib, "fmi3SetFMUState");
         f->fs3 = sym(f->lib, "fmi3FreeFMUState"); f->sz3 = sym(f->lib, "fmi3SerializedFMUStateSize");
@@ -216,6 +220,22 @@ static void refuse_garbage(fmu *f)
     if (f->version == 2) f->free2(c); else f->free3(c);
 }
 
+static int set_value(fmu *f, void *c, unsigned vr, double v)
+{
+    return f->version == 2 ? f->set2(c, &vr, 1, &v) : f->set3(c, &vr, 1, &v, 1);
+}
+
+/* exit initialisation, returning the status (the trim at initialisation may fail) */
+static int try_initialise(fmu *f, void *c)
+{
+    if (f->version == 2) {
+        if (f->setup2(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || f->enter2(c)) FAIL("enter initialisation");
+        return f->exit2(c);
+    }
+    if (f->enter3(c, fmi3False, 0.0, 0.0, fmi3False, 0.0)) FAIL("enter initialisation");
+    return f->exit3(c);
+}
+
 static void finish(fmu *f, void *c)
 {
     if (f->version == 2) { if (f->term2(c)) FAIL("terminate"); f->free2(c); }
@@ -224,7 +244,7 @@ static void finish(fmu *f, void *c)
 
 int main(int argc, char **argv)
 {
-    if (argc != 10) FAIL("usage: host VERSION DIR_A ID_A TOKEN_A VR_A DIR_B ID_B TOKEN_B VR_B");
+    if (argc != 11) FAIL("usage: host VERSION DIR_A ID_A TOKEN_A VR_A DIR_B ID_B TOKEN_B VR_B VR_A_TRIM_AIRSPEED");
     int version = atoi(argv[1]);
     fmu A, B;
     load(&A, version, argv[2], argv[3], argv[4], (unsigned)atoi(argv[5]));
@@ -265,11 +285,25 @@ int main(int argc, char **argv)
         if (step(&A, a2, t, H)) FAIL("step after reset");
         reset_diff = fmax(reset_diff, fabs(value(&A, a2) - ya[k]));
     }
+    /* a trim at initialisation at another airspeed (25 m/s), then, after a reset, one that fails
+     * (8 m/s: the control saturates): Error, the instance freed from its error state */
+    unsigned vr_trim = (unsigned)atoi(argv[10]);
+    void *a3 = instantiate(&A, "a3");
+    if (set_value(&A, a3, vr_trim, 25.0)) FAIL("setting trim_airspeed_m_s");
+    if (try_initialise(&A, a3)) FAIL("the trim at 25 m/s failed");
+    t = 0.0;
+    for (int k = 0; k < NSTEP; k++, t += H)
+        if (step(&A, a3, t, H)) FAIL("step of the trimmed instance");
+    double trimmed = value(&A, a3);
+    if (version == 2 ? A.reset2(a3) : A.reset3(a3)) FAIL("reset after the trim");
+    if (set_value(&A, a3, vr_trim, 8.0)) FAIL("setting trim_airspeed_m_s");
+    int trim_fail_status = try_initialise(&A, a3);
+    if (version == 2) A.free2(a3); else A.free3(a3);
     finish(&A, a1);
     finish(&A, a2);
     finish(&B, b1);
     if (dlclose(A.lib) || dlclose(B.lib)) FAIL("dlclose");
-    printf("a=%.17g\nb=%.17g\nrollback_diff=%g\nreset_diff=%g\n", ya[NSTEP - 1], yb[NSTEP - 1], rollback_diff,
-           reset_diff);
+    printf("a=%.17g\nb=%.17g\nrollback_diff=%g\nreset_diff=%g\ntrimmed=%.17g\ntrim_fail_status=%d\n", ya[NSTEP - 1],
+           yb[NSTEP - 1], rollback_diff, reset_diff, trimmed, trim_fail_status);
     return 0;
 }

@@ -50,7 +50,9 @@ def test_c_host_two_fmus_two_instances_under_sanitizers(built, version, tmp_path
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
     env["ASAN_OPTIONS"] = "detect_leaks=1:abort_on_error=0:exitcode=23"
     env["UBSAN_OPTIONS"] = "print_stacktrace=1:halt_on_error=1"
-    out = subprocess.run([str(host), str(version), *a, *b], capture_output=True, text=True, cwd=tmp_path, env=env,
+    trim_vr = re.search(r'name="trim_airspeed_m_s" valueReference="(\d+)"',
+                        (Path(a[0]) / "modelDescription.xml").read_text()).group(1)
+    out = subprocess.run([str(host), str(version), *a, *b, trim_vr], capture_output=True, text=True, cwd=tmp_path, env=env,
                          timeout=600)
     assert out.returncode == 0, out.stderr[-4000:]
     assert "runtime error" not in out.stderr and "Sanitizer" not in out.stderr, out.stderr[-4000:]
@@ -58,4 +60,7 @@ def test_c_host_two_fmus_two_instances_under_sanitizers(built, version, tmp_path
     assert abs(float(values["a"]) - 20.0) < 1e-6  # flying wing: trimmed flight holds at 20 m/s
     assert abs(float(values["b"]) - 20.0) < 1e-6  # conventional aircraft: 20 m/s as well
     assert float(values["rollback_diff"]) == 0.0  # restored and deserialised states repeat bit for bit
+    # trimmed at initialisation at 25 m/s (trim_airspeed_m_s), the flight holds; at 8 m/s an Error
+    assert abs(float(values["trimmed"]) - 25.0) < 1e-6
+    assert int(values["trim_fail_status"]) == 3
     assert float(values["reset_diff"]) == 0.0  # a reset instance runs the same again

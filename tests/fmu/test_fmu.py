@@ -104,7 +104,7 @@ def test_variables_come_from_the_aircraft_file(built, version, reference):
     inputs = [v.name for v in md.modelVariables if v.causality == "input"]
     assert inputs == ["flap_rad", "thrust_motor_N", "density_kg_m3", "wind_north_m_s", "wind_east_m_s",
                       "wind_down_m_s"]
-    for name in NAMES + ["roll_rad", "yaw_rad", "beta_rad", "load_factor", "root_M1_wing_Nm", "trim_flap_rad"]:
+    for name in NAMES + ["roll_rad", "yaw_rad", "beta_rad", "load_factor", "root_M1_wing_Nm"]:
         assert by[name].causality == "output", name
     assert {"internal_step_s", "initial_altitude_m", "trim_airspeed_m_s"} <= {
         v.name for v in md.modelVariables if v.causality == "parameter"}
@@ -112,7 +112,8 @@ def test_variables_come_from_the_aircraft_file(built, version, reference):
     assert flap.unit == "rad" and float(flap.min) == -0.5 and float(flap.max) == 0.5  # the file's limits
     assert by["root_M2_wing_Nm"].unit == "N.m" and by["airspeed_m_s"].unit == "m/s"
     assert float(by["flap_rad"].start) == pytest.approx(reference[1].controls_rad["flap"], abs=1e-15)
-    assert by["trim_pitch_rad"].variability == "constant"
+    for name in ("trim_flap_rad", "trim_pitch_rad", "trim_alpha_rad", "trim_thrust_N"):  # the trim at initialisation
+        assert by[name].causality == "calculatedParameter" and by[name].variability == "fixed", name
     if version == 3:
         assert by["time"].causality == "independent" and by["time"].valueReference == 0
 
@@ -387,21 +388,6 @@ def test_parameters_act(built, version, reference):
     ref = _simulate_reference(reference, {"flap_rad": lambda t: flap0 + (0.01 if t > 1e-9 else 0.0)}, 0.04, dt=0.005)
     assert got[0] == pytest.approx(ref["pitch_rad"][-1], abs=1e-9)
     assert got[1] == pytest.approx(1000.0 + ref["altitude_m"][-1], abs=1e-9)
-
-
-@pytest.mark.parametrize("version", VERSIONS)
-def test_trim_parameters_other_than_the_build_trim_are_refused_with_the_reason(built, version):
-    s = open_instance(built, version, init=False)
-    try:
-        with pytest.raises(FMICallException) as err:
-            s.set(trim_airspeed_m_s=25.0)
-        assert err.value.status == ERROR
-        assert logged(s, ERROR, r"trim_airspeed_m_s' = 25: this FMU starts from the operating point.*computed at build time.*"
-                                r"rebuild it")
-    finally:
-        s.close()
-    s = open_instance(built, version, parameters={"trim_airspeed_m_s": 20.0})  # the build value: accepted
-    s.close()
 
 
 @pytest.mark.parametrize("version", VERSIONS)
