@@ -148,3 +148,31 @@ def test_model_description_declares_the_trim_values_as_calculated_parameters(bui
     initial = {u.variable.name for u in md.initialUnknowns}
     assert {"trim_alpha_rad", "trim_thrust_N", "trim_flap_rad", "trim_pitch_rad"} <= initial
     assert not {"trim_alpha_rad", "trim_thrust_N"} & {u.variable.name for u in md.outputs}
+
+
+@pytest.mark.slow  # builds its own FMU (~9 s)
+def test_a_gliders_fmu_solves_its_glide_angle_at_initialisation(tmp_path):
+    """The flying wing without its engine (a glider): trim_flight_path_angle_rad is a
+    calculated parameter, the glide angle of the trim at trim_airspeed_m_s, equal to
+    flexbeam.trim's."""
+    import re as _re
+
+    from flexbeam.fmu import build_fmu
+
+    text = (ROOT / "examples" / "flying_wing.toml").read_text()
+    glider = tmp_path / "glider.toml"
+    glider.write_text(_re.sub(r"\[\[engines\]\]\n(?:[^\[\n][^\n]*\n)*", "", text))
+    system = System(flexbeam.load_aircraft(glider), inertial_axes=True)
+    assert system.layout.n_engines == 0
+    tr = flexbeam.trim(system, airspeed=24.0, initial=flexbeam.trim(system))
+    s = FMUSlave(build_fmu(glider, tmp_path / "glider.fmu"), "g")
+    try:
+        assert "trim_flight_path_angle_rad" not in s.parameters
+        assert s.variables["trim_flight_path_angle_rad"].causality == "calculatedParameter"
+        s.initialize({"trim_airspeed_m_s": 24.0})
+        assert s.value("trim_flight_path_angle_rad") == pytest.approx(tr.flight_path_angle_rad, rel=1e-8)
+        assert s.value("trim_alpha_rad") == pytest.approx(tr.angle_of_attack_rad, rel=1e-8)
+        assert s.value("trim_flap_rad") == pytest.approx(tr.controls_rad["flap"], rel=1e-8)
+        assert tr.flight_path_angle_rad < -0.01  # a glide
+    finally:
+        s.close()
