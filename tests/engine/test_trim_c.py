@@ -120,3 +120,12 @@ def test_model_without_trim_data_cannot_trim(native, powered):
     with pytest.raises(native.EngineError, match="no trim arrays") as exc:
         eng.trim(25.0, tr.density_kg_m3, 0.0)
     assert exc.value.code == 7
+
+
+def test_a_restart_that_fails_continues_from_the_start_condition(native, powered):
+    """At 60 m/s (three times the build-time airspeed) Newton from the rescaled build-time trim
+    does not converge; the march in the condition (20 -> 40 -> 60 m/s) does, to Python's trim
+    (which gets there by its own continuation in the weight)."""
+    system, tr = powered
+    eng = _check(native, system, tr, 60.0, tr.density_kg_m3, 0.0)
+    assert eng.trim_report()["steps"] == 2  # the direct restart failed, then two steps
