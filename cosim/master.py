@@ -40,10 +40,11 @@ __all__ = ["RECORDED", "Recording", "cost_ratio", "fmu_for", "run", "trim_jsbsim
 
 
 def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density_kg_m3: float | None = None) -> Path:
-    """Build (or reuse from a cache) the native FMU of an aircraft file, trimmed at a flight condition.
+    """Build (or reuse from a cache) the native FMU of an aircraft file.
 
-    The FMU starts from a trim computed when it is built, so the scenario's airspeed and
-    density are part of the build (and of the cache key).
+    One FMU per aircraft serves every scenario: the FMU trims at initialisation at its
+    ``trim_airspeed_m_s`` and ``trim_density_kg_m3`` parameters (set by the master from the
+    scenario), starting from the trim computed when it is built.
 
     Parameters
     ----------
@@ -51,7 +52,7 @@ def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density
     cache_dir : path-like, optional
         Default: ``<tempdir>/flexbeam-cosim``.
     airspeed_m_s, density_kg_m3 : float, optional
-        Trim condition (default: the aircraft file's).
+        Condition of the build-time trim (default: the aircraft file's); part of the cache key.
 
     Returns
     -------
@@ -81,7 +82,8 @@ def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density
 
 
 def _open_slave(fmu_file: Path, sc: Scenario, rho0: float) -> FMUSlave:
-    """The FMU instantiated and initialised at the scenario's trim conditions."""
+    """The FMU instantiated and initialised at the scenario's trim conditions (the FMU trims at
+    initialisation at its trim_* parameters)."""
     slave = FMUSlave(fmu_file, "aircraft")
     params = {"trim_airspeed_m_s": sc.airspeed_m_s, "trim_density_kg_m3": rho0,
               "initial_altitude_m": sc.altitude_m, "internal_step_s": sc.internal_step_s}
@@ -128,7 +130,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
                            airspeed_m_s=sc.airspeed_m_s if sc.turbulence is not None else 0.0)
     rho0 = sc.density_kg_m3 if sc.density_kg_m3 is not None else atm.density(sc.altitude_m)
     fmu_file = Path(fmu_path) if fmu_path else (sc.fmu if sc.fmu else
-                                                fmu_for(sc.aircraft, airspeed_m_s=sc.airspeed_m_s, density_kg_m3=rho0))
+                                                fmu_for(sc.aircraft))  # trimmed at initialisation
     slave = _open_slave(fmu_file, sc, rho0)
     try:
         ports = Ports.of(slave.outputs, slave.inputs)
@@ -277,7 +279,7 @@ def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None) -> float:
     H = sc.macro_step_s
     rho0 = sc.density_kg_m3 if sc.density_kg_m3 is not None else JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m)
     fmu_file = Path(fmu_path) if fmu_path else (sc.fmu if sc.fmu else
-                                                fmu_for(sc.aircraft, airspeed_m_s=sc.airspeed_m_s, density_kg_m3=rho0))
+                                                fmu_for(sc.aircraft))  # trimmed at initialisation
     slave = _open_slave(fmu_file, sc, rho0)
     try:
         outputs = [slave.vr[n] for n in slave.outputs]

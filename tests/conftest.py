@@ -91,17 +91,14 @@ def built(tmp_path_factory):
     return Built(root)
 
 
-# The co-simulation tests' FMU: the flying wing trimmed at the scenarios' condition (20 m/s at
-# 20 km, the density of JSBSim's standard atmosphere there), as cosim.master.fmu_for builds it:
-# the native FMU starts from the trim computed when it is built.
+# The co-simulation tests' FMU: the flying wing's, as cosim.master.fmu_for builds it (one per
+# aircraft, at the file's condition); the master sets the scenarios' condition (20 m/s at 20 km,
+# the density of JSBSim's standard atmosphere there) as its trim_* parameters: the FMU trims
+# there at initialisation.
 @pytest.fixture(scope="session")
 def cosim_fmu(tmp_path_factory):
     pytest.importorskip("jsbsim")
     pytest.importorskip("fmpy")
-    from cosim.atmosphere import JSBSimAtmosphere
     from cosim.master import fmu_for
 
-    flying_wing = _EXAMPLES / "flying_wing.toml"
-    rho = JSBSimAtmosphere(20000.0).density(20000.0)
-    return fmu_for(flying_wing, cache_dir=tmp_path_factory.mktemp("cosim_fmu"), airspeed_m_s=20.0,
-                   density_kg_m3=rho)
+    return fmu_for(_EXAMPLES / "flying_wing.toml", cache_dir=tmp_path_factory.mktemp("cosim_fmu"))
