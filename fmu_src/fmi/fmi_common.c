@@ -382,7 +382,8 @@ static int push_inputs(fb_instance *c)
 
 /* Trim at the trim_* parameters when they differ from the condition of the trim the engine
  * starts from (the build-time one at first): fb_engine_trim from the build-time trim.  The
- * inputs the importer has not set take the new trim's values (density, thrust, trim control). */
+ * inputs the importer has not set to a value other than their declared start take the new
+ * trim's values (density, thrust, trim control). */
 static int ensure_trim(fb_instance *c)
 {
     double rep[FB_ENGINE_TRIM_REPORT];
@@ -620,7 +621,9 @@ int fb_set_real(fb_instance *c, const uint32_t *vr, size_t n, const double *valu
             if (rc) return rc;
         } else if (v->kind == FB_VAR_INPUT) {
             c->in_value[v->index] = value[j];  /* checked against its limits by the step using it */
-            c->in_set[v->index] = 1;           /* a trim at initialisation keeps it */
+            /* a trim at initialisation keeps a value the importer chose; its declared start
+             * (what some hosts set every input to) is the build-time trim's and follows the trim */
+            c->in_set[v->index] = value[j] != v->start;
             c->y_valid = 0;
         } else {
             fb_log(c, FBS_ERROR, "variable '%s' is an output: it cannot be set", v->name);

@@ -84,7 +84,8 @@ typedef struct fb_instance {
     double *in_value;            /* per engine input: the value set by the importer */
     double *in_last;             /* the values the last step used */
     double *in_change;           /* their change at the last internal step (restart rule) */
-    int *in_set;                 /* per engine input: set by the importer since instantiation/reset */
+    int *in_set;                 /* per engine input: set by the importer (to another value than its
+                                  * declared start) since instantiation/reset */
     int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
     double *y, *y_pert;          /* outputs at the current time; scratch */
     int y_valid;

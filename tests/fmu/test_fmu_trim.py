@@ -130,11 +130,13 @@ def test_reset_goes_back_to_the_build_time_trim_and_set_inputs_are_kept(built, v
         assert s.value("flap_rad") == tr0.controls_rad["flap"]
         assert s.value("airspeed_m_s") == pytest.approx(tr0.airspeed_m_s, rel=1e-9)  # (the trim tolerance)
         s.fmu.reset()
-        # an input the importer set keeps its value through the trim
-        s.set(thrust_motor_N=3.0)
+        # an input the importer set keeps its value through the trim; one set to its declared
+        # start (the build-time trim's, as some hosts set every input) follows the trim
+        s.set(thrust_motor_N=3.0, flap_rad=tr0.controls_rad["flap"])
         s.initialize(CONDITION)
         assert s.value("thrust_motor_N") == 3.0
         assert s.value("trim_thrust_N") == pytest.approx(tr.thrust_N, rel=1e-8)
+        assert s.value("flap_rad") == pytest.approx(tr.controls_rad["flap"], rel=1e-8)
     finally:
         s.close()
 
