@@ -404,9 +404,8 @@ void fb_engine_free(fb_engine *e)
     if (e->stations_ready) fb_stations_free(&e->stations);
     if (e->out_ready) fb_outputs_free(&e->out);
     double *bufs[] = {e->x0, e->u0, e->x_scale, e->dir_axes, e->in_sign, e->in_start, e->ms, e->save, e->inval,
-                      e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout, e->alpha_s, e->alpha_r, e->val};
-                      e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout, e->x0b, e->u0b, e->in_start_b,
-                      e->tx, e->tu};
+                      e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout, e->alpha_s, e->alpha_r, e->val,
+                      e->x0b, e->u0b, e->in_start_b, e->tx, e->tu};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
     free(e->dir_cols);
     free(e->in_slot);
