@@ -34,7 +34,8 @@ density, NED wind), then ``gravity_factor`` and per applied load ``load_<name>_F
 ``_Fz_N``, ``_Mx_Nm``, ``_My_Nm``, ``_Mz_Nm`` (the load's 6-vector, in its own frame convention,
 as simulate's ``load_<name>`` input and System.input_names).  Named outputs are those of
 :class:`flexbeam.outputs.OutputEvaluator` (the signals of :func:`flexbeam.signals.output_signals`
-plus the quaternion ``node_quat_w/x/y/z``), computed by outputs.c.
+plus the quaternion ``node_quat_w/x/y/z``), then the validity outputs ``max_alpha_<surface>_rad``
+(:func:`flexbeam.signals.validity_signals`), computed by outputs.c.
 """
 from __future__ import annotations
 

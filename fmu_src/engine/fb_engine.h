@@ -98,7 +98,8 @@ int fb_engine_set_state(fb_engine *e, const unsigned char *buf, size_t len);
  *   start_s); fb_engine_set_gust_field gives the front directly.  Direction: inertial file frame
  *   (x forward, y left, z up at the start), normalised.
  * - Outputs (fb_engine_output_name): flexbeam.outputs.OutputEvaluator's, NED and SI
- *   (north_m .. load_factor, per member tip_dz_<m>_m, root_M1/2/3_<m>_Nm, then node_quat_w/x/y/z);
+ *   (north_m .. load_factor, per member tip_dz_<m>_m, root_M1/2/3_<m>_Nm, then node_quat_w/x/y/z,
+ *   then with aerodynamics max_alpha_<surface>_rad: see the validity monitoring below);
  *   altitude_m adds the option initial_altitude_m.
  * - State: fb_engine_state_size bytes; fb_engine_set_state refuses (FB_ERR_STATE, engine
  *   unchanged) a wrong size, magic, version, checksum, or a state of another model (the model
