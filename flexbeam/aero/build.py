@@ -19,7 +19,7 @@ from ..geometry import Mesh
 from ..model import Aircraft, Arc, Member, Polyline
 from ..rotations import rotvec_exp
 from .data import Airfoil, ControlEffect
-from .stall import separation_table
+from .stall import moment_coefficients, separation_table
 from .strip import StripParams
 
 
@@ -114,6 +114,7 @@ def _params(rows: list[dict]) -> StripParams:
     if any(st is not None for st in stall):  # dynamic stall: per table its separation data
         a0 = np.zeros(len(rows))
         seps = [None] * len(tables)
+        K = np.zeros((len(rows), 2))  # moment-term coefficients, fitted to each table
         for j, r in enumerate(rows):
             if stall[j] is None:
                 continue
@@ -121,11 +122,11 @@ def _params(rows: list[dict]) -> StripParams:
             a0[j] = tables[k].zero_lift_alpha()
             if seps[k] is None:
                 seps[k] = separation_table(tables[k], r["Cla"], a0[j])
+            K[j] = moment_coefficients(tables[k], seps[k], a0[j])
         extra.update(sep_tables=tuple(seps), bl=np.array([st is not None for st in stall]),
                      Tp=np.array([st.Tp if st is not None else 1.0 for st in stall]),
                      Tf=np.array([st.Tf if st is not None else 1.0 for st in stall]), alpha0=a0,
-                     K1=np.array([st.K1 if st is not None else 0.0 for st in stall]),
-                     K2=np.array([st.K2 if st is not None else 0.0 for st in stall]))
+                     K1=K[:, 0].copy(), K2=K[:, 1].copy())
     return StripParams(R=get("R"), b=get("b"), r_mc=get("r_mc"), r_ac=get("r_ac"), Cl0=get("Cl0"),
                        Cla=get("Cla"), Cd0=get("Cd0"), Cm0=get("Cm0"), Cma=get("Cma"), Cld=get("Cld"),
                        Cmd=get("Cmd"), Cdd2=get("Cdd2"), ctrl=get("ctrl").astype(int), gain=get("gain"), **extra)

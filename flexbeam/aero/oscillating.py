@@ -23,7 +23,7 @@ import numpy as np
 
 from .airfoils import AirfoilTable
 from .inflow import peters_matrices
-from .stall import DynamicStall, stall_equations, separation_table
+from .stall import DynamicStall, moment_coefficients, separation_table, stall_equations
 from .strip import StripParams, apparent_mass, effective_flow, rate_rows, strip_loads, strip_velocity
 
 
@@ -94,9 +94,10 @@ def section_strip(table: AirfoilTable, semichord_m: float, stall: DynamicStall |
     cla, a0 = table.lift_slope(), table.zero_lift_alpha()
     extra = {}
     if stall is not None:
-        extra = dict(sep_tables=(separation_table(table, cla, a0),), bl=np.ones(1, bool),
-                     Tp=stall.Tp * one, Tf=stall.Tf * one, alpha0=a0 * one,
-                     K1=stall.K1 * one, K2=stall.K2 * one)
+        sep = separation_table(table, cla, a0)
+        K1, K2 = moment_coefficients(table, sep, a0)
+        extra = dict(sep_tables=(sep,), bl=np.ones(1, bool), Tp=stall.Tp * one, Tf=stall.Tf * one,
+                     alpha0=a0 * one, K1=K1 * one, K2=K2 * one)
     return StripParams(R=np.eye(3)[None], b=semichord_m * one, r_mc=np.array([[0.0, -semichord_m / 2, 0.0]]),
                        r_ac=np.zeros((1, 3)), Cl0=z, Cla=cla * one, Cd0=z, Cm0=z, Cma=z, Cld=z, Cmd=z, Cdd2=z,
                        ctrl=-one.astype(int), gain=z, tables=(table,), itab=np.zeros(1, int), **extra)

@@ -28,23 +28,27 @@ Where f_st < 1 this is [HGM04]'s Cl_inv f + Cl_fs (1 - f) exactly; where the tab
 the inviscid line (Cl_st > Cl_inv, f_st clipped to 1, as measured sections often do just below
 stall) it keeps the table's lift in steady flow, which [HGM04]'s form would cap at Cl_inv.
 
-The quarter-chord moment adds to the table's Cm(alpha_E) the change of the Kirchhoff centre of
-pressure with the separation point of [LB89] (its Eq. for C_M^f, x_cp(f) - 1/4 = -(K0 + K1 (1 - f)
-+ K2 sin(pi f^2))), taken as the difference between the lagged f and the static f_st, so that
-the table's moment stays exact in steady flow:
+The quarter-chord moment adds to the table's Cm(alpha_E) the shift of the centre of pressure
+with the separation point of Kirchhoff's flow ([LB89], its C_M^f: x_cp - 1/4 = -(K0 + K1 (1 - f)
++ K2 sin(pi f^2)) times the normal force), taken as the difference between the lagged f and the
+static f_st, so that the table's moment stays exact in steady flow:
 
-    Cm_dyn = Cm_st(alpha_E) + Cl_a (alpha_E - alpha_0) [h(f) - h(f_st(alpha_E))],
-    h(f) = K1 (1 - f) + K2 sin(pi f^2).
+    Cm_dyn = Cm_st(alpha_E) + Cl_dyn h(f) - Cl_st(alpha_E) h(f_st(alpha_E)),
+    h(f) = K1 (1 - f) + K2 sin(pi f^2)        (h(1) = 0: attached flow adds nothing).
 
-While separation lags on the upstroke (f > f_st) the moment stays nearer its attached value
-(delayed moment stall); on the downstroke (f < f_st) it is more nose-down (moment hysteresis).
+K1, K2 are fitted to the table itself (:func:`moment_coefficients`, least squares of
+Cm_st - Cm_st(alpha_0) = Cl_st h(f_st) over |alpha - alpha_0| <= 30 deg), not taken from
+[LB89]'s NACA 0012 values: the table's own post-stall moment fixes how far the centre of
+pressure moves, and a table without a moment (Cm = 0) gets none.  While separation lags on the
+upstroke (f > f_st) the moment stays nearer its attached value (delayed moment stall); on the
+downstroke (f < f_st) it is more nose-down (moment hysteresis).
 
 f_st and Cl_fs are evaluated at the table's angles and interpolated like the table (monotone
 C1 cubics, :mod:`flexbeam.aero.airfoils`), so in steady flow (f = f_st(alpha_E)) Cl_dyn and
 Cm_dyn are the table's Cl and Cm at its angles, and below stall (f_st = 1 around alpha_0) f
 stays 1 and the loads are the table's: the model does nothing.  Drag stays the table's at
 alpha_E; the leading-edge vortex lift of [LB89] (and its moment) is not modelled.  Defaults
-T_p = 1.7, T_f = 3.0 semichords, K1 = -0.135, K2 = 0.04 ([LB89] Table 1, NACA 0012, M = 0.3).
+T_p = 1.7, T_f = 3.0 semichords ([LB89], NACA 0012 at low Mach number).
 
 ``wrap`` maps an angle to (-pi, pi]: alpha_F follows alpha_E the short way round the circle.
 """
@@ -60,10 +64,8 @@ LB89_TP = 1.7
 """Pressure (lift) lag time constant T_p, semichords (Leishman & Beddoes 1989, NACA 0012)."""
 LB89_TF = 3.0
 """Separation-point lag time constant T_f, semichords (Leishman & Beddoes 1989, NACA 0012)."""
-LB89_K1 = -0.135
-"""Centre-of-pressure shift with full separation K1 (Leishman & Beddoes 1989, NACA 0012, M = 0.3)."""
-LB89_K2 = 0.04
-"""Shape of the moment break K2 (Leishman & Beddoes 1989, NACA 0012, M = 0.3)."""
+MOMENT_FIT_RANGE_RAD = np.radians(30.0)
+"""Angles |alpha - alpha_0| over which K1, K2 are fitted to the table's moment (Kirchhoff range)."""
 N_STATES = 2
 """States per strip: alpha_F (rad) and f (separation point, 0..1)."""
 
@@ -76,14 +78,10 @@ class DynamicStall:
     ----------
     Tp, Tf : float
         Pressure-lag and separation-lag time constants, in semichords (b / U).
-    K1, K2 : float
-        Centre-of-pressure coefficients of the moment term (K1 = K2 = 0: the table's moment).
     """
 
     Tp: float = LB89_TP
     Tf: float = LB89_TF
-    K1: float = LB89_K1
-    K2: float = LB89_K2
 
 
 def separation_table(tab: AirfoilTable, Cla: float, alpha0: float) -> AirfoilTable:
@@ -133,11 +131,28 @@ def moment_shape(f, K1, K2):
     return K1 * (1 - f) + K2 * np.sin(np.pi * f * f), -K1 + 2 * np.pi * f * K2 * np.cos(np.pi * f * f)
 
 
-def dynamic_moment(P, rows, alpha, f):
-    """The moment change Cl_a (alpha - alpha_0) [h(f) - h(f_st(alpha))] of the strips ``rows`` at
-    effective angle ``alpha`` and separation state ``f``, with d/dalpha and d/df (zero for
-    strips without K1, K2)."""
-    dtype = np.result_type(alpha, f)
+def moment_coefficients(tab: AirfoilTable, sep: AirfoilTable, alpha0: float) -> tuple[float, float]:
+    """K1, K2 of the moment term fitted to the table: least squares of
+    Cm_st(a) - Cm_st(alpha_0) = Cl_st(a) [K1 (1 - f_st) + K2 sin(pi f_st^2)] at the table's
+    angles with |a - alpha_0| <= :data:`MOMENT_FIT_RANGE_RAD`; (0, 0) if no angle there is
+    separated or the table has no moment."""
+    a = tab.alpha
+    sel = np.abs(a - alpha0) <= MOMENT_FIT_RANGE_RAD + 1e-12
+    (fst, _, _), _ = sep.evaluate(a[sel])
+    (_, _, cm0), _ = tab.evaluate(np.array(alpha0))
+    cl, cm = tab.Cl[sel], tab.Cm[sel] - float(cm0)
+    M = np.column_stack([cl * (1 - fst), cl * np.sin(np.pi * fst * fst)])
+    if not np.any(np.abs(M) > 1e-12) or not np.any(np.abs(cm) > 1e-12):
+        return 0.0, 0.0
+    k, *_ = np.linalg.lstsq(M, cm, rcond=None)
+    return float(k[0]), float(k[1])
+
+
+def dynamic_moment(P, rows, alpha, f, cl, dcl_da, dcl_df):
+    """The moment change Cl_dyn h(f) - Cl_st h(f_st(alpha)) of the strips ``rows`` at effective
+    angle ``alpha`` and separation state ``f``, given their Cl_dyn ``cl`` and its derivatives
+    (:func:`dynamic_lift`), with d/dalpha and d/df (zero for strips without K1, K2)."""
+    dtype = np.result_type(alpha, f, cl)
     dcm = np.zeros(len(rows), dtype=dtype)
     da = np.zeros_like(dcm)
     df = np.zeros_like(dcm)
@@ -149,14 +164,13 @@ def dynamic_moment(P, rows, alpha, f):
         if not np.any(sel) or sep is None:
             continue
         (fst, _, _), (dfst, _, _) = sep.evaluate(alpha[sel])
-        cla, a0, ff = P.Cla[rows][sel], P.alpha0[rows][sel], f[sel]
+        (clst, _, _), (dclst, _, _) = P.tables[k].evaluate(alpha[sel])
         K1, K2 = P.K1[rows][sel], P.K2[rows][sel]
-        h, dh = moment_shape(ff, K1, K2)
+        h, dh = moment_shape(f[sel], K1, K2)
         hs, dhs = moment_shape(fst, K1, K2)
-        lin = cla * (alpha[sel] - a0)
-        dcm[sel] = lin * (h - hs)
-        da[sel] = cla * (h - hs) - lin * dhs * dfst
-        df[sel] = lin * dh
+        dcm[sel] = cl[sel] * h - clst * hs
+        da[sel] = dcl_da[sel] * h - dclst * hs - clst * dhs * dfst
+        df[sel] = dcl_df[sel] * h + cl[sel] * dh
     return dcm, da, df
 
 
@@ -198,5 +212,6 @@ def stall_equations(P, ef: dict, s):
     return r, dloc, ds
 
 
-__all__ = ["DynamicStall", "LB89_K1", "LB89_K2", "LB89_TF", "LB89_TP", "N_STATES", "dynamic_lift",
-           "dynamic_moment", "moment_shape", "separation_table", "stall_equations", "wrap"]
+__all__ = ["DynamicStall", "LB89_TF", "LB89_TP", "MOMENT_FIT_RANGE_RAD", "N_STATES", "dynamic_lift",
+           "dynamic_moment", "moment_coefficients", "moment_shape", "separation_table", "stall_equations",
+           "wrap"]

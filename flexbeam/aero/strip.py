@@ -69,7 +69,8 @@ class StripParams:
     Tp, Tf, alpha0 : ndarray or None
         Their time constants (semichords) and zero-lift angles (rad).
     K1, K2 : ndarray or None
-        Their centre-of-pressure coefficients of the dynamic moment (None: the table's moment).
+        Their centre-of-pressure coefficients of the dynamic moment, fitted to their tables
+        (:func:`flexbeam.aero.stall.moment_coefficients`; None or 0: the table's moment).
     """
 
     R: np.ndarray
@@ -193,7 +194,7 @@ def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None):
         bl = P.bl[rows]
         if np.any(bl):
             cl, dcl_da, dcl_df = dynamic_lift(P, rows[bl], alpha[bl], stall[rows[bl], 1])
-            dcm, dcm_da, dcm_df = dynamic_moment(P, rows[bl], alpha[bl], stall[rows[bl], 1])
+            dcm, dcm_da, dcm_df = dynamic_moment(P, rows[bl], alpha[bl], stall[rows[bl], 1], cl, dcl_da, dcl_df)
             val = val.astype(np.result_type(val, cl, dcm))
             der = der.astype(val.dtype)
             val[0, bl], der[0, bl] = cl, dcl_da

@@ -288,11 +288,12 @@ def test_compiled_engine_marches_tables_as_python_and_refuses_dynamic_stall():
 
 
 def stall_model(kind: str, inflow: int):
-    """aero_model with the NACA 0015 table on every surface and dynamic stall on the first."""
+    """aero_model with the NACA 0012 table (it has a moment, so the moment term of the model is
+    on) on every surface and dynamic stall on the first."""
     from flexbeam.aero.stall import DynamicStall
 
     base = aero_model(kind, inflow)
-    t = naca0015_sk1981()
+    t = naca0012_sk1981()
     af = Airfoil("t", Cl_alpha=t.lift_slope(), table=t)
     surfaces = [replace(s, airfoil=af) for s in base.aero.surfaces]
     surfaces[0] = replace(surfaces[0], dynamic_stall=DynamicStall(1.5, 4.0))
@@ -307,7 +308,8 @@ def test_dynamic_stall_jacobians_match_complex_step(kind, axes, rng):
     alpha_F anywhere)."""
     s = System(stall_model(kind, 4), inertial_axes=axes)
     L = s.layout
-    assert L.n_stall == 2 and s.aero.am.strips.bl.any() and not s.aero.am.strips.bl.all()
+    P = s.aero.am.strips
+    assert L.n_stall == 2 and P.bl.any() and not P.bl.all() and np.all(P.K1[P.bl] != 0)
     x = 0.3 * rng.normal(size=L.n_x)
     x[L.node_vars()[:, 0:3].ravel()] += np.tile([12.0, 3.0, -4.0], L.n_nodes)
     L.stall(x)[:, 1] = rng.uniform(0, 1, L.n_strips)

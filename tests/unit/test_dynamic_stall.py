@@ -155,15 +155,20 @@ def test_static_state_gives_the_table_even_above_the_inviscid_line():
     (fst, _, _), _ = P.sep_tables[0].evaluate(x)
     (cl_st, _, _), _ = tab.evaluate(x)
     assert np.any((cl_st > P.Cla[0] * x + 1e-3) & (fst == 1.0))  # the case this test is for
-    c, _, _ = dynamic_lift(P, rows, x, fst)
-    dm, _, _ = dynamic_moment(P, rows, x, fst)
+    assert P.K1[0] != 0.0 and P.K2[0] != 0.0  # the table's moment gives the moment term
+    c, da, df = dynamic_lift(P, rows, x, fst)
+    dm, _, _ = dynamic_moment(P, rows, x, fst, c, da, df)
     np.testing.assert_allclose(c, cl_st, atol=1e-12)
     np.testing.assert_allclose(dm, 0.0, atol=1e-12)
     f = np.random.default_rng(5).uniform(0, 1, len(x))
     h = 1e-30
-    for fun in (dynamic_lift, dynamic_moment):
-        v, da, df = fun(P, rows, x, f)
-        va, _, _ = fun(P, rows, x + 1j * h, f)
-        vf, _, _ = fun(P, rows, x, f + 1j * h)
+
+    def moment(xa, ff):
+        return dynamic_moment(P, rows, xa, ff, *dynamic_lift(P, rows, xa, ff))
+
+    for fun in (lambda xa, ff: dynamic_lift(P, rows, xa, ff), moment):
+        v, da, df = fun(x, f)
+        va, _, _ = fun(x + 1j * h, f)
+        vf, _, _ = fun(x, f + 1j * h)
         np.testing.assert_allclose(da, va.imag / h, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(df, vf.imag / h, rtol=1e-10, atol=1e-12)
