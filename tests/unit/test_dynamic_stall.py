@@ -6,7 +6,7 @@ Sheldahl & Klimas (1981) [SK81].  What is checked here is what the model must sa
 construction: no effect below stall (f_st = 1 keeps f = 1 and the table's loads), the static
 table in steady flow, the quasi-steady limit of slow oscillations, and the delayed separation
 (lift overshoot and hysteresis) of fast ones.  Agreement with measured loops (McAlister et al.
-1982, NASA TM-84245) is NOT checked: those data were not available offline.
+1982, NASA TM-84245) is checked in tests/verification/test_dynamic_stall_experiments.py.
 """
 from __future__ import annotations
 
