@@ -88,8 +88,23 @@ class SectionLoop:
 
 
 def section_strip(table: AirfoilTable, semichord_m: float, stall: DynamicStall | None) -> StripParams:
-    """One strip of semichord ``semichord_m`` with ``table`` (and the dynamic-stall model), its
-    host point at the quarter chord (a frame = host frame)."""
+    """One strip with an airfoil table, its host point at the quarter chord (a frame = host frame).
+
+    Parameters
+    ----------
+    table : AirfoilTable
+        The section's coefficients; its slope and zero-lift angle give Cl_a and alpha_0.
+    semichord_m : float
+        b, m.
+    stall : DynamicStall or None
+        With it, the strip carries the dynamic-stall model (its separation table and the
+        moment coefficients fitted to ``table``, :func:`flexbeam.aero.stall.moment_coefficients`).
+
+    Returns
+    -------
+    StripParams
+        One strip; the mid-chord b/2 behind the host point, the aerodynamic centre on it.
+    """
     one, z = np.ones(1), np.zeros(1)
     cla, a0 = table.lift_slope(), table.zero_lift_alpha()
     extra = {}

@@ -132,10 +132,25 @@ def moment_shape(f, K1, K2):
 
 
 def moment_coefficients(tab: AirfoilTable, sep: AirfoilTable, alpha0: float) -> tuple[float, float]:
-    """K1, K2 of the moment term fitted to the table: least squares of
-    Cm_st(a) - Cm_st(alpha_0) = Cl_st(a) [K1 (1 - f_st) + K2 sin(pi f_st^2)] at the table's
-    angles with |a - alpha_0| <= :data:`MOMENT_FIT_RANGE_RAD`; (0, 0) if no angle there is
-    separated or the table has no moment."""
+    """K1, K2 of the moment term, fitted to the table's own moment.
+
+    Least squares of Cm_st(a) - Cm_st(alpha_0) = Cl_st(a) [K1 (1 - f_st) + K2 sin(pi f_st^2)]
+    at the table's angles with |a - alpha_0| <= :data:`MOMENT_FIT_RANGE_RAD`.
+
+    Parameters
+    ----------
+    tab : AirfoilTable
+        The section's table.
+    sep : AirfoilTable
+        Its separation table (:func:`separation_table`).
+    alpha0 : float
+        Zero-lift angle, rad.
+
+    Returns
+    -------
+    (float, float)
+        K1, K2; (0, 0) if no angle in the range is separated or the table has no moment.
+    """
     a = tab.alpha
     sel = np.abs(a - alpha0) <= MOMENT_FIT_RANGE_RAD + 1e-12
     (fst, _, _), _ = sep.evaluate(a[sel])
