@@ -291,11 +291,12 @@ def test_compiled_engine_marches_tables_and_dynamic_stall_as_python():
 
 
 def stall_model(kind: str, inflow: int):
-    """aero_model with the NACA 0015 table on every surface and dynamic stall on the first."""
+    """aero_model with the NACA 0012 table (it has a moment, so the moment term of the model is
+    on) on every surface and dynamic stall on the first."""
     from flexbeam.aero.stall import DynamicStall
 
     base = aero_model(kind, inflow)
-    t = naca0015_sk1981()
+    t = naca0012_sk1981()
     af = Airfoil("t", Cl_alpha=t.lift_slope(), table=t)
     surfaces = [replace(s, airfoil=af) for s in base.aero.surfaces]
     surfaces[0] = replace(surfaces[0], dynamic_stall=DynamicStall(1.5, 4.0))
@@ -310,9 +311,10 @@ def test_dynamic_stall_jacobians_match_complex_step(kind, axes, rng):
     alpha_F anywhere)."""
     s = System(stall_model(kind, 4), inertial_axes=axes)
     L = s.layout
-    assert L.n_stall == 2 and s.aero.am.strips.bl.any() and not s.aero.am.strips.bl.all()
+    P = s.aero.am.strips
+    assert L.n_stall == 2 and P.bl.any() and not P.bl.all() and np.all(P.K1[P.bl] != 0)
     # only the strips with the model carry stall states (no trivial s' + s = 0 rows elsewhere)
-    assert L.n_stall_strips == int(s.aero.am.strips.bl.sum()) < L.n_strips
+    assert L.n_stall_strips == int(P.bl.sum()) < L.n_strips
     assert len(s.f(s.initial_state(), s.default_inputs())) == L.n_x == L.n_eq
     x = 0.3 * rng.normal(size=L.n_x)
     x[L.node_vars()[:, 0:3].ravel()] += np.tile([12.0, 3.0, -4.0], L.n_nodes)
