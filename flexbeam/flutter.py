@@ -35,7 +35,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import ConfigError
-from .flutter_track import assign, disk_roots, follow_root, is_oscillatory, is_unstable, locate_crossing, mac, pencil_norms
+from .flutter_track import Pencil, assign, disk_roots, follow_root, is_oscillatory, is_unstable, locate_crossing, mac
 from .model import Aircraft
 from .static import solve_static
 from .system import System
@@ -243,15 +243,23 @@ CHECK_RANGE = 100.0  # the dense checks look at |lambda| below this times max_fr
 DENSE_SHIFT = 0.37   # the dense checks' shift, times max_frequency (real, away from the usual roots)
 
 
-def _finite_roots(J, M, shift: float) -> np.ndarray:
-    """Every finite root of the pencil J v = lambda M v (dense, no vectors).
+def _finite_roots(J, M, shift: float, radius: float | None = None):
+    """Every finite root of the pencil J v = lambda M v (dense), and with ``radius`` the
+    vectors of the roots with |lambda| < radius and Im >= 0.
 
     The standard eigenproblem of B = E^T (J - shift M)^-1 M E, with E the columns where M is
     nonzero: its eigenvalues theta are 1 / (lambda - shift) for the finite roots, zero for the
     infinite ones (M v = 0), and B is smaller than the pencil (the columns of algebraic
     unknowns go).  Three times cheaper than QZ on the pencil and as accurate for the roots
     that matter: the error in lambda grows like |lambda - shift|^2 times round-off, 1e-9 at
-    |lambda| = 6000 1/s, far below the stability tolerance there.
+    |lambda| = 6000 1/s, far below the stability tolerance there.  A vector: B y = theta y
+    gives v = (J - shift M)^-1 M E y / theta.
+
+    Returns
+    -------
+    lam : ndarray
+        All finite roots.
+    (lam_disk, vec) : with ``radius``, the roots in the disk (Im >= 0) and their vectors.
     """
     Mc = M.tocsc()
     cols = np.flatnonzero(np.diff(Mc.indptr) > 0)
@@ -263,9 +271,18 @@ def _finite_roots(J, M, shift: float) -> np.ndarray:
         except RuntimeError:  # exactly singular: the shift is a root
             continue
     X = lu.solve(Mc[:, cols].toarray())
-    theta = np.linalg.eigvals(X[cols, :])
-    theta = theta[np.abs(theta) > 1e-13 * max(1.0, float(np.abs(theta).max()))]
-    return s + 1.0 / theta
+    if radius is None:
+        theta = np.linalg.eigvals(X[cols, :])
+    else:
+        theta, Y = np.linalg.eig(X[cols, :])
+    ok = np.abs(theta) > 1e-13 * max(1.0, float(np.abs(theta).max()))
+    lam = s + 1.0 / theta[ok]
+    if radius is None:
+        return lam
+    Y = Y[:, ok]
+    disk = (np.abs(lam) < radius) & (lam.imag >= -1e-9 * np.maximum(1.0, np.abs(lam)))
+    vec = (X @ Y[:, disk]) / theta[ok][disk][None, :]
+    return lam, (lam[disk], vec)
 
 
 class _Sweep:
@@ -286,6 +303,8 @@ class _Sweep:
         self.keep_x = np.setdiff1d(np.arange(L.n_x), self.lag_x)
         self.keep_r = np.setdiff1d(np.arange(L.n_x), self.lag_r)
         self.n_disk = 0
+        self.perm = None
+        self.checked = False
 
     def inputs(self, U: float) -> np.ndarray:
         u = self.base.copy()
@@ -306,11 +325,21 @@ class _Sweep:
         if not len(self.lag_x):
             return J.tocsc(), M.tocsc()
         Jc, Mc = J.tocsr(), M.tocsr()
-        if Jc[self.lag_r][:, self.keep_x].count_nonzero() or Mc[self.lag_r][:, self.keep_x].count_nonzero():  # pragma: no cover
-            self.lag_x = self.lag_r = np.zeros(0, int)  # coupled after all: keep everything
-            self.keep_x = self.keep_r = np.arange(self.L.n_x)
-            return J.tocsc(), M.tocsc()
+        if not self.checked:  # the block's structure is the model's: checked once
+            self.checked = True
+            if Jc[self.lag_r][:, self.keep_x].count_nonzero() or Mc[self.lag_r][:, self.keep_x].count_nonzero():
+                self.lag_x = self.lag_r = np.zeros(0, int)  # pragma: no cover - coupled: keep everything
+                self.keep_x = self.keep_r = np.arange(self.L.n_x)
+                return J.tocsc(), M.tocsc()
         return Jc[self.keep_r][:, self.keep_x].tocsc(), Mc[self.keep_r][:, self.keep_x].tocsc()
+
+    def prepared(self, J, M, sc, reduced: bool = False) -> Pencil:
+        """The reduced pencil as a :class:`flexbeam.flutter_track.Pencil` (one column order for
+        the whole sweep); ``reduced`` when J and M are already without the gust-lag block."""
+        Jr, Mr = (J, M) if reduced else self.pencil(J, M)
+        p = Pencil(Jr, Mr, *sc, perm=self.perm)
+        self.perm = p.perm
+        return p
 
     def expand(self, v) -> np.ndarray:
         """A vector of the reduced pencil in the full layout (gust-lag states zero)."""
@@ -318,14 +347,18 @@ class _Sweep:
         full[self.keep_x] = v
         return full
 
-    def dense_roots(self, J, M, x_scale, r_scale, radius: float) -> np.ndarray:
+    def dense_roots(self, J, M, x_scale, r_scale, radius: float, vectors: bool = False):
         """Every finite root (both members of pairs) with |lambda| below CHECK_RANGE * radius:
         the dense spectrum (:func:`_finite_roots`), and the roots of the gust-lag block.  Above that are
         the stiff axial and shear roots and the round-off images of the infinite ones.  Also
         sets ``self.n_disk``, the number below the radius.  ``x_scale`` and ``r_scale`` are
-        not needed by the shift-and-invert form and kept for the callers' symmetry."""
+        not needed by the shift-and-invert form and kept for the callers' symmetry.  With
+        ``vectors`` also ``self.disk``: (roots, vectors) of the reduced pencil in the disk."""
         Jr, Mr = self.pencil(J, M)
-        lam = _finite_roots(Jr, Mr, DENSE_SHIFT * radius)
+        if vectors:
+            lam, self.disk = _finite_roots(Jr, Mr, DENSE_SHIFT * radius, radius)
+        else:
+            lam = _finite_roots(Jr, Mr, DENSE_SHIFT * radius)
         if len(self.lag_x):
             Jl = J.tocsr()[self.lag_r][:, self.lag_x].toarray()
             Ml = M.tocsr()[self.lag_r][:, self.lag_x].toarray()
@@ -440,13 +473,15 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
 
     xs = x0 if about == "undeformed" else lin[0]
     x_scale, r_scale = system.scales(lin[1])  # eigenvectors compared in typical magnitudes
+    if method == "fast":  # the first speed's disk, with vectors, from its dense spectrum
+        sw.dense_roots(lin[2], lin[3], x_scale, r_scale, max_frequency, vectors=True)
     sc = (x_scale[sw.keep_x], r_scale[sw.keep_r])
     n_disk = sw.n_disk
     warn = []
     tr = _track(sw, speeds, lin, max_frequency, sc, progress, k=n_disk + 12, method=method)
     # the highest speed: the whole spectrum again
     top = tr.last
-    dense_top = sw.dense_roots(top[2], top[3], x_scale, r_scale, max_frequency)
+    dense_top = sw.dense_roots(top[2], top[3], x_scale, r_scale, max_frequency, vectors=method == "fast")
     if method == "fast":
         missed = _missed(sw, top, dense_top, tr, max_frequency, sc)
         if missed:  # a root the fast path did not follow: every root in the disk at every speed
@@ -460,8 +495,7 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     def evaluate(U, guess, ref):
         near = int(np.argmin(np.abs(speeds - U)))
         x, _u, J, M = sw.linearise(U, states[near] if about == "static" else xs)
-        Jr, Mr = sw.pencil(J, M)
-        lam, vec, _c, _found, _ok = follow_root(Jr, Mr, guess, ref * sc[0], *sc)
+        lam, vec, _c, _found, _ok = follow_root(sw.prepared(J, M, sc), guess, ref * sc[0])
         return lam, vec / sc[0]
 
     for b, pts in enumerate(points):
@@ -543,24 +577,30 @@ def is_tracked(lam: complex, share: float) -> bool:
     return share >= TRACK_SHARE
 
 
+def _parity(perm) -> int:
+    """+1 for an even permutation, -1 for an odd one: (n - number of cycles) mod 2, the cycles
+    counted by pointer doubling (each index takes the smallest index of its cycle)."""
+    perm = np.asarray(perm)
+    n = len(perm)
+    low, step = np.arange(n), perm
+    for _ in range(int(np.ceil(np.log2(max(2, n)))) + 1):
+        low = np.minimum(low, low[step])
+        step = step[step]
+    return -1 if (n - int(np.sum(low == np.arange(n)))) % 2 else 1
+
+
 def _det_sign(J) -> int:
-    """Sign of det J (sparse LU: the diagonal of U and the parities of both permutations)."""
+    """Sign of det J from a sparse LU (the diagonal of U and the parities of the permutations);
+    J a sparse matrix or a :class:`flexbeam.flutter_track.Pencil` (then of its J)."""
     try:
-        lu = spla.splu(J.tocsc())
+        if isinstance(J, Pencil):
+            lu, col = J.factor(0.0).lu, _parity(J.perm)
+        else:
+            lu, col = spla.splu(J.tocsc()), 1
     except RuntimeError:  # singular: a root at zero
         return 0
     d = lu.U.diagonal()
-    sign = -1 if np.sum(d < 0) % 2 else 1
-    for perm in (lu.perm_r, lu.perm_c):
-        # parity = (n - number of cycles) mod 2; cycles by pointer doubling: each index takes
-        # the smallest index of its cycle
-        low, step = np.arange(len(perm)), np.asarray(perm)
-        for _ in range(int(np.ceil(np.log2(max(2, len(perm))))) + 1):
-            low = np.minimum(low, low[step])
-            step = step[step]
-        if (len(perm) - int(np.sum(low == np.arange(len(perm))))) % 2:
-            sign = -sign
-    return sign
+    return (-1 if np.sum(d < 0) % 2 else 1) * col * _parity(lu.perm_r) * _parity(lu.perm_c)
 
 
 def _real_sign(lam) -> int:
@@ -603,13 +643,16 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
             x, u, J, M = sw.linearise(U, states[-1])
         Jr, Mr = sw.pencil(J, M)
         if method == "full" or i == 0:
-            lam, vec, _k = disk_roots(Jr, Mr, radius, k, v0=v0)
-            if method == "fast":
+            if method == "full":
+                lam, vec, _k = disk_roots(Jr, Mr, radius, k, v0=v0)
+            else:
+                lam, vec = sw.disk
                 keep = [j for j in range(len(lam)) if is_tracked(lam[j], _structural_share(sw.system, sw.expand(vec[:, j])))]
                 lam, vec = lam[keep], vec[:, keep]
             vec = vec * scale[:, None]
         else:
-            lam, vec = _follow(sw, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i, sc, radius)
+            pencil = sw.prepared(Jr, Mr, sc, reduced=True)
+            lam, vec = _follow(sw, pencil, points, open_, prev_lam, prev_vec, grid, i, radius)
         cur = [-1] * len(lam)
         if prev_lam is not None:
             for a, j in assign(prev_vec, prev_lam, vec, lam):
@@ -625,7 +668,9 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
             v0 = np.real((vec / scale[:, None]).sum(axis=1)) + np.imag((vec / scale[:, None]).sum(axis=1))
             k = int(len(lam) + np.sum(is_oscillatory(lam))) + 12  # both members of each pair, and a margin
         else:
-            signs.append(_det_sign(Jr) * _real_sign(lam))
+            if i == 0:
+                pencil = sw.prepared(Jr, Mr, sc, reduced=True)
+            signs.append(_det_sign(pencil) * _real_sign(lam))
         for j in range(len(lam)):
             if cur[j] < 0:
                 points.append([])
@@ -646,18 +691,17 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
                     last=(x, u, J, M), det_signs=signs, method=method)
 
 
-def _follow(sw: _Sweep, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i: int, sc, radius: float):
+def _follow(sw: _Sweep, pencil: Pencil, points, open_, prev_lam, prev_vec, grid, i: int, radius: float):
     """The fast path's roots at grid[i]: each open branch followed from its last point.
 
     The guess is the linear extrapolation of the branch's last two points (the last one alone
     at its start); a real root is searched for in real arithmetic.  Every converged root met
-    by the searches is returned once (roots closer than SAME_ROOT with correlated vectors
-    are one); those not continuing a branch and labelled inflow are dropped by the caller's
-    assignment... here already: only tracked kinds are kept among the new ones.
+    by the searches inside the disk is returned once (roots closer than SAME_ROOT with
+    correlated vectors are one), except new ones (continuing no branch) that are not of a
+    tracked kind (:func:`is_tracked`).
     """
-    x_scale, _r = sc
+    x_scale = pencil.x_scale
     U = grid[i]
-    norms = pencil_norms(Jr, Mr, *sc)
     found = []
     for a, b in enumerate(open_):
         pts = points[b]
@@ -673,12 +717,12 @@ def _follow(sw: _Sweep, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i: int,
         ref = prev_vec[:, a] * x_scale  # unscaled
         if not is_oscillatory(l1):
             ref = np.real(ref) if np.abs(np.imag(ref)).max() <= 1e-12 * np.abs(ref).max() else ref
-        lam, vec, _c, more, _ok = follow_root(Jr, Mr, guess, ref, *sc, norms=norms)
+        lam, vec, _c, more, _ok = follow_root(pencil, guess, ref)
         found.extend(more)
         if is_oscillatory(l1) and not is_oscillatory(lam):
             # a pair split into two real roots: look for the other one, mirrored about the pair's centre
             mirror = 2.0 * l1.real - lam.real
-            _l, _v, _c, more, _ok = follow_root(Jr, Mr, complex(mirror, 0.0), np.real(ref), *sc, norms=norms)
+            _l, _v, _c, more, _ok = follow_root(pencil, complex(mirror, 0.0), np.real(ref))
             found.extend(more)
     # one entry per root
     lam_out, vec_out = [], []
@@ -724,8 +768,7 @@ def _missed(sw: _Sweep, top, dense, tr: _Tracked, radius: float, sc) -> str:
     if uns:
         return (f"{len(uns)} unstable root(s) at {tr.speeds[-1]:g} m/s were not followed "
                 f"(e.g. {uns[0]:.4g} 1/s)")
-    Jr, Mr = sw.pencil(top[2], top[3])
-    lam, vec, _k = disk_roots(Jr, Mr, radius, sw.n_disk + 12)
+    lam, vec = sw.disk
     new = [l for j, l in enumerate(lam) if _structural_share(sw.system, sw.expand(vec[:, j])) > 0.5 and not followed(l)]
     if new:
         return f"{len(new)} root(s) at {tr.speeds[-1]:g} m/s were not followed (e.g. {new[0]:.4g} 1/s)"

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
@@ -111,50 +112,105 @@ LOCAL_DIM = 10       # Krylov dimension of a local shift-and-invert search
 LOCAL_RESIDUAL = 1e-12  # a root is converged when its backward error is below this
 
 
-def pencil_norms(J, M, x_scale, r_scale) -> tuple[float, float]:
-    """Frobenius norms of the scaled pencil diag(1/r_scale) (J, M) diag(x_scale)."""
-    out = []
-    for A in (J, M):
-        A = A.tocoo()
-        out.append(float(np.linalg.norm(A.data * x_scale[A.col] / r_scale[A.row])))
-    return out[0], out[1]
+class Pencil:
+    """The pencil J v = lambda M v prepared for many shifted factorisations.
+
+    J and M are put on one sparsity pattern with the columns in a fill-reducing order
+    (COLAMD, computed once for a sweep and passed on as ``perm``), so that each factorisation
+    of J - shift M is one vector operation and a SuperLU run without reordering.  The scaled
+    Frobenius norms (diag(1/r_scale) J diag(x_scale), likewise M) measure backward errors.
+
+    Parameters
+    ----------
+    J, M : sparse matrices
+    x_scale, r_scale : ndarray
+        Typical magnitudes of unknowns and equations (:meth:`System.scales`).
+    perm : ndarray, optional
+        Column order; default COLAMD of the pattern.
+    """
+
+    def __init__(self, J, M, x_scale, r_scale, perm=None):
+        self.J, self.M = J.tocsc(copy=True), M.tocsc(copy=True)
+        for A in (self.J, self.M):  # stored zeros would be missing from the pattern below
+            A.eliminate_zeros()
+            A.sum_duplicates()
+        n = self.n = J.shape[0]
+        self.x_scale, self.r_scale = np.asarray(x_scale, float), np.asarray(r_scale, float)
+        pat = (abs(self.J) + abs(self.M)).tocsc()
+        pat.sum_duplicates()
+        if perm is None:  # COLAMD depends on the pattern only: any regular values do
+            rnd = pat.copy()
+            rnd.data = 1.0 + np.random.default_rng(0).random(rnd.nnz)
+            rnd = rnd + sp.identity(n, format="csc")
+            perm = np.argsort(spla.splu(rnd.tocsc()).perm_c)
+        self.perm = np.asarray(perm)
+        P = pat[:, self.perm].tocsc()
+        P.sort_indices()
+        self.indices, self.indptr = P.indices, P.indptr
+        keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(P.indptr)) * n + P.indices
+        inv = np.argsort(self.perm)
+
+        def onto(A):
+            A = A.tocoo()
+            k = inv[A.col].astype(np.int64) * n + A.row
+            pos = np.searchsorted(keys, k)
+            d = np.zeros(P.nnz)
+            d[pos] = A.data  # one entry per position: duplicates were summed
+            return d
+
+        self.Jd, self.Md = onto(self.J), onto(self.M)
+        xs, rs = self.x_scale, self.r_scale
+        col = np.repeat(np.arange(n), np.diff(P.indptr))
+        w = xs[self.perm][col] / rs[P.indices]
+        self.norms = (float(np.linalg.norm(self.Jd * w)), float(np.linalg.norm(self.Md * w)))
+
+    def factor(self, shift):
+        """A solver of (J - shift M) x = b (real arithmetic for a real shift)."""
+        data = self.Jd - shift * self.Md
+        lu = spla.splu(sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n)),
+                       permc_spec="NATURAL", panel_size=1, relax=1)  # small problems: less set-up
+        perm = self.perm
+
+        def solve(b):
+            y = lu.solve(b)
+            x = np.empty_like(y)
+            x[perm] = y
+            return x
+
+        solve.lu = lu
+        return solve
+
+    def residual(self, lam, X) -> np.ndarray:
+        """Backward error ||(J - lam M) x|| / ((||J|| + |lam| ||M||) ||x||) per column, scaled."""
+        rs = self.r_scale[:, None]
+        JX, MX = (self.J @ X) / rs, (self.M @ X) / rs
+        num = np.linalg.norm(JX - MX * lam[None, :], axis=0)
+        den = (self.norms[0] + np.abs(lam) * self.norms[1]) * np.linalg.norm(X / self.x_scale[:, None], axis=0)
+        return num / np.maximum(den, 1e-300)
 
 
-def _pencil_residual(J, M, lam, X, x_scale, r_scale, norms):
-    """Backward error ||(J - lam M) x|| / ((||J|| + |lam| ||M||) ||x||) per column, scaled."""
-    JX, MX = (J @ X) / r_scale[:, None], (M @ X) / r_scale[:, None]
-    num = np.linalg.norm(JX - MX * lam[None, :], axis=0)
-    den = (norms[0] + np.abs(lam) * norms[1]) * np.linalg.norm(X / x_scale[:, None], axis=0)
-    return num / np.maximum(den, 1e-300)
-
-
-def local_roots(J, M, shift, v0, x_scale, r_scale, dim: int = LOCAL_DIM, target: complex | None = None,
-                norms=None):
+def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex | None = None):
     """The roots of the pencil nearest ``shift``: a short shift-and-invert Arnoldi from ``v0``.
 
     One sparse LU of J - shift M and at most ``dim`` solves; the Ritz pairs of the Krylov
     space of (J - shift M)^-1 M started at ``v0`` (the previous speed's eigenvector).  The roots
     nearest the shift converge first, at the rate |lambda - shift| / |lambda' - shift| per step
     (lambda' the next nearest root), so a shift predicted from the previous speeds gives the
-    tracked root to round-off in a few steps.  The space is built in scaled unknowns
-    (``x_scale``) so that no unit dominates the orthogonalisation; residuals are measured in
-    scaled equations.
+    tracked root to round-off in a few steps.  The space is built in scaled unknowns so that
+    no unit dominates the orthogonalisation.
 
     Parameters
     ----------
-    J, M : sparse matrices
-        The pencil J v = lambda M v.
+    pencil : Pencil
     shift : complex
         1/s; a real shift with a real ``v0`` keeps the arithmetic real.
     v0 : ndarray
         Start vector (unscaled).
-    x_scale, r_scale : ndarray
-        Typical magnitudes of unknowns and equations (:meth:`System.scales`).
     dim : int
         Largest Krylov dimension.
     target : complex, optional
         Stop as soon as the Ritz pair best correlated with ``v0`` (nearest ``target`` among
-        equals) has converged (residual below LOCAL_RESIDUAL).
+        equals) has converged (backward error below LOCAL_RESIDUAL).
 
     Returns
     -------
@@ -163,16 +219,15 @@ def local_roots(J, M, shift, v0, x_scale, r_scale, dim: int = LOCAL_DIM, target:
     vec : ndarray
         Ritz vectors (unscaled), columns.
     residual : ndarray
-        Backward error ||(J - lam M) v|| / ((||J|| + |lam| ||M||) ||v||), scaled (Frobenius
-        norms of the scaled pencil, ``norms`` when given).
+        Backward errors (:meth:`Pencil.residual`); 1.0 where Arnoldi's own estimate already
+        says the pair has not converged.
     """
-    size = J.shape[0]
-    if norms is None:
-        norms = pencil_norms(J, M, x_scale, r_scale)
+    size, x_scale = pencil.n, pencil.x_scale
     real = np.isreal(shift) and np.isrealobj(v0)
     dtype = float if real else complex
     shift = float(np.real(shift)) if real else complex(shift)
-    lu = spla.splu((J - shift * M).tocsc().astype(dtype, copy=False))
+    solve = pencil.factor(shift)
+    M = pencil.M
     dim = min(dim, size - 1)
     V = np.empty((size, dim + 1), dtype)
     H = np.zeros((dim + 1, dim), dtype)
@@ -180,7 +235,7 @@ def local_roots(J, M, shift, v0, x_scale, r_scale, dim: int = LOCAL_DIM, target:
     V[:, 0] = w / np.linalg.norm(w)
     m = dim
     for j in range(dim):
-        w = lu.solve(np.asarray(M @ (V[:, j] * x_scale), dtype=dtype)) / x_scale
+        w = solve(np.asarray(M @ (V[:, j] * x_scale), dtype=dtype)) / x_scale
         for _ in range(2):  # Gram-Schmidt twice: orthogonal to round-off
             h = V[:, :j + 1].conj().T @ w
             w -= V[:, :j + 1] @ h
@@ -201,7 +256,7 @@ def local_roots(J, M, shift, v0, x_scale, r_scale, dim: int = LOCAL_DIM, target:
             # Arnoldi's residual of the shifted-inverted operator, then the pencil's own
             if abs(H[j + 1, j] * Y[j, k]) < 1e-9 * abs(theta[k]) * ny[k]:
                 x = (V[:, :j + 1] @ Y[:, k]) * x_scale
-                if _pencil_residual(J, M, lam[k:k + 1], x[:, None], x_scale, r_scale, norms)[0] < LOCAL_RESIDUAL:
+                if pencil.residual(lam[k:k + 1], x[:, None])[0] < LOCAL_RESIDUAL:
                     m = j + 1
                     break
     theta, Y = np.linalg.eig(H[:m, :m])
@@ -209,12 +264,17 @@ def local_roots(J, M, shift, v0, x_scale, r_scale, dim: int = LOCAL_DIM, target:
     theta, Y = theta[ok], Y[:, ok]
     lam = shift + 1.0 / theta
     X = (V[:, :m] @ Y) * x_scale[:, None]
-    res = _pencil_residual(J, M, lam, X, x_scale, r_scale, norms)
+    # only pairs that Arnoldi's estimate says may have converged get the true residual
+    est = np.abs(H[m, m - 1] * Y[m - 1]) / (np.abs(theta) * np.sqrt(np.sum(np.abs(Y) ** 2, axis=0)))
+    res = np.ones(len(lam))
+    maybe = est < 1e-8
+    if np.any(maybe):
+        res[maybe] = pencil.residual(lam[maybe], X[:, maybe])
     order = np.argsort(np.abs(lam - shift))
     return lam[order], X[:, order], res[order]
 
 
-def follow_root(J, M, guess: complex, ref_vec, x_scale, r_scale, max_rounds: int = 4, norms=None):
+def follow_root(pencil: Pencil, guess: complex, ref_vec, max_rounds: int = 4):
     """The root near ``guess`` whose vector correlates best with ``ref_vec``, and every other
     converged root found on the way.
 
@@ -235,8 +295,7 @@ def follow_root(J, M, guess: complex, ref_vec, x_scale, r_scale, max_rounds: int
     converged : bool
     """
     ref = np.asarray(ref_vec)
-    if norms is None:
-        norms = pencil_norms(J, M, x_scale, r_scale)
+    x_scale = pencil.x_scale
     real = abs(complex(guess).imag) <= 1e-9 * max(1.0, abs(guess)) and np.isrealobj(ref)
     # a small offset keeps J - shift M regular when the guess is a root (divergence: lambda = 0)
     shift = complex(guess) - 1e-3 * (1.0 + abs(guess))
@@ -246,7 +305,7 @@ def follow_root(J, M, guess: complex, ref_vec, x_scale, r_scale, max_rounds: int
     lj = vj = None
     cj, ok = 0.0, False
     for _ in range(max_rounds):
-        lam, vec, res = local_roots(J, M, shift, v0, x_scale, r_scale, target=guess, norms=norms)
+        lam, vec, res = local_roots(pencil, shift, v0, target=guess)
         conv = res < LOCAL_RESIDUAL
         for l, v, c in zip(lam, vec.T, conv):
             if c:
@@ -289,25 +348,6 @@ def assign(prev_vec, prev_lam, vec, lam):
     cost = -(c - 1e-3 * np.abs(prev_lam[:, None] - lam[None, :]) / scale)
     rows, cols = linear_sum_assignment(cost)
     return [(int(i), int(j)) for i, j in zip(rows, cols) if c[i, j] >= MIN_MAC]
-
-
-def nearest_root(J, M, guess: complex, ref_vec):
-    """The root of the pencil near ``guess`` whose vector correlates best with ``ref_vec``.
-
-    Returns (lambda, vector, MAC).
-    """
-    # a small offset keeps J - shift M regular when the guess is a root (divergence: lambda = 0)
-    shift = complex(guess) - 1e-3 * (1.0 + abs(guess))
-    if abs(shift.imag) < 1e-9:
-        shift = shift.real
-    lam, vec = shift_invert(J, M, 6, shift=shift, v0=ref_vec)
-    c = mac(ref_vec[:, None], vec)[0]
-    score = c - 1e-3 * np.abs(lam - guess) / (1.0 + abs(guess))
-    j = int(np.argmax(score))
-    lj, vj = lam[j], vec[:, j]
-    if lj.imag < 0:  # the conjugate member: report the upper one
-        lj, vj = np.conj(lj), np.conj(vj)
-    return complex(lj), vj, float(c[j])
 
 
 def locate_crossing(evaluate, ua: float, la: complex, va, ub: float, lb: complex, vb,
