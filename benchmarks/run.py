@@ -4,7 +4,7 @@ Prints, for each bundled aircraft, the median wall time of a static solve and of
 analysis (10 modes), and their ratio to GXBeam.jl's published figures for a 24-element
 beam in Julia (steady 4.7 ms, eigen 18.5 ms; docs/references.md [GXB]); for the free aircraft
 the time of a trim and of trim plus stability, and for the HALE wing a 26-speed flutter
-sweep; and for the free aircraft the real-time factor of 60 s of flight at dt = 0.01 s
+sweep (fast and method="full") and an 81-speed sweep of its 675-unknown 20-element version; and for the free aircraft the real-time factor of 60 s of flight at dt = 0.01 s
 (a flap pulse from trim) with the speed-up of modified Newton over full Newton.  Targets on
 this machine: flying-wing static below 50 ms and modes below 100 ms (issue 2); flying-wing trim
 below 0.5 s and trim plus stability below 1 s (issue 3); real-time factor at least 20, goal
@@ -186,6 +186,22 @@ def campaign_throughput() -> dict:
     return out
 
 
+def flutter_675() -> dict:
+    """Issue 15: the HALE wing with 20 elements and 6 inflow states per element, 675 unknowns
+    without the (decoupled) gust-lag states, 81 speeds 20..45 m/s: "a few seconds"."""
+    import tomllib
+
+    doc = tomllib.loads((ROOT / "examples" / "hale_wing.toml").read_text())
+    doc["members"][0]["elements"] = 20
+    system = fb.System(fb.parse_aircraft(doc, source="hale_wing.toml with 20 elements"))
+    L = system.layout
+    t0 = time.perf_counter()
+    res = flutter(system, np.linspace(20, 45, 81))
+    return {"flutter_675_s": round(time.perf_counter() - t0, 2),
+            "flutter_675_unknowns": L.n_x - L.n_strips * L.n_gust,
+            "flutter_675_speed_m_s": round(res.flutter_speed_m_s, 4)}
+
+
 def bench(repeat: int, t_end: float = 60.0) -> dict:
     out = {}
     for name, rel in CASES.items():
@@ -221,6 +237,10 @@ def bench(repeat: int, t_end: float = 60.0) -> dict:
             out[name]["flutter_26_speeds_s"] = round(time.perf_counter() - t0, 2)
             # tracked roots with located crossings (issue 15: well under a second), median of 3
             out[name]["flutter_hale_s"] = round(median_ms(lambda: flutter(ac, np.linspace(20, 45, 26)), 3) / 1e3, 3)
+            # the same with every root in the disk at every speed (method="full"), for the ratio
+            out[name]["flutter_hale_full_s"] = round(
+                median_ms(lambda: flutter(ac, np.linspace(20, 45, 26), method="full"), 1) / 1e3, 3)
+            out[name].update(flutter_675())
     return out
 
 

@@ -1,21 +1,38 @@
 """Flutter and divergence of a clamped wing over an airspeed sweep (the wind-tunnel problem).
 
 At every airspeed U the air blows along -x (the file frame's aft direction) at U; the system is
-linearised (analytic Jacobians) and the roots of the pencil J v = lambda (-E) v with
-|lambda| below ``max_frequency`` are computed by shift-and-invert Arnoldi
-(:mod:`flexbeam.flutter_track`).  The roots are followed from speed to speed as *branches*,
-by the correlation of their eigenvectors.  Flutter is the lowest speed at which an oscillatory
-branch crosses into the right half-plane, divergence the lowest at which a real one does;
-each crossing is located between the two grid speeds that bracket it by a secant/bisection
-solve on the branch's real part, to 1e-3 m/s, never read off the grid.
+linearised (analytic Jacobians) and the roots of the pencil J v = lambda (-E) v are followed
+from speed to speed as *branches*, by the correlation of their eigenvectors.  Flutter is the
+lowest speed at which an oscillatory branch crosses into the right half-plane, divergence the
+lowest at which a real one does; each crossing is located between the two grid speeds that
+bracket it by a secant/bisection solve on the branch's real part, to 1e-3 m/s, never read off
+the grid.
 
-The sweep checks itself.  At the lowest speed the whole spectrum is computed (dense QZ; every
-root below 100 times ``max_frequency``): if a root is already unstable there, the result says so (``unstable_at_lowest_speed``) and gives no
-flutter (or divergence) speed of that kind rather than a wrong one; ``extend=True`` lowers
-the range until the wing is stable.  At the highest speed the spectrum is computed
-again, and an unstable root above ``max_frequency`` (outside the tracked disk) is reported in
-``warnings``.  What the sweep cannot see: a root outside the disk that goes unstable and
-stable again between the two ends, or a branch that crosses twice between two grid speeds.
+Which roots are computed (docs/flutter_tracking.md has the argument and the evidence):
+
+- ``method="fast"`` (default): the roots with |lambda| below ``max_frequency`` at the lowest
+  speed, from its dense spectrum; then only those that can matter, every root that is not in
+  the core of an inflow cluster (:func:`is_tracked`), each followed by a local shift-and-invert
+  search about its predicted position, one sparse LU per root and speed
+  (:func:`flexbeam.flutter_track.follow_root`).  An inflow-cluster root can go unstable only
+  after it has turned structural (the inflow part of a vector is the stable Peters filter's
+  response to the structure's motion); the checks at the highest speed (an unstable or a
+  structural root that no branch explains; the sign of det J at every speed for real roots
+  through zero) fall back to ``method="full"`` when it has.
+- ``method="full"``: every root in the disk at every speed (shift-and-invert Arnoldi).
+
+The gust-lag states are left out of every eigenproblem: their equations depend on nothing but
+themselves, so their roots, -beta_k 2U/c, are stable at every speed.
+
+The sweep checks itself.  At the lowest speed the whole spectrum is computed (dense; every
+root below 100 times ``max_frequency``): if a root is already unstable there, the result says so
+(``unstable_at_lowest_speed``) and gives no flutter (or divergence) speed of that kind rather
+than a wrong one; ``extend=True`` lowers the range until the wing is stable.  At the highest
+speed the spectrum is computed again, and an unstable root above ``max_frequency`` (outside the
+tracked disk) is reported in ``warnings``.  What the sweep cannot see: a root outside the disk
+(or, with the fast path, one that has turned structural out of an inflow cluster) that goes
+unstable and stable again between the two ends, or a branch that crosses twice between two
+grid speeds.
 
 ``about="undeformed"`` linearises about the undeformed wing, the classical linear flutter
 problem (Patil, Hodges & Cesnik 2001); ``about="static"`` about the nonlinear static
@@ -142,7 +159,9 @@ class FlutterResult:
         The sweep's grid (with ``extend=True``, lower speeds may have been added).
     eigenvalues : list of ndarray
         The roots (1/s) with Im >= 0 and |lambda| below ``max_frequency``, per speed, least
-        stable first.
+        stable first: with ``method="fast"`` the followed roots (all but the cores of the
+        inflow clusters), with ``method="full"`` every root in the disk; never the gust-lag
+        roots (stable by construction).
     flutter_speed_m_s, flutter_frequency_rad_s, divergence_speed_m_s : float or None
         The lowest destabilising crossing of an oscillatory (real) branch.  None when there is
         none in the sweep, and also when a root of that kind is already unstable at the
@@ -165,6 +184,9 @@ class FlutterResult:
         What the sweep could not rule out (an untracked unstable root, a branch born unstable).
     max_frequency_rad_s : float
         Radius of the tracked disk.
+    method : {"fast", "full"}
+        The path that produced the result ("full" also when the fast path's checks failed;
+        ``warnings`` then says why).
     """
 
     speeds_m_s: np.ndarray
@@ -324,14 +346,26 @@ class _Sweep:
         """The pencil without the gust-lag block (sparse, CSC), when that block is decoupled."""
         if not len(self.lag_x):
             return J.tocsc(), M.tocsc()
-        Jc, Mc = J.tocsr(), M.tocsr()
         if not self.checked:  # the block's structure is the model's: checked once
             self.checked = True
+            Jc, Mc = J.tocsr(), M.tocsr()
             if Jc[self.lag_r][:, self.keep_x].count_nonzero() or Mc[self.lag_r][:, self.keep_x].count_nonzero():
                 self.lag_x = self.lag_r = np.zeros(0, int)  # pragma: no cover - coupled: keep everything
                 self.keep_x = self.keep_r = np.arange(self.L.n_x)
                 return J.tocsc(), M.tocsc()
-        return Jc[self.keep_r][:, self.keep_x].tocsc(), Mc[self.keep_r][:, self.keep_x].tocsc()
+            self.row_map = np.full(self.L.n_x, -1)
+            self.row_map[self.keep_r] = np.arange(len(self.keep_r))
+        return self._sub(J), self._sub(M)
+
+    def _sub(self, A):
+        """A without the gust-lag rows and columns (CSC): columns by slicing, rows by a mask."""
+        A = A.tocsc()[:, self.keep_x]
+        rows = self.row_map[A.indices]
+        keep = rows >= 0
+        col = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
+        counts = np.bincount(col[keep], minlength=A.shape[1])
+        indptr = np.concatenate([[0], np.cumsum(counts)])
+        return sp.csc_matrix((A.data[keep], rows[keep], indptr), shape=(len(self.keep_r), A.shape[1]))
 
     def prepared(self, J, M, sc, reduced: bool = False) -> Pencil:
         """The reduced pencil as a :class:`flexbeam.flutter_track.Pencil` (one column order for
@@ -367,10 +401,10 @@ class _Sweep:
         self.n_disk = int(np.sum(np.abs(lam) < radius))
         return lam
 
-    def unstable_roots(self, J, M, u, radius: float, outside: bool = False) -> np.ndarray:
+    def unstable_roots(self, J, M, u, radius: float, outside: bool = False, vectors: bool = False) -> np.ndarray:
         """Unstable roots (Im >= 0) among :meth:`dense_roots`, or with ``outside`` only those
-        with |lambda| >= radius, least stable first."""
-        lam = self.dense_roots(J, M, *self.system.scales(u), radius)
+        with |lambda| >= radius, least stable first (``vectors``: see :meth:`dense_roots`)."""
+        lam = self.dense_roots(J, M, *self.system.scales(u), radius, vectors=vectors)
         if outside:
             lam = lam[np.abs(lam) >= radius]
         lam = lam[(lam.imag >= -1e-9) & is_unstable(lam)]
@@ -409,6 +443,9 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     extend : bool
         When a root is unstable at the lowest speed, add lower speeds (the grid's spacing,
         then doubling steps down to 5 % of the lowest speed) until the wing is stable there.
+    method : {"fast", "full"}
+        "fast": the roots that matter, followed one by one (module docstring); "full": every
+        root in the disk at every speed (slower; the reference the fast path is tested against).
 
     Returns
     -------
@@ -419,7 +456,7 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     ConfigError
         The structure is free or has no lifting surfaces.
     ValueError
-        Bad speeds, density, ``about`` or an ``inputs`` vector of the wrong length.
+        Bad speeds, density, ``about``, ``method`` or an ``inputs`` vector of the wrong length.
     ConvergenceError
         A static equilibrium (``about="static"``) was not found.
     """
@@ -458,7 +495,8 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     # the lowest speed: the whole spectrum, and the range extended down if asked
     x0 = system.initial_state()
     lin = sw.linearise(speeds[0], x0)
-    unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency)
+    fast = method == "fast"  # then the first speed's disk comes with vectors from the dense spectrum
+    unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency, vectors=fast)
     extended_from = None
     if len(unstable) and extend:
         lower = _stable_lower_speed(sw, speeds, x0, max_frequency)
@@ -469,12 +507,10 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
             speeds = np.concatenate([speeds[0] - step * np.arange(n, 0, -1), speeds])
             speeds[0] = max(speeds[0], lower)
             lin = sw.linearise(speeds[0], x0)
-            unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency)
+            unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency, vectors=fast)
 
     xs = x0 if about == "undeformed" else lin[0]
     x_scale, r_scale = system.scales(lin[1])  # eigenvectors compared in typical magnitudes
-    if method == "fast":  # the first speed's disk, with vectors, from its dense spectrum
-        sw.dense_roots(lin[2], lin[3], x_scale, r_scale, max_frequency, vectors=True)
     sc = (x_scale[sw.keep_x], r_scale[sw.keep_r])
     n_disk = sw.n_disk
     warn = []
