@@ -753,7 +753,11 @@ def _follow(sw: _Sweep, pencil: Pencil, points, open_, prev_lam, prev_vec, grid,
         ref = prev_vec[:, a] * x_scale  # unscaled
         if not is_oscillatory(l1):
             ref = np.real(ref) if np.abs(np.imag(ref)).max() <= 1e-12 * np.abs(ref).max() else ref
-        lam, vec, _c, more, _ok = follow_root(pencil, guess, ref)
+        lam, vec, _c, more, ok = follow_root(pencil, guess, ref)
+        if not ok:  # not converged in a few rounds: this speed's whole disk instead
+            lam, vec, _k = disk_roots(pencil.J, pencil.M, radius, sw.n_disk + 12)
+            found = [(complex(l), vec[:, j]) for j, l in enumerate(lam)]
+            break
         found.extend(more)
         if is_oscillatory(l1) and not is_oscillatory(lam):
             # a pair split into two real roots: look for the other one, mirrored about the pair's centre

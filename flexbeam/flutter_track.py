@@ -234,6 +234,7 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
     w = np.asarray(v0, dtype=dtype) / x_scale
     V[:, 0] = w / np.linalg.norm(w)
     m = dim
+    ritz = None  # the eigen-decomposition of H[:m, :m] when the early stop computed it
     for j in range(dim):
         w = solve(np.asarray(M @ (V[:, j] * x_scale), dtype=dtype)) / x_scale
         for _ in range(2):  # Gram-Schmidt twice: orthogonal to round-off
@@ -258,10 +259,14 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
                 x = (V[:, :j + 1] @ Y[:, k]) * x_scale
                 if pencil.residual(lam[k:k + 1], x[:, None])[0] < LOCAL_RESIDUAL:
                     m = j + 1
+                    ritz = theta, Y
                     break
-    theta, Y = np.linalg.eig(H[:m, :m])
-    ok = np.abs(theta) > 1e-300
-    theta, Y = theta[ok], Y[:, ok]
+    if ritz is None:
+        theta, Y = np.linalg.eig(H[:m, :m])
+        ok = np.abs(theta) > 1e-300
+        theta, Y = theta[ok], Y[:, ok]
+    else:
+        theta, Y = ritz
     lam = shift + 1.0 / theta
     X = (V[:, :m] @ Y) * x_scale[:, None]
     # only pairs that Arnoldi's estimate says may have converged get the true residual

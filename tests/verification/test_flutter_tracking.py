@@ -311,3 +311,21 @@ def test_sign_of_the_determinant_and_of_the_real_roots():
         assert mod._det_sign(A) == int(np.linalg.slogdet(A.toarray())[0])
     assert mod._real_sign(np.array([-1.0, 2.0, 1 + 3j, 0.5])) == 1
     assert mod._real_sign(np.array([-1.0, 2.0 + 0j, -1 - 3j])) == -1
+
+
+def test_a_root_that_does_not_converge_falls_back_to_the_disk(hale, sweep, monkeypatch):
+    """When a local search does not converge, that speed's whole disk is computed instead
+    (here forced at every speed): the same crossings, and every root of the normal sweep (the
+    disk may add cluster roots that have grown past 1 % structural, which the local searches
+    did not meet)."""
+    import sys as _sys
+
+    mod = _sys.modules["flexbeam.flutter"]
+    orig = mod.follow_root
+    monkeypatch.setattr(mod, "follow_root", lambda *a, **k: orig(*a, **k)[:4] + (False,))
+    res = fb.flutter(hale, np.linspace(20, 45, 26))
+    assert res.method == "fast" and not res.warnings
+    assert abs(res.flutter_speed_m_s - sweep.flutter_speed_m_s) < 1e-3
+    assert abs(res.divergence_speed_m_s - sweep.divergence_speed_m_s) < 1e-3
+    for a, b in zip(res.eigenvalues, sweep.eigenvalues):
+        assert all(np.min(np.abs(a - lam)) <= 1e-8 * max(1.0, abs(lam)) for lam in b)
