@@ -1,12 +1,15 @@
-"""Root tracking for flutter sweeps: the roots in a disk, branches by eigenvector correlation,
-and the crossing of a branch into the right half-plane located by a bracketing secant.
+"""Root tracking for flutter sweeps: the roots in a disk, a root followed by a local search,
+branches by eigenvector correlation, and the crossing of a branch into the right half-plane
+located by a bracketing secant.
 
 The pencil at each airspeed is J v = lambda M v (M = -dR/dxdot, see :mod:`flexbeam.eigen`).
-Only the roots with |lambda| below a radius are computed, by shift-and-invert Arnoldi about
-the origin: asked for k roots nearest zero, it returns the whole disk once the farthest of
-them lies outside it (k grows until it does).  Branches are followed from speed to speed by
-the modal assurance criterion (MAC) of the eigenvectors, scaled by the typical magnitude of
-each unknown so that no unit dominates, with an optimal one-to-one assignment.
+:func:`disk_roots`: every root with |lambda| below a radius, by shift-and-invert Arnoldi about
+the origin (asked for k roots nearest zero, it returns the whole disk once the farthest of them
+lies outside it; k grows until it does).  :func:`follow_root`: one root, from its predicted
+position and its previous vector, by a short shift-and-invert Arnoldi about the prediction
+(one sparse LU of a :class:`Pencil`).  Branches are followed from speed to speed by the modal
+assurance criterion (MAC) of the eigenvectors, scaled by the typical magnitude of each
+unknown so that no unit dominates, with an optimal one-to-one assignment.
 """
 from __future__ import annotations
 
