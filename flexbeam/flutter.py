@@ -1,21 +1,38 @@
 """Flutter and divergence of a clamped wing over an airspeed sweep (the wind-tunnel problem).
 
 At every airspeed U the air blows along -x (the file frame's aft direction) at U; the system is
-linearised (analytic Jacobians) and the roots of the pencil J v = lambda (-E) v with
-|lambda| below ``max_frequency`` are computed by shift-and-invert Arnoldi
-(:mod:`flexbeam.flutter_track`).  The roots are followed from speed to speed as *branches*,
-by the correlation of their eigenvectors.  Flutter is the lowest speed at which an oscillatory
-branch crosses into the right half-plane, divergence the lowest at which a real one does;
-each crossing is located between the two grid speeds that bracket it by a secant/bisection
-solve on the branch's real part, to 1e-3 m/s, never read off the grid.
+linearised (analytic Jacobians) and the roots of the pencil J v = lambda (-E) v are followed
+from speed to speed as *branches*, by the correlation of their eigenvectors.  Flutter is the
+lowest speed at which an oscillatory branch crosses into the right half-plane, divergence the
+lowest at which a real one does; each crossing is located between the two grid speeds that
+bracket it by a secant/bisection solve on the branch's real part, to 1e-3 m/s, never read off
+the grid.
 
-The sweep checks itself.  At the lowest speed the whole spectrum is computed (dense QZ; every
-root below 100 times ``max_frequency``): if a root is already unstable there, the result says so (``unstable_at_lowest_speed``) and gives no
-flutter (or divergence) speed of that kind rather than a wrong one; ``extend=True`` lowers
-the range until the wing is stable.  At the highest speed the spectrum is computed
-again, and an unstable root above ``max_frequency`` (outside the tracked disk) is reported in
-``warnings``.  What the sweep cannot see: a root outside the disk that goes unstable and
-stable again between the two ends, or a branch that crosses twice between two grid speeds.
+Which roots are computed (docs/flutter_tracking.md has the argument and the evidence):
+
+- ``method="fast"`` (default): the roots with |lambda| below ``max_frequency`` at the lowest
+  speed, from its dense spectrum; then only those that can matter, every root that is not in
+  the core of an inflow cluster (:func:`is_tracked`), each followed by a local shift-and-invert
+  search about its predicted position, one sparse LU per root and speed
+  (:func:`flexbeam.flutter_track.follow_root`).  An inflow-cluster root can go unstable only
+  after it has turned structural (the inflow part of a vector is the stable Peters filter's
+  response to the structure's motion); the checks at the highest speed (an unstable or a
+  structural root that no branch explains; the sign of det J at every speed for real roots
+  through zero) fall back to ``method="full"`` when it has.
+- ``method="full"``: every root in the disk at every speed (shift-and-invert Arnoldi).
+
+The gust-lag states are left out of every eigenproblem: their equations depend on nothing but
+themselves, so their roots, -beta_k 2U/c, are stable at every speed.
+
+The sweep checks itself.  At the lowest speed the whole spectrum is computed (dense; every
+root below 100 times ``max_frequency``): if a root is already unstable there, the result says so
+(``unstable_at_lowest_speed``) and gives no flutter (or divergence) speed of that kind rather
+than a wrong one; ``extend=True`` lowers the range until the wing is stable.  At the highest
+speed the spectrum is computed again, and an unstable root above ``max_frequency`` (outside the
+tracked disk) is reported in ``warnings``.  What the sweep cannot see: a root outside the disk
+(or, with the fast path, one that has turned structural out of an inflow cluster) that goes
+unstable and stable again between the two ends, or a branch that crosses twice between two
+grid speeds.
 
 ``about="undeformed"`` linearises about the undeformed wing, the classical linear flutter
 problem (Patil, Hodges & Cesnik 2001); ``about="static"`` about the nonlinear static
@@ -35,7 +52,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import ConfigError
-from .flutter_track import assign, disk_roots, follow_root, is_oscillatory, is_unstable, locate_crossing, mac, pencil_norms
+from .flutter_track import Pencil, assign, disk_roots, follow_root, is_oscillatory, is_unstable, locate_crossing, mac
 from .model import Aircraft
 from .static import solve_static
 from .system import System
@@ -142,7 +159,9 @@ class FlutterResult:
         The sweep's grid (with ``extend=True``, lower speeds may have been added).
     eigenvalues : list of ndarray
         The roots (1/s) with Im >= 0 and |lambda| below ``max_frequency``, per speed, least
-        stable first.
+        stable first: with ``method="fast"`` the followed roots (all but the cores of the
+        inflow clusters), with ``method="full"`` every root in the disk; never the gust-lag
+        roots (stable by construction).
     flutter_speed_m_s, flutter_frequency_rad_s, divergence_speed_m_s : float or None
         The lowest destabilising crossing of an oscillatory (real) branch.  None when there is
         none in the sweep, and also when a root of that kind is already unstable at the
@@ -165,6 +184,9 @@ class FlutterResult:
         What the sweep could not rule out (an untracked unstable root, a branch born unstable).
     max_frequency_rad_s : float
         Radius of the tracked disk.
+    method : {"fast", "full"}
+        The path that produced the result ("full" also when the fast path's checks failed;
+        ``warnings`` then says why).
     """
 
     speeds_m_s: np.ndarray
@@ -243,15 +265,23 @@ CHECK_RANGE = 100.0  # the dense checks look at |lambda| below this times max_fr
 DENSE_SHIFT = 0.37   # the dense checks' shift, times max_frequency (real, away from the usual roots)
 
 
-def _finite_roots(J, M, shift: float) -> np.ndarray:
-    """Every finite root of the pencil J v = lambda M v (dense, no vectors).
+def _finite_roots(J, M, shift: float, radius: float | None = None):
+    """Every finite root of the pencil J v = lambda M v (dense), and with ``radius`` the
+    vectors of the roots with |lambda| < radius and Im >= 0.
 
     The standard eigenproblem of B = E^T (J - shift M)^-1 M E, with E the columns where M is
     nonzero: its eigenvalues theta are 1 / (lambda - shift) for the finite roots, zero for the
     infinite ones (M v = 0), and B is smaller than the pencil (the columns of algebraic
     unknowns go).  Three times cheaper than QZ on the pencil and as accurate for the roots
     that matter: the error in lambda grows like |lambda - shift|^2 times round-off, 1e-9 at
-    |lambda| = 6000 1/s, far below the stability tolerance there.
+    |lambda| = 6000 1/s, far below the stability tolerance there.  A vector: B y = theta y
+    gives v = (J - shift M)^-1 M E y / theta.
+
+    Returns
+    -------
+    lam : ndarray
+        All finite roots.
+    (lam_disk, vec) : with ``radius``, the roots in the disk (Im >= 0) and their vectors.
     """
     Mc = M.tocsc()
     cols = np.flatnonzero(np.diff(Mc.indptr) > 0)
@@ -263,9 +293,18 @@ def _finite_roots(J, M, shift: float) -> np.ndarray:
         except RuntimeError:  # exactly singular: the shift is a root
             continue
     X = lu.solve(Mc[:, cols].toarray())
-    theta = np.linalg.eigvals(X[cols, :])
-    theta = theta[np.abs(theta) > 1e-13 * max(1.0, float(np.abs(theta).max()))]
-    return s + 1.0 / theta
+    if radius is None:
+        theta = np.linalg.eigvals(X[cols, :])
+    else:
+        theta, Y = np.linalg.eig(X[cols, :])
+    ok = np.abs(theta) > 1e-13 * max(1.0, float(np.abs(theta).max()))
+    lam = s + 1.0 / theta[ok]
+    if radius is None:
+        return lam
+    Y = Y[:, ok]
+    disk = (np.abs(lam) < radius) & (lam.imag >= -1e-9 * np.maximum(1.0, np.abs(lam)))
+    vec = (X @ Y[:, disk]) / theta[ok][disk][None, :]
+    return lam, (lam[disk], vec)
 
 
 class _Sweep:
@@ -286,6 +325,8 @@ class _Sweep:
         self.keep_x = np.setdiff1d(np.arange(L.n_x), self.lag_x)
         self.keep_r = np.setdiff1d(np.arange(L.n_x), self.lag_r)
         self.n_disk = 0
+        self.perm = None
+        self.checked = False
 
     def inputs(self, U: float) -> np.ndarray:
         u = self.base.copy()
@@ -305,12 +346,34 @@ class _Sweep:
         """The pencil without the gust-lag block (sparse, CSC), when that block is decoupled."""
         if not len(self.lag_x):
             return J.tocsc(), M.tocsc()
-        Jc, Mc = J.tocsr(), M.tocsr()
-        if Jc[self.lag_r][:, self.keep_x].count_nonzero() or Mc[self.lag_r][:, self.keep_x].count_nonzero():  # pragma: no cover
-            self.lag_x = self.lag_r = np.zeros(0, int)  # coupled after all: keep everything
-            self.keep_x = self.keep_r = np.arange(self.L.n_x)
-            return J.tocsc(), M.tocsc()
-        return Jc[self.keep_r][:, self.keep_x].tocsc(), Mc[self.keep_r][:, self.keep_x].tocsc()
+        if not self.checked:  # the block's structure is the model's: checked once
+            self.checked = True
+            Jc, Mc = J.tocsr(), M.tocsr()
+            if Jc[self.lag_r][:, self.keep_x].count_nonzero() or Mc[self.lag_r][:, self.keep_x].count_nonzero():
+                self.lag_x = self.lag_r = np.zeros(0, int)  # pragma: no cover - coupled: keep everything
+                self.keep_x = self.keep_r = np.arange(self.L.n_x)
+                return J.tocsc(), M.tocsc()
+            self.row_map = np.full(self.L.n_x, -1)
+            self.row_map[self.keep_r] = np.arange(len(self.keep_r))
+        return self._sub(J), self._sub(M)
+
+    def _sub(self, A):
+        """A without the gust-lag rows and columns (CSC): columns by slicing, rows by a mask."""
+        A = A.tocsc()[:, self.keep_x]
+        rows = self.row_map[A.indices]
+        keep = rows >= 0
+        col = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
+        counts = np.bincount(col[keep], minlength=A.shape[1])
+        indptr = np.concatenate([[0], np.cumsum(counts)])
+        return sp.csc_matrix((A.data[keep], rows[keep], indptr), shape=(len(self.keep_r), A.shape[1]))
+
+    def prepared(self, J, M, sc, reduced: bool = False) -> Pencil:
+        """The reduced pencil as a :class:`flexbeam.flutter_track.Pencil` (one column order for
+        the whole sweep); ``reduced`` when J and M are already without the gust-lag block."""
+        Jr, Mr = (J, M) if reduced else self.pencil(J, M)
+        p = Pencil(Jr, Mr, *sc, perm=self.perm)
+        self.perm = p.perm
+        return p
 
     def expand(self, v) -> np.ndarray:
         """A vector of the reduced pencil in the full layout (gust-lag states zero)."""
@@ -318,14 +381,18 @@ class _Sweep:
         full[self.keep_x] = v
         return full
 
-    def dense_roots(self, J, M, x_scale, r_scale, radius: float) -> np.ndarray:
+    def dense_roots(self, J, M, x_scale, r_scale, radius: float, vectors: bool = False):
         """Every finite root (both members of pairs) with |lambda| below CHECK_RANGE * radius:
         the dense spectrum (:func:`_finite_roots`), and the roots of the gust-lag block.  Above that are
         the stiff axial and shear roots and the round-off images of the infinite ones.  Also
         sets ``self.n_disk``, the number below the radius.  ``x_scale`` and ``r_scale`` are
-        not needed by the shift-and-invert form and kept for the callers' symmetry."""
+        not needed by the shift-and-invert form and kept for the callers' symmetry.  With
+        ``vectors`` also ``self.disk``: (roots, vectors) of the reduced pencil in the disk."""
         Jr, Mr = self.pencil(J, M)
-        lam = _finite_roots(Jr, Mr, DENSE_SHIFT * radius)
+        if vectors:
+            lam, self.disk = _finite_roots(Jr, Mr, DENSE_SHIFT * radius, radius)
+        else:
+            lam = _finite_roots(Jr, Mr, DENSE_SHIFT * radius)
         if len(self.lag_x):
             Jl = J.tocsr()[self.lag_r][:, self.lag_x].toarray()
             Ml = M.tocsr()[self.lag_r][:, self.lag_x].toarray()
@@ -334,10 +401,10 @@ class _Sweep:
         self.n_disk = int(np.sum(np.abs(lam) < radius))
         return lam
 
-    def unstable_roots(self, J, M, u, radius: float, outside: bool = False) -> np.ndarray:
+    def unstable_roots(self, J, M, u, radius: float, outside: bool = False, vectors: bool = False) -> np.ndarray:
         """Unstable roots (Im >= 0) among :meth:`dense_roots`, or with ``outside`` only those
-        with |lambda| >= radius, least stable first."""
-        lam = self.dense_roots(J, M, *self.system.scales(u), radius)
+        with |lambda| >= radius, least stable first (``vectors``: see :meth:`dense_roots`)."""
+        lam = self.dense_roots(J, M, *self.system.scales(u), radius, vectors=vectors)
         if outside:
             lam = lam[np.abs(lam) >= radius]
         lam = lam[(lam.imag >= -1e-9) & is_unstable(lam)]
@@ -376,6 +443,9 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     extend : bool
         When a root is unstable at the lowest speed, add lower speeds (the grid's spacing,
         then doubling steps down to 5 % of the lowest speed) until the wing is stable there.
+    method : {"fast", "full"}
+        "fast": the roots that matter, followed one by one (module docstring); "full": every
+        root in the disk at every speed (slower; the reference the fast path is tested against).
 
     Returns
     -------
@@ -386,7 +456,7 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     ConfigError
         The structure is free or has no lifting surfaces.
     ValueError
-        Bad speeds, density, ``about`` or an ``inputs`` vector of the wrong length.
+        Bad speeds, density, ``about``, ``method`` or an ``inputs`` vector of the wrong length.
     ConvergenceError
         A static equilibrium (``about="static"``) was not found.
     """
@@ -425,7 +495,8 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     # the lowest speed: the whole spectrum, and the range extended down if asked
     x0 = system.initial_state()
     lin = sw.linearise(speeds[0], x0)
-    unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency)
+    fast = method == "fast"  # then the first speed's disk comes with vectors from the dense spectrum
+    unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency, vectors=fast)
     extended_from = None
     if len(unstable) and extend:
         lower = _stable_lower_speed(sw, speeds, x0, max_frequency)
@@ -436,7 +507,7 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
             speeds = np.concatenate([speeds[0] - step * np.arange(n, 0, -1), speeds])
             speeds[0] = max(speeds[0], lower)
             lin = sw.linearise(speeds[0], x0)
-            unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency)
+            unstable = sw.unstable_roots(lin[2], lin[3], lin[1], radius=max_frequency, vectors=fast)
 
     xs = x0 if about == "undeformed" else lin[0]
     x_scale, r_scale = system.scales(lin[1])  # eigenvectors compared in typical magnitudes
@@ -446,7 +517,7 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     tr = _track(sw, speeds, lin, max_frequency, sc, progress, k=n_disk + 12, method=method)
     # the highest speed: the whole spectrum again
     top = tr.last
-    dense_top = sw.dense_roots(top[2], top[3], x_scale, r_scale, max_frequency)
+    dense_top = sw.dense_roots(top[2], top[3], x_scale, r_scale, max_frequency, vectors=method == "fast")
     if method == "fast":
         missed = _missed(sw, top, dense_top, tr, max_frequency, sc)
         if missed:  # a root the fast path did not follow: every root in the disk at every speed
@@ -460,8 +531,7 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     def evaluate(U, guess, ref):
         near = int(np.argmin(np.abs(speeds - U)))
         x, _u, J, M = sw.linearise(U, states[near] if about == "static" else xs)
-        Jr, Mr = sw.pencil(J, M)
-        lam, vec, _c, _found, _ok = follow_root(Jr, Mr, guess, ref * sc[0], *sc)
+        lam, vec, _c, _found, _ok = follow_root(sw.prepared(J, M, sc), guess, ref * sc[0])
         return lam, vec / sc[0]
 
     for b, pts in enumerate(points):
@@ -543,24 +613,30 @@ def is_tracked(lam: complex, share: float) -> bool:
     return share >= TRACK_SHARE
 
 
+def _parity(perm) -> int:
+    """+1 for an even permutation, -1 for an odd one: (n - number of cycles) mod 2, the cycles
+    counted by pointer doubling (each index takes the smallest index of its cycle)."""
+    perm = np.asarray(perm)
+    n = len(perm)
+    low, step = np.arange(n), perm
+    for _ in range(int(np.ceil(np.log2(max(2, n)))) + 1):
+        low = np.minimum(low, low[step])
+        step = step[step]
+    return -1 if (n - int(np.sum(low == np.arange(n)))) % 2 else 1
+
+
 def _det_sign(J) -> int:
-    """Sign of det J (sparse LU: the diagonal of U and the parities of both permutations)."""
+    """Sign of det J from a sparse LU (the diagonal of U and the parities of the permutations);
+    J a sparse matrix or a :class:`flexbeam.flutter_track.Pencil` (then of its J)."""
     try:
-        lu = spla.splu(J.tocsc())
+        if isinstance(J, Pencil):
+            lu, col = J.factor(0.0).lu, _parity(J.perm)
+        else:
+            lu, col = spla.splu(J.tocsc()), 1
     except RuntimeError:  # singular: a root at zero
         return 0
     d = lu.U.diagonal()
-    sign = -1 if np.sum(d < 0) % 2 else 1
-    for perm in (lu.perm_r, lu.perm_c):
-        # parity = (n - number of cycles) mod 2; cycles by pointer doubling: each index takes
-        # the smallest index of its cycle
-        low, step = np.arange(len(perm)), np.asarray(perm)
-        for _ in range(int(np.ceil(np.log2(max(2, len(perm))))) + 1):
-            low = np.minimum(low, low[step])
-            step = step[step]
-        if (len(perm) - int(np.sum(low == np.arange(len(perm))))) % 2:
-            sign = -sign
-    return sign
+    return (-1 if np.sum(d < 0) % 2 else 1) * col * _parity(lu.perm_r) * _parity(lu.perm_c)
 
 
 def _real_sign(lam) -> int:
@@ -603,13 +679,16 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
             x, u, J, M = sw.linearise(U, states[-1])
         Jr, Mr = sw.pencil(J, M)
         if method == "full" or i == 0:
-            lam, vec, _k = disk_roots(Jr, Mr, radius, k, v0=v0)
-            if method == "fast":
+            if method == "full":
+                lam, vec, _k = disk_roots(Jr, Mr, radius, k, v0=v0)
+            else:
+                lam, vec = sw.disk
                 keep = [j for j in range(len(lam)) if is_tracked(lam[j], _structural_share(sw.system, sw.expand(vec[:, j])))]
                 lam, vec = lam[keep], vec[:, keep]
             vec = vec * scale[:, None]
         else:
-            lam, vec = _follow(sw, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i, sc, radius)
+            pencil = sw.prepared(Jr, Mr, sc, reduced=True)
+            lam, vec = _follow(sw, pencil, points, open_, prev_lam, prev_vec, grid, i, radius)
         cur = [-1] * len(lam)
         if prev_lam is not None:
             for a, j in assign(prev_vec, prev_lam, vec, lam):
@@ -625,7 +704,9 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
             v0 = np.real((vec / scale[:, None]).sum(axis=1)) + np.imag((vec / scale[:, None]).sum(axis=1))
             k = int(len(lam) + np.sum(is_oscillatory(lam))) + 12  # both members of each pair, and a margin
         else:
-            signs.append(_det_sign(Jr) * _real_sign(lam))
+            if i == 0:
+                pencil = sw.prepared(Jr, Mr, sc, reduced=True)
+            signs.append(_det_sign(pencil) * _real_sign(lam))
         for j in range(len(lam)):
             if cur[j] < 0:
                 points.append([])
@@ -646,18 +727,17 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
                     last=(x, u, J, M), det_signs=signs, method=method)
 
 
-def _follow(sw: _Sweep, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i: int, sc, radius: float):
+def _follow(sw: _Sweep, pencil: Pencil, points, open_, prev_lam, prev_vec, grid, i: int, radius: float):
     """The fast path's roots at grid[i]: each open branch followed from its last point.
 
     The guess is the linear extrapolation of the branch's last two points (the last one alone
     at its start); a real root is searched for in real arithmetic.  Every converged root met
-    by the searches is returned once (roots closer than SAME_ROOT with correlated vectors
-    are one); those not continuing a branch and labelled inflow are dropped by the caller's
-    assignment... here already: only tracked kinds are kept among the new ones.
+    by the searches inside the disk is returned once (roots closer than SAME_ROOT with
+    correlated vectors are one), except new ones (continuing no branch) that are not of a
+    tracked kind (:func:`is_tracked`).
     """
-    x_scale, _r = sc
+    x_scale = pencil.x_scale
     U = grid[i]
-    norms = pencil_norms(Jr, Mr, *sc)
     found = []
     for a, b in enumerate(open_):
         pts = points[b]
@@ -673,12 +753,16 @@ def _follow(sw: _Sweep, Jr, Mr, points, open_, prev_lam, prev_vec, grid, i: int,
         ref = prev_vec[:, a] * x_scale  # unscaled
         if not is_oscillatory(l1):
             ref = np.real(ref) if np.abs(np.imag(ref)).max() <= 1e-12 * np.abs(ref).max() else ref
-        lam, vec, _c, more, _ok = follow_root(Jr, Mr, guess, ref, *sc, norms=norms)
+        lam, vec, _c, more, ok = follow_root(pencil, guess, ref)
+        if not ok:  # not converged in a few rounds: this speed's whole disk instead
+            lam, vec, _k = disk_roots(pencil.J, pencil.M, radius, sw.n_disk + 12)
+            found = [(complex(l), vec[:, j]) for j, l in enumerate(lam)]
+            break
         found.extend(more)
         if is_oscillatory(l1) and not is_oscillatory(lam):
             # a pair split into two real roots: look for the other one, mirrored about the pair's centre
             mirror = 2.0 * l1.real - lam.real
-            _l, _v, _c, more, _ok = follow_root(Jr, Mr, complex(mirror, 0.0), np.real(ref), *sc, norms=norms)
+            _l, _v, _c, more, _ok = follow_root(pencil, complex(mirror, 0.0), np.real(ref))
             found.extend(more)
     # one entry per root
     lam_out, vec_out = [], []
@@ -724,8 +808,7 @@ def _missed(sw: _Sweep, top, dense, tr: _Tracked, radius: float, sc) -> str:
     if uns:
         return (f"{len(uns)} unstable root(s) at {tr.speeds[-1]:g} m/s were not followed "
                 f"(e.g. {uns[0]:.4g} 1/s)")
-    Jr, Mr = sw.pencil(top[2], top[3])
-    lam, vec, _k = disk_roots(Jr, Mr, radius, sw.n_disk + 12)
+    lam, vec = sw.disk
     new = [l for j, l in enumerate(lam) if _structural_share(sw.system, sw.expand(vec[:, j])) > 0.5 and not followed(l)]
     if new:
         return f"{len(new)} root(s) at {tr.speeds[-1]:g} m/s were not followed (e.g. {new[0]:.4g} 1/s)"
