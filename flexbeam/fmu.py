@@ -26,8 +26,8 @@ Interface of the FMU (names, units; built from the aircraft file, :mod:`flexbeam
 
 A clamped file with aerodynamics gives a wind-tunnel FMU: it starts from the static aeroelastic
 equilibrium in the tunnel flow (:func:`flexbeam.solve_static` at the file's airspeed, computed
-at build time), has no trim variables, the fixed parameter ``tunnel_airspeed_m_s`` (other values
-refused: rebuild) and ``internal_step_s``, the inputs ``density_kg_m3`` and the wind components
+at build time), has no trim variables, the fixed parameter ``tunnel_airspeed_m_s`` (another
+value re-solves the equilibrium in C at initialisation) and ``internal_step_s``, the inputs ``density_kg_m3`` and the wind components
 (gusts added to the tunnel flow, start 0), and the same outputs (the position, attitude and
 motion of a clamped root stay constant).
 """

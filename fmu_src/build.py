@@ -28,9 +28,10 @@ that fails is an error with the reason logged.  The trim's values (``trim_thrust
 
 A clamped file with aerodynamics is a wind-tunnel model: the FMU starts from the static
 aeroelastic equilibrium in the tunnel flow (``flexbeam.solve_static``), its parameters are
-``internal_step_s`` and ``tunnel_airspeed_m_s`` (fixed like the trim's, in the trim airspeed's
-parameter slot of the wrapper), its wind inputs are gusts added to the tunnel flow, and it has
-no trim constants.
+``internal_step_s`` and ``tunnel_airspeed_m_s`` (in the trim airspeed's parameter slot of the
+wrapper: another value re-solves the equilibrium in C at initialisation, from the "trim.*"
+arrays of :func:`flexbeam.engine.trim_data.static_arrays`), its wind inputs are gusts added to
+the tunnel flow, and it has no trim constants.
 """
 from __future__ import annotations
 
@@ -204,10 +205,11 @@ def _tunnel_variables(system, st, step: dict) -> list[dict]:
     inf = float("inf")
     airspeed = float(np.linalg.norm(st.u[system.layout.u_wind]))
     v = [step,
-         dict(name="tunnel_airspeed_m_s", causality="parameter", unit="m/s", start=airspeed, min=-inf, max=inf,
+         dict(name="tunnel_airspeed_m_s", causality="parameter", unit="m/s", start=airspeed, min=0.0, max=inf,
               description="Tunnel flow speed (along -x of the file frame) of the static aeroelastic equilibrium "
-                          "the run starts from (the file's [flight] airspeed_m_s, fixed at build time: another "
-                          "value is refused, rebuild the FMU)", param_id=PARAM_IDS["trim_airspeed_m_s"])]
+                          "the run starts from: at initialisation the FMU re-solves it at this speed, starting "
+                          "from the one computed at build time (the default); a solve that fails is an error",
+              param_id=PARAM_IDS["trim_airspeed_m_s"])]
     for s in input_signals(system, st.u):
         lo, hi = (0.0, inf) if s["kind"] == "density" else (-inf, inf)
         v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
@@ -434,7 +436,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     from flexbeam import load_aircraft
     from flexbeam.engine import datafile
     from flexbeam.engine.data import engine_arrays
-    from flexbeam.engine.trim_data import trim_arrays
+    from flexbeam.engine.trim_data import static_arrays, trim_arrays
     from flexbeam.signals import identifier
     from flexbeam.system import System
     from flexbeam.trim import trim
@@ -455,6 +457,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
         # flow (as flexbeam.simulate does), its wind inputs are gusts added to that flow
         tr = _tunnel_start(system, aircraft_path, airspeed_m_s, density_kg_m3, flight_path_angle_rad)
         arrays = engine_arrays(system, tr.x, tr.u, internal_step_s=internal_step_s)
+        arrays.update(static_arrays(system, tr))  # re-solved at another tunnel_airspeed_m_s
     else:
         tr = trim(system, airspeed=airspeed_m_s, density=density_kg_m3, flight_path_angle=flight_path_angle_rad)
         arrays = engine_arrays(system, tr.x, tr.u, attitude=tr.attitude(), internal_step_s=internal_step_s)

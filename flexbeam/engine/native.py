@@ -98,9 +98,10 @@ class NativeEngine:
     system : flexbeam.System
     x0, u0 : ndarray
         Start unknowns and inputs.
-    trim : flexbeam.trim.TrimResult, optional
-        A converged trim of ``system``: its "trim.*" arrays (:mod:`flexbeam.engine.trim_data`)
-        go into the model data, so :meth:`trim` can re-trim at other conditions from it.
+    trim : flexbeam.trim.TrimResult or flexbeam.static.StaticResult, optional
+        A converged trim of ``system`` (or the static equilibrium of a clamped wing in its tunnel
+        flow): its "trim.*" arrays (:mod:`flexbeam.engine.trim_data`) go into the model data, so
+        :meth:`trim` can re-trim (re-solve) at other conditions from it.
     **kwargs
         Passed to :func:`flexbeam.engine.data.engine_arrays` (attitude, position, method,
         internal_step_s, tol, max_iter, max_halvings, initial_altitude_m).
@@ -117,11 +118,13 @@ class NativeEngine:
         if trim is None:
             self.image = engine_image(system, x0, u0, **kwargs)
         else:
+            from ..static import StaticResult
             from . import datafile
             from .data import engine_arrays
-            from .trim_data import trim_arrays
+            from .trim_data import static_arrays, trim_arrays
 
-            self.image = datafile.to_bytes({**engine_arrays(system, x0, u0, **kwargs), **trim_arrays(system, trim)})
+            extra = static_arrays(system, trim) if isinstance(trim, StaticResult) else trim_arrays(system, trim)
+            self.image = datafile.to_bytes({**engine_arrays(system, x0, u0, **kwargs), **extra})
         msg = ct.create_string_buffer(MSG_LEN)
         self._e = self._lib.fb_engine_create(self.image, len(self.image), msg)
         if not self._e:

@@ -9,6 +9,9 @@ rules; the C side makes no modelling choice of its own):
 name                      dtype    meaning
 ========================  =======  ==========================================================
 trim.format               int32    :data:`FORMAT` (checked by trim.c)
+trim.mode                 int32    0: trim of a free aircraft; 1: static equilibrium of a clamped
+                                   wing in a wind tunnel (:func:`static_arrays`: only the arrays
+                                   format, mode, x0, start, slots, newton, force, x/r_scale)
 trim.glide                int32    1: no engines, the flight-path angle is solved for
 trim.x0                   f64 n    the start trim's unknowns
 trim.start                f64 6    its airspeed m/s, density kg/m^3, flight-path angle rad,
@@ -54,12 +57,12 @@ def _scales(prob, U: float, rho: float):
     return prob.s.scales(u, airspeed=U)
 
 
-def _monomials(prob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _monomials(scales_at) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(force, x_mono, r_mono): the force-scale constants and per entry (c, a, b) with
-    scale = c F^a S^b, S = max(1, U)."""
-    f_base = float(_scales(prob, 1.0, 0.0)[0][0])  # x_scale[0]: the first element force
+    scale = c F^a S^b, S = max(1, U), for ``scales_at(U, rho)`` -> (x_scale, r_scale)."""
+    f_base = float(scales_at(1.0, 0.0)[0][0])  # x_scale[0]: the first element force
     rho_big = 1e8 * f_base
-    f_aero = float(_scales(prob, 1.0, rho_big)[0][0])
+    f_aero = float(scales_at(1.0, rho_big)[0][0])
     k_aero = f_aero / rho_big if f_aero > 1.5 * f_base else 0.0
     force = np.array([f_base, k_aero])
 
@@ -69,7 +72,7 @@ def _monomials(prob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # three conditions where the force and the speed scales change independently
     r0 = rho_big if k_aero > 0 else 1.0
     conds = [(2.0, r0), (4.0, r0), (2.0, 2 * r0)]
-    sx, sr = zip(*[_scales(prob, U, rho) for U, rho in conds])
+    sx, sr = zip(*[scales_at(U, rho) for U, rho in conds])
     out = []
     for s in (sx, sr):
         A, B, C = (np.asarray(v, float) for v in s)
@@ -84,7 +87,7 @@ def _monomials(prob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         out.append(np.vstack([c, a, b]))
     # check at two other conditions (the low-speed one on the constant force branch)
     for U, rho in ((0.5, 0.0), (37.0, 0.3)):
-        sx_, sr_ = _scales(prob, U, rho)
+        sx_, sr_ = scales_at(U, rho)
         for (c, a, b), ref in zip(out, (sx_, sr_)):
             got = c * F(U, rho) ** a * max(1.0, U) ** b
             if not np.allclose(got, ref, rtol=1e-12, atol=0.0):
@@ -114,11 +117,12 @@ def trim_arrays(system, tr) -> dict[str, np.ndarray]:
     prob = _TrimProblem(system, tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad, name)
     L = system.layout
     lo, hi = (float(v) for v in {c.name: c.limits for c in ac.controls}[name])
-    force, xm, rm = _monomials(prob)
+    force, xm, rm = _monomials(lambda U, rho: _scales(prob, U, rho))
     nd = system.directions.n_dir
     i32 = lambda v: np.asarray(v, np.int32).reshape(-1)  # noqa: E731
     return {
         "trim.format": np.int32(FORMAT),
+        "trim.mode": np.int32(0),
         "trim.glide": np.int32(prob.glide),
         "trim.x0": np.asarray(tr.x, float),
         "trim.start": np.array([tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad,
@@ -134,6 +138,52 @@ def trim_arrays(system, tr) -> dict[str, np.ndarray]:
         "trim.dir_axes": np.asarray(system.directions.axes, float).reshape(nd, 3),
         "trim.axes": np.vstack([prob.fwd, prob.up, prob.pitch_axis]),
         "trim.C_ref": np.asarray(prob.C_ref, float),
+        "trim.force": force,
+        "trim.x_scale": xm,
+        "trim.r_scale": rm,
+    }
+
+
+def static_arrays(system, st) -> dict[str, np.ndarray]:
+    """The "trim.*" arrays (mode 1) of a clamped wing in its wind tunnel: the engine re-solves its
+    static aeroelastic equilibrium (flexbeam.static.solve_static's Newton rules) at another tunnel
+    speed from ``st``, the tunnel flow scaled by U_new / U_start.
+
+    Parameters
+    ----------
+    system : flexbeam.System
+        Clamped, with aerodynamics.
+    st : flexbeam.static.StaticResult
+        Its equilibrium in the tunnel flow ``st.u`` (the build-time one of a wind-tunnel FMU).
+
+    Returns
+    -------
+    dict of str -> ndarray
+        "trim.start" is (U, rho, 0, 0, 0, 0); "trim.slots" (index of the density, of the wind's
+        first component, 0, index of the wind's first component).
+    """
+    L = system.layout
+    u0 = np.asarray(st.u, float)
+    w0 = u0[L.u_wind].copy()
+    U0 = float(np.linalg.norm(w0))
+    if not U0 > 0:
+        raise ValueError("a wind-tunnel equilibrium needs a tunnel flow (the wind input is zero)")
+
+    def scales_at(U, rho):
+        u = u0.copy()
+        u[L.u_wind] = w0 * (U / U0)
+        u[L.u_density] = rho
+        return system.scales(u)
+
+    force, xm, rm = _monomials(scales_at)
+    i32 = lambda v: np.asarray(v, np.int32).reshape(-1)  # noqa: E731
+    return {
+        "trim.format": np.int32(FORMAT),
+        "trim.mode": np.int32(1),
+        "trim.x0": np.asarray(st.x, float),
+        "trim.start": np.array([U0, u0[L.u_density], 0.0, 0.0, 0.0, 0.0]),
+        "trim.slots": i32([L.u_density, L.u_wind.start, 0, L.u_wind.start]),
+        "trim.newton": np.array([1e-10, 25, 1e8, 1.0 / 1024]),  # flexbeam.static.solve_static's
         "trim.force": force,
         "trim.x_scale": xm,
         "trim.r_scale": rm,

@@ -883,6 +883,7 @@ int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, doub
         return fail(e, FB_ERR_STATE, "%s", "this model data has no trim arrays (a clamped structure, or data written "
                     "without flexbeam.engine.trim_data): it cannot be trimmed at another condition");
     double q[4], rep[FB_TRIM_REPORT_LEN];
+    memcpy(q, e->q0b, sizeof q); /* (a clamped wing's attitude stays its own) */
     int rc = fb_trim_solve(e->trim, e->u0b, airspeed_m_s, density_kg_m3, flight_path_angle_rad, e->tx, e->tu, q, rep,
                            e->msg);
     if (rc) return rc;

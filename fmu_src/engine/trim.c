@@ -16,11 +16,12 @@
 
 struct fb_trim {
     fb_model *model;
+    int mode;                    /* 0: trim of a free aircraft; 1: static equilibrium in a tunnel */
     int n, nu, nd, nnz, glide;
     int n_nodes;                 /* vel_cols has 3 n_nodes entries */
     /* start trim */
     double *x0, start[6];        /* U, rho, gamma, alpha, thrust, control */
-    int u_density, u_thrust, n_eng, u_ctrl;
+    int u_density, u_thrust, n_eng, u_ctrl, u_wind; /* u_wind: tunnel mode */
     double lo, hi, alpha_max;
     double tol, divergence, min_step;
     int max_iter;
@@ -150,6 +151,59 @@ static int build_pattern(fb_trim *t, char *msg)
     return fb_lu_create(m, t->mcolptr, t->mrowidx, &t->lu, msg);
 }
 
+/* the arrays both modes read: start, Newton rules, scales */
+static int read_common(fb_trim *t, const fb_data *d, double *newton, char *msg)
+{
+    int n = t->n, rc = read_f64(d, "trim.start", 6, t->start, msg);
+    if (!rc) rc = read_f64(d, "trim.newton", 4, newton, msg);
+    if (!rc) rc = read_f64(d, "trim.force", 2, t->force, msg);
+    if (rc) return rc;
+    t->tol = newton[0];
+    t->max_iter = (int)newton[1];
+    t->divergence = newton[2];
+    t->min_step = newton[3];
+    if (!(t->tol > 0) || t->max_iter < 1 || t->max_iter > 1000 || !(t->min_step > 0)) return bad(msg, "trim.newton");
+    int ok = 1;
+    t->x0 = dalloc((size_t)n, &ok);
+    t->xs_c = dalloc((size_t)n, &ok); t->xs_a = dalloc((size_t)n, &ok); t->xs_b = dalloc((size_t)n, &ok);
+    t->rs_c = dalloc((size_t)n, &ok); t->rs_a = dalloc((size_t)n, &ok); t->rs_b = dalloc((size_t)n, &ok);
+    if (!ok) return FB_ERR_MEMORY;
+    if ((rc = read_f64(d, "trim.x0", n, t->x0, msg))) return rc;
+    const double *xs = fb_data_f64(d, "trim.x_scale", 3 * (int64_t)n, msg);
+    const double *rs = xs ? fb_data_f64(d, "trim.r_scale", 3 * (int64_t)n, msg) : NULL;
+    if (!xs || !rs) return bad(msg, xs ? "trim.r_scale" : "trim.x_scale");
+    for (int i = 0; i < n; i++) {
+        t->xs_c[i] = xs[i]; t->xs_a[i] = xs[n + i]; t->xs_b[i] = xs[2 * n + i];
+        t->rs_c[i] = rs[i]; t->rs_a[i] = rs[n + i]; t->rs_b[i] = rs[2 * n + i];
+        if (!(t->xs_c[i] > 0) || !(t->rs_c[i] > 0)) return bad(msg, "trim.x_scale/r_scale");
+    }
+    return FB_OK;
+}
+
+/* tunnel mode: Newton on f(x, u) = 0 itself, factorised in the model's own pattern */
+static int create_static(fb_trim *t, const fb_data *d, char *msg)
+{
+    int slots[4], ok = 1, n = t->n;
+    double newton[4];
+    int rc = read_i32(d, "trim.slots", 4, slots, t->nu, msg);
+    if (!rc) rc = read_common(t, d, newton, msg);
+    if (rc) return rc == FB_ERR_MEMORY ? (snprintf(msg, FB_MSG_LEN, "out of memory creating the trim solver"), rc) : rc;
+    t->u_density = slots[0];
+    t->u_wind = slots[1];
+    if (t->u_wind + 3 > t->nu || !(t->start[0] > 0)) return bad(msg, "trim.slots/trim.start");
+    snprintf(t->control, NAME_LEN, "%s", "");
+    t->m = n;
+    t->jv = dalloc((size_t)t->nnz, &ok);
+    t->z = dalloc((size_t)n, &ok); t->zacc = dalloc((size_t)n, &ok);
+    t->r = dalloc((size_t)n, &ok); t->dz = dalloc((size_t)n, &ok); t->zs = dalloc((size_t)n, &ok);
+    t->rs = dalloc((size_t)n, &ok); t->u = dalloc((size_t)t->nu, &ok);
+    if (!ok) {
+        snprintf(msg, FB_MSG_LEN, "out of memory creating the trim solver");
+        return FB_ERR_MEMORY;
+    }
+    return fb_lu_create(n, fb_model_colptr(t->model), fb_model_rowidx(t->model), &t->lu, msg);
+}
+
 int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg)
 {
     *out = NULL;
@@ -171,6 +225,17 @@ int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg)
     t->nu = fb_model_nu(model);
     t->nnz = fb_model_nnz(model);
     int n = t->n, nu = t->nu, rc = FB_OK, slots[4];
+    if (fb_data_get(d, "trim.mode") && (fb_data_int(d, "trim.mode", &t->mode, msg) || t->mode < 0 || t->mode > 1))
+        rc = bad(msg, "trim.mode");
+    if (!rc && t->mode == 1) {
+        rc = create_static(t, d, msg);
+        if (rc) {
+            fb_trim_free(t);
+            return rc;
+        }
+        *out = t;
+        return FB_OK;
+    }
     const fb_entry *ax = fb_data_get(d, "trim.dir_axes");
     const fb_entry *vc = fb_data_get(d, "trim.vel_cols");
     const fb_entry *cn = fb_data_get(d, "trim.control_name");
@@ -197,12 +262,10 @@ int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg)
     if (!rc) rc = read_i32(d, "trim.d_cols", nr, t->d_cols, n, msg);
     if (!rc) rc = read_i32(d, "trim.vel_cols", 3 * t->n_nodes, t->vel_cols, n, msg);
     if (!rc) rc = read_f64(d, "trim.dir_axes", nr, t->dir_axes, msg);
-    if (!rc) rc = read_f64(d, "trim.start", 6, t->start, msg);
     if (!rc) rc = read_f64(d, "trim.limits", 3, lim, msg);
-    if (!rc) rc = read_f64(d, "trim.newton", 4, newton, msg);
     if (!rc) rc = read_f64(d, "trim.axes", 9, axes, msg);
     if (!rc) rc = read_f64(d, "trim.C_ref", 9, t->Cref, msg);
-    if (!rc) rc = read_f64(d, "trim.force", 2, t->force, msg);
+    if (!rc) rc = read_common(t, d, newton, msg);
     int ok = 1;
     if (!rc) {
         t->u_density = slots[0];
@@ -214,30 +277,10 @@ int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg)
         t->lo = lim[0];
         t->hi = lim[1];
         t->alpha_max = lim[2];
-        t->tol = newton[0];
-        t->max_iter = (int)newton[1];
-        t->divergence = newton[2];
-        t->min_step = newton[3];
-        if (!(t->tol > 0) || t->max_iter < 1 || t->max_iter > 1000 || !(t->min_step > 0)) rc = bad(msg, "trim.newton");
         for (int k = 0; k < 3; k++) {
             t->fwd[k] = axes[k];
             t->up[k] = axes[3 + k];
             t->pitch[k] = axes[6 + k];
-        }
-        t->x0 = dalloc((size_t)n, &ok);
-        t->xs_c = dalloc((size_t)n, &ok); t->xs_a = dalloc((size_t)n, &ok); t->xs_b = dalloc((size_t)n, &ok);
-        t->rs_c = dalloc((size_t)n, &ok); t->rs_a = dalloc((size_t)n, &ok); t->rs_b = dalloc((size_t)n, &ok);
-    }
-    if (!rc && !ok) rc = FB_ERR_MEMORY;
-    if (!rc) rc = read_f64(d, "trim.x0", n, t->x0, msg);
-    if (!rc) {
-        const double *xs = fb_data_f64(d, "trim.x_scale", 3 * (int64_t)n, msg);
-        const double *rs = xs ? fb_data_f64(d, "trim.r_scale", 3 * (int64_t)n, msg) : NULL;
-        if (!xs || !rs) rc = bad(msg, xs ? "trim.r_scale" : "trim.x_scale");
-        for (int i = 0; !rc && i < n; i++) {
-            t->xs_c[i] = xs[i]; t->xs_a[i] = xs[n + i]; t->xs_b[i] = xs[2 * n + i];
-            t->rs_c[i] = rs[i]; t->rs_a[i] = rs[n + i]; t->rs_b[i] = rs[2 * n + i];
-            if (!(t->xs_c[i] > 0) || !(t->rs_c[i] > 0)) rc = bad(msg, "trim.x_scale/r_scale");
         }
     }
     if (!rc) rc = build_pattern(t, msg);
@@ -353,6 +396,31 @@ static int residual(fb_trim *t, const double *u_base, const double *z, double *r
     return FB_OK;
 }
 
+/* tunnel mode: the start's inputs with the density and the tunnel flow scaled to U */
+static void static_inputs(fb_trim *t, const double *u_base, double *u)
+{
+    memcpy(u, u_base, sizeof(double) * (size_t)t->nu);
+    u[t->u_density] = t->rho;
+    for (int k = 0; k < 3; k++) u[t->u_wind + k] = u_base[t->u_wind + k] * (t->U / t->start[0]);
+}
+
+static int any_residual(fb_trim *t, const double *u_base, const double *z, double *r)
+{
+    if (t->mode == 0) return residual(t, u_base, z, r);
+    static_inputs(t, u_base, t->u);
+    return fb_model_f(t->model, z, t->u, r);
+}
+
+static int static_step(fb_trim *t, const double *u_base, const double *z, const double *r, double *dz)
+{
+    static_inputs(t, u_base, t->u);
+    int rc = fb_model_jac(t->model, z, t->u, t->jv);
+    if (rc) return rc;
+    if (fb_lu_factor(t->lu, t->jv)) return FB_ERR_SINGULAR;
+    for (int i = 0; i < t->n; i++) dz[i] = -r[i];
+    return fb_lu_solve(t->lu, dz);
+}
+
 /* column of f by the inputs in slots [s0, s0 + cnt) each moved by w dp: central difference */
 static int input_column(fb_trim *t, const double *z, int s0, int cnt, double w, double h, double *col)
 {
@@ -450,6 +518,7 @@ static void scales(fb_trim *t)
         t->zs[i] = t->xs_c[i] * pow(F, t->xs_a[i]) * pow(S, t->xs_b[i]);
         t->rs[i] = t->rs_c[i] * pow(F, t->rs_a[i]) * pow(S, t->rs_b[i]);
     }
+    if (t->mode == 1) return; /* solve_static: System.scales as they are */
     double lam[6];
     for (int k = 0; k < 6; k++) lam[k] = t->rs[t->node_rows[k]];
     for (int k = 0; k < 3 * t->nd; k++) t->rs[t->root_rows[k]] = 1.0;
@@ -481,10 +550,10 @@ static double scaled_norm(const double *v, const double *s, int N)
 /* flexbeam.newton.newton on t->z at the current condition: FB_OK when converged; why not in msg */
 static int newton(fb_trim *t, const double *u_base, int *iterations, double *rnorm, char *msg)
 {
-    int N = t->m + NB, rc;
+    int N = t->mode == 0 ? t->m + NB : t->n, rc;
     *iterations = 0;
     scales(t);
-    if ((rc = residual(t, u_base, t->z, t->r))) {
+    if ((rc = any_residual(t, u_base, t->z, t->r))) {
         snprintf(msg, FB_MSG_LEN, "the residual could not be evaluated (%s)", fb_model_message(t->model));
         return rc;
     }
@@ -504,7 +573,8 @@ static int newton(fb_trim *t, const double *u_base, int *iterations, double *rno
             return FB_ERR_NEWTON;
         }
         if (it == t->max_iter) break;
-        if ((rc = newton_step(t, u_base, t->z, t->r, t->dz))) {
+        rc = t->mode == 0 ? newton_step(t, u_base, t->z, t->r, t->dz) : static_step(t, u_base, t->z, t->r, t->dz);
+        if (rc) {
             snprintf(msg, FB_MSG_LEN, rc == FB_ERR_SINGULAR ? "singular Jacobian" : "the Jacobian could not be "
                      "evaluated (%s)", fb_model_message(t->model));
             return FB_ERR_NEWTON;
@@ -515,7 +585,7 @@ static int newton(fb_trim *t, const double *u_base, int *iterations, double *rno
                 return FB_ERR_NEWTON;
             }
         for (int i = 0; i < N; i++) t->z[i] += t->dz[i];
-        if ((rc = residual(t, u_base, t->z, t->r))) {
+        if ((rc = any_residual(t, u_base, t->z, t->r))) {
             snprintf(msg, FB_MSG_LEN, "the residual could not be evaluated (%s)", fb_model_message(t->model));
             return FB_ERR_NEWTON;
         }
@@ -557,8 +627,10 @@ void fb_trim_start_report(const fb_trim *t, double *report, double q[4])
         double r[FB_TRIM_REPORT_LEN] = {s[3], s[3] + s[2], s[4], s[5], s[2], s[0], s[1], 0.0, 0.0, 0.0};
         memcpy(report, r, sizeof r);
     }
-    if (q) attitude(t, s[3] + s[2], q);
+    if (q && t->mode == 0) attitude(t, s[3] + s[2], q);
 }
+
+int fb_trim_mode(const fb_trim *t) { return t ? t->mode : -1; }
 
 int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
                   double q[4], double *report, char *msg)
@@ -575,14 +647,16 @@ int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double
         snprintf(msg, FB_MSG_LEN, "trim: the flight-path angle %g rad must be finite and within +-pi/2", gamma);
         return FB_ERR_INPUT;
     }
-    int n = t->n, N = t->m + NB;
-    if (t->glide) gamma = t->start[2]; /* solved for: the start's is only the march's end point */
+    int n = t->n, N = t->mode == 0 ? t->m + NB : n;
+    if (t->glide || t->mode == 1) gamma = t->start[2]; /* solved for / none: only the march's end point */
     /* the start trim as z */
     memset(t->zacc, 0, sizeof(double) * (size_t)N);
     memcpy(t->zacc, t->x0, sizeof(double) * (size_t)n);
-    t->zacc[n + 6] = t->start[3];
-    t->zacc[n + 7] = t->glide ? t->start[2] : t->start[4];
-    t->zacc[n + 8] = t->start[5];
+    if (t->mode == 0) {
+        t->zacc[n + 6] = t->start[3];
+        t->zacc[n + 7] = t->glide ? t->start[2] : t->start[4];
+        t->zacc[n + 8] = t->start[5];
+    }
     double s = 0.0, ds = 1.0, U_acc = t->start[0], rnorm = 0.0;
     int total = 0, steps = 0, its = 0, rc = FB_OK;
     char why[FB_MSG_LEN] = "";
@@ -605,6 +679,20 @@ int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double
         failed_at = target;
         ds *= 0.5;
         if (ds < t->min_step) break;
+    }
+    if (s < 1.0 && t->mode == 1) {
+        snprintf(msg, FB_MSG_LEN, "static equilibrium in a %g m/s tunnel flow, density %g kg/m^3 did not converge: "
+                 "from the start's (%g m/s, %g kg/m^3) the march reached %.3f of the way (at %.3f: %.150s). The wing "
+                 "may diverge at that speed", U, rho, t->start[0], t->start[1], s, failed_at, why);
+        return FB_ERR_NEWTON;
+    }
+    if (t->mode == 1) {
+        memcpy(x, t->zacc, sizeof(double) * (size_t)n);
+        static_inputs(t, u_base, u);
+        double r[FB_TRIM_REPORT_LEN] = {0.0, 0.0, 0.0, 0.0, 0.0, U, rho, rnorm, (double)total, (double)steps};
+        memcpy(report, r, sizeof r);
+        msg[0] = '\0';
+        return FB_OK;
     }
     if (s < 1.0) {
         snprintf(msg, FB_MSG_LEN, "trim at %g m/s, density %g kg/m^3, flight-path angle %g rad did not converge: from "

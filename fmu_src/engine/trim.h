@@ -58,7 +58,16 @@ void fb_trim_free(fb_trim *t);
 int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
                   double q[4], double *report, char *msg);
 
-/* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL). */
+/* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL; q is not
+ * set in tunnel mode). */
 void fb_trim_start_report(const fb_trim *t, double *report, double q[4]);
+
+/* Tunnel mode ("trim.mode" = 1, flexbeam.engine.trim_data.static_arrays): a clamped wing's static
+ * aeroelastic equilibrium f(x, u) = 0 at another tunnel speed U (the start's tunnel flow scaled
+ * by U / U_start) and density, by flexbeam.static.solve_static's Newton (tolerance 1e-10, 25
+ * iterations) on dR/dx from the start's equilibrium, with the same continuation in the condition
+ * on failure; gamma is ignored, q is not set, the report's trim entries (0..4) are 0.
+ * fb_trim_mode returns 0 (trim), 1 (tunnel) or -1 (NULL). */
+int fb_trim_mode(const fb_trim *t);
 
 #endif

@@ -218,6 +218,7 @@ static int load_tables(fb_instance *c, const fb_data *d, const char *token, char
         }
         if (v->kind == FB_VAR_PARAMETER) c->par[v->index] = v->start;
         if (v->kind == FB_VAR_PARAMETER && v->index == FB_PAR_TRIM_GAMMA) c->has_gamma = 1;
+        if (v->kind == FB_VAR_PARAMETER && v->index == FB_PAR_TRIM_DENSITY) c->has_rho = 1;
     }
     return 0;
 }
@@ -390,16 +391,24 @@ static int ensure_trim(fb_instance *c)
     if (!fb_engine_can_trim(c->eng) || fb_engine_trim_report(c->eng, rep)) return FBS_OK;
     double U = c->par[FB_PAR_TRIM_AIRSPEED], rho = c->par[FB_PAR_TRIM_DENSITY];
     double gamma = c->has_gamma ? c->par[FB_PAR_TRIM_GAMMA] : rep[4];
+    if (!c->has_rho) rho = rep[6]; /* a wind-tunnel FMU: its start's density */
     if (U == rep[5] && rho == rep[6] && gamma == rep[4]) return FBS_OK;
     if (fb_engine_trim(c->eng, U, rho, gamma, rep)) {
-        fb_log(c, FBS_ERROR, "the trim at trim_airspeed_m_s = %g, trim_density_kg_m3 = %g, "
-               "trim_flight_path_angle_rad = %g failed: %s", U, rho, gamma, fb_engine_message(c->eng));
+        if (c->has_rho)
+            fb_log(c, FBS_ERROR, "the trim at trim_airspeed_m_s = %g, trim_density_kg_m3 = %g, "
+                   "trim_flight_path_angle_rad = %g failed: %s", U, rho, gamma, fb_engine_message(c->eng));
+        else
+            fb_log(c, FBS_ERROR, "the static equilibrium at tunnel_airspeed_m_s = %g failed: %s", U,
+                   fb_engine_message(c->eng));
         return FBS_ERROR;
     }
     for (int i = 0; i < c->n_in; i++)
         if (!c->in_set[i]) c->in_value[i] = fb_engine_get_input(c->eng, i);
     c->y_valid = 0;
-    fb_log(c, FBS_OK, "trimmed at %g m/s, %g kg/m^3, flight-path angle %g rad: angle of attack %g rad, thrust %g N, "
+    if (!c->has_rho)
+        fb_log(c, FBS_OK, "static equilibrium re-solved at %g m/s (%g Newton iterations)", U, rep[8]);
+    else
+        fb_log(c, FBS_OK, "trimmed at %g m/s, %g kg/m^3, flight-path angle %g rad: angle of attack %g rad, thrust %g N, "
            "trim control %g rad (%g Newton iterations)", U, rho, rep[4], rep[0], rep[2], rep[3], rep[8]);
     return FBS_OK;
 }

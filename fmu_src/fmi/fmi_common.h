@@ -87,6 +87,7 @@ typedef struct fb_instance {
     int *in_set;                 /* per engine input: set by the importer (to another value than its
                                   * declared start) since instantiation/reset */
     int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
+    int has_rho;                 /* trim_density_kg_m3 is a parameter (not a wind-tunnel FMU's) */
     double *y, *y_pert;          /* outputs at the current time; scratch */
     int y_valid;
     double par[FB_N_PARAMS];

@@ -129,3 +129,23 @@ def test_a_restart_that_fails_continues_from_the_start_condition(native, powered
     system, tr = powered
     eng = _check(native, system, tr, 60.0, tr.density_kg_m3, 0.0)
     assert eng.trim_report()["steps"] == 2  # the direct restart failed, then two steps
+
+
+def test_a_wind_tunnel_equilibrium_at_another_speed_equals_solve_static(native):
+    """The clamped HALE wing in its 25 m/s tunnel (examples/hale_wing.toml) re-solved at 30 m/s
+    from its equilibrium (trim.c's tunnel mode) equals flexbeam.solve_static restarted from the
+    same equilibrium: every unknown within 1e-9 of its scale."""
+    system = System(fb.load_aircraft(EX / "hale_wing.toml"), inertial_axes=True)
+    st = fb.solve_static(system)
+    L = system.layout
+    eng = native.NativeEngine(system, st.x, st.u, trim=st)
+    rho = float(st.u[L.u_density])
+    rep = eng.trim(30.0, rho)
+    u = st.u.copy()
+    u[L.u_wind] *= 30.0 / float(np.linalg.norm(st.u[L.u_wind]))
+    ref = fb.solve_static(system, u=u, x0=st.x)
+    x_scale, _ = system.scales(u)
+    assert rep["airspeed_m_s"] == 30.0 and rep["residual_norm"] < 1e-10
+    assert np.max(np.abs(eng.x - ref.x) / x_scale) < 1e-9
+    assert np.max(np.abs(ref.x - st.x) / x_scale) > 1e-3  # another equilibrium indeed
+    np.testing.assert_array_equal(eng.march_state().u, u)

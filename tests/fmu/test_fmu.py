@@ -620,13 +620,20 @@ def test_a_clamped_wing_fmu_is_a_wind_tunnel_model_equal_to_simulate(built, vers
     assert {"wind_north_m_s", "wind_east_m_s", "wind_down_m_s", *TUNNEL_NAMES} <= set(names)
     assert float(names["wind_down_m_s"].start) == 0.0  # a gust on top of the tunnel flow
     st = flexbeam.solve_static(system)
-    s = open_instance(built, version, aircraft="hale_wing", init=False)
-    try:  # another tunnel speed needs another equilibrium: refused with the reason
-        with pytest.raises(FMICallException):
-            s.set(tunnel_airspeed_m_s=30.0)
-        assert logged(s, ERROR, r"tunnel_airspeed_m_s' = 30: this FMU starts from the operating point.*rebuild it")
+    s = open_instance(built, version, aircraft="hale_wing", parameters={"tunnel_airspeed_m_s": 30.0})
+    try:  # another tunnel speed: the equilibrium re-solved in C at initialisation, at rest there
+        at30 = [s.get(TUNNEL_NAMES)]
+        for _ in range(5):
+            s.step(0.01)
+            at30.append(s.get(TUNNEL_NAMES))
     finally:
         s.close()
+    u30 = st.u.copy()
+    u30[system.layout.u_wind] *= 30.0 / 25.0
+    st30 = flexbeam.solve_static(system, u=u30, x0=st.x)
+    np.testing.assert_allclose(at30[0][3], -float(system.reaction(st30.x, st30.u)[5]), rtol=1e-9)
+    np.testing.assert_allclose(np.array(at30), np.tile(at30[0], (6, 1)), rtol=1e-8, atol=1e-8)
+    assert abs(at30[0][3] / float(system.reaction(st.x, st.u)[5]) + (30.0 / 25.0) ** 2) < 0.05  # ~ q
     s = open_instance(built, version, aircraft="hale_wing")
     try:
         got = [s.get(TUNNEL_NAMES)]
