@@ -145,7 +145,11 @@ int fb_engine_march_state(const fb_engine *e, double *t_dtprev, double *x, doubl
  * density, scaled residual, Newton iterations, continuation steps.  Errors: FB_ERR_STATE (no
  * trim data), FB_ERR_INPUT (a condition out of range), FB_ERR_NEWTON (no convergence, the
  * control beyond its limits or |alpha| > 25 deg), the engine unchanged, the reason in the
- * message.  fb_engine_start_reset goes back to the build-time start (and resets). */
+ * message.  Model data of a clamped wing in a wind tunnel ("trim.*" of
+ * flexbeam.engine.trim_data.static_arrays) re-solve the static aeroelastic equilibrium instead:
+ * airspeed_m_s is the tunnel speed (the start's tunnel flow scaled to it), the angle ignored,
+ * the attitude kept, the report's trim entries 0.  fb_engine_start_reset goes back to the
+ * build-time start (and resets). */
 #define FB_ENGINE_TRIM_REPORT 10
 int fb_engine_can_trim(const fb_engine *e);
 int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,

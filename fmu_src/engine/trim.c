@@ -36,7 +36,7 @@ struct fb_trim {
     int *mcolptr, *mrowidx, *jmap, ones[3 * FB_KIN_MAX_DIR + 12], n_ones;
     fb_lu *lu;
     /* work (allocated once) */
-    double *jv, *mv, *z, *zacc, *ztry, *r, *dz, *zs, *rs, *Y, *u, *up_, *um, *f1, *f2, *xs_now, *rs_now;
+    double *jv, *mv, *z, *zacc, *r, *dz, *zs, *rs, *Y, *u, *up_, *um, *f1, *f2;
     double U, rho, gamma;        /* the condition being solved */
 };
 
@@ -83,8 +83,7 @@ void fb_trim_free(fb_trim *t)
     if (!t) return;
     fb_lu_destroy(t->lu);
     double *bufs[] = {t->x0, t->xs_c, t->xs_a, t->xs_b, t->rs_c, t->rs_a, t->rs_b, t->jv, t->mv, t->z, t->zacc,
-                      t->ztry, t->r, t->dz, t->zs, t->rs, t->Y, t->u, t->up_, t->um, t->f1, t->f2, t->xs_now,
-                      t->rs_now};
+                      t->r, t->dz, t->zs, t->rs, t->Y, t->u, t->up_, t->um, t->f1, t->f2};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
     free(t->vel_cols);
     free(t->mcolptr);
@@ -288,12 +287,11 @@ int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg)
         size_t N = (size_t)n + 6 + NB;
         t->jv = dalloc((size_t)t->nnz, &ok);
         t->mv = dalloc((size_t)t->mnnz, &ok);
-        t->z = dalloc(N, &ok); t->zacc = dalloc(N, &ok); t->ztry = dalloc(N, &ok);
+        t->z = dalloc(N, &ok); t->zacc = dalloc(N, &ok);
         t->r = dalloc(N, &ok); t->dz = dalloc(N, &ok); t->zs = dalloc(N, &ok); t->rs = dalloc(N, &ok);
         t->Y = dalloc((size_t)(NB + 1) * (size_t)t->m, &ok);
         t->u = dalloc((size_t)nu, &ok); t->up_ = dalloc((size_t)nu, &ok); t->um = dalloc((size_t)nu, &ok);
         t->f1 = dalloc((size_t)n, &ok); t->f2 = dalloc((size_t)n, &ok);
-        t->xs_now = dalloc((size_t)n, &ok); t->rs_now = dalloc((size_t)n, &ok);
         if (!ok) rc = FB_ERR_MEMORY;
     }
     if (rc) {
