@@ -9,7 +9,8 @@
  * part M0 (x and lambda against f, V and Omega rows: the aircraft held at its reference node)
  * is factorised by the banded LU of lu.c, the three columns of alpha, thrust / gamma and the
  * control (finite differences of f for the inputs, closed forms for the targets) and the three
- * longitudinal rows are eliminated through a 3 x 3 Schur complement, so each step is Newton's
+ * longitudinal rows are eliminated through a 3 x 3 Schur complement (block elimination of a
+ * bordered matrix, docs/references.md [G00]), so each step is Newton's
  * step on the full Jacobian, as flexbeam.newton.newton takes it (same scaling, tolerance,
  * divergence and iteration limits).
  *
