@@ -9,7 +9,8 @@
  * part M0 (x and lambda against f, V and Omega rows: the aircraft held at its reference node)
  * is factorised by the banded LU of lu.c, the three columns of alpha, thrust / gamma and the
  * control (finite differences of f for the inputs, closed forms for the targets) and the three
- * longitudinal rows are eliminated through a 3 x 3 Schur complement, so each step is Newton's
+ * longitudinal rows are eliminated through a 3 x 3 Schur complement (block elimination of a
+ * bordered matrix, docs/references.md [G00]), so each step is Newton's
  * step on the full Jacobian, as flexbeam.newton.newton takes it (same scaling, tolerance,
  * divergence and iteration limits).
  *
@@ -58,7 +59,16 @@ void fb_trim_free(fb_trim *t);
 int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
                   double q[4], double *report, char *msg);
 
-/* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL). */
+/* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL; q is not
+ * set in tunnel mode). */
 void fb_trim_start_report(const fb_trim *t, double *report, double q[4]);
+
+/* Tunnel mode ("trim.mode" = 1, flexbeam.engine.trim_data.static_arrays): a clamped wing's static
+ * aeroelastic equilibrium f(x, u) = 0 at another tunnel speed U (the start's tunnel flow scaled
+ * by U / U_start) and density, by flexbeam.static.solve_static's Newton (tolerance 1e-10, 25
+ * iterations) on dR/dx from the start's equilibrium, with the same continuation in the condition
+ * on failure; gamma is ignored, q is not set, the report's trim entries (0..4) are 0.
+ * fb_trim_mode returns 0 (trim), 1 (tunnel) or -1 (NULL). */
+int fb_trim_mode(const fb_trim *t);
 
 #endif
