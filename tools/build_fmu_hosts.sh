@@ -3,7 +3,8 @@
 #   * FMU Compliance Checker (modelica-tools/FMUComplianceChecker) over FMI Library 2.0.3
 #     (modelon-community/fmi-library): FMI 1.0/2.0 only;
 #   * OMSimulator (OpenModelica/OMSimulator with its 3rdParty submodule): FMI 2.0 and 3.0 CS.
-# Not run by CI (it takes ~25 min on 2 cores).  Results are recorded in fmu_src/README.md,
+# Not run by CI (here, on 2 cores: FMI Library ~1 min, OMSimulator ~5 min).
+# Results are recorded in fmu_src/README.md,
 # section "Checked with".
 #
 # Usage:  tools/build_fmu_hosts.sh [HOSTS_DIR]        (default /work/hosts)
@@ -11,10 +12,12 @@
 #   repositories (defaults: github.com).  Needs git, gcc/g++, make and a CMake 3.x (FMIL 2.0.3
 #   does not configure with CMake 4: its merge_static_libs reads the LOCATION property), plus
 #   libxml2 / ICU development headers for OMSimulator's xerces.
-# Then:  RUN=1 tools/build_fmu_hosts.sh   also builds the example FMUs and runs both hosts.
+# Then:  RUN=1 tools/build_fmu_hosts.sh   also builds the example FMUs and runs both hosts
+#        (into OUT, default /tmp/fmu_hosts); with PYFMI=1 too, also PyFMI 2.5 (pip, own venv).
 set -euo pipefail
 
 H=${1:-/work/hosts}
+ROOT=$(cd "$(dirname "$0")/.." && pwd)   # the flexbeam checkout
 CMAKE=${CMAKE:-/usr/bin/cmake}          # a CMake 3.x
 JOBS=${JOBS:-2}
 SRC_CHECKER=${SRC_CHECKER:-https://github.com/modelica-tools/FMUComplianceChecker.git}
@@ -71,7 +74,6 @@ OMS="$H/OMSimulator/install/bin/OMSimulator"
 
 # ---------------------------------------------------------------- run them (RUN=1)
 [ "${RUN:-0}" = 1 ] || exit 0
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
 OUT=${OUT:-/tmp/fmu_hosts}
 mkdir -p "$OUT" "$OUT/tmp dir"
 for case in "flying_wing fw" "hale_wing hale" "conventional conv"; do
@@ -92,3 +94,14 @@ for case in "flying_wing fw" "hale_wing hale" "conventional conv"; do
 done
 # several FMUs and instances in one system, inputs, FMU state, reset, outputs fed back
 (cd "$OUT" && "$OMS" "$ROOT/tools/oms_check.lua")
+
+# ---------------------------------------------------------------- PyFMI 2.5 (PYFMI=1)
+# In its own virtual environment (PyFMI 2.5 needs NumPy < 2 and Cython < 3), compiled against
+# the FMI Library above; tools/pyfmi_check.py works around its Python 3 bugs.
+[ "${PYFMI:-0}" = 1 ] || exit 0
+[ -x "$H/pyfmi-venv/bin/python" ] || python -m venv "$H/pyfmi-venv"
+"$H/pyfmi-venv/bin/pip" install -q "numpy<2" "cython<3" scipy lxml setuptools wheel
+FMIL_HOME="$H/fmil-install" nice -n 10 "$H/pyfmi-venv/bin/pip" install -q --no-deps --no-build-isolation pyfmi==2.5
+mkdir -p "$OUT/py tmp"
+(cd "$OUT" && PYFMI_TMP="$OUT/py tmp" LD_LIBRARY_PATH="$H/fmil-install/lib" \
+     "$H/pyfmi-venv/bin/python" "$ROOT/tools/pyfmi_check.py" fw2.fmu conv2.fmu hale2.fmu)
