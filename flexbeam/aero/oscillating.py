@@ -23,7 +23,7 @@ import numpy as np
 
 from .airfoils import AirfoilTable
 from .inflow import peters_matrices
-from .stall import DynamicStall, stall_equations, separation_table
+from .stall import DynamicStall, moment_coefficients, separation_table, stall_equations
 from .strip import StripParams, apparent_mass, effective_flow, rate_rows, strip_loads, strip_velocity
 
 
@@ -88,22 +88,38 @@ class SectionLoop:
 
 
 def section_strip(table: AirfoilTable, semichord_m: float, stall: DynamicStall | None) -> StripParams:
-    """One strip of semichord ``semichord_m`` with ``table`` (and the dynamic-stall model), its
-    host point at the quarter chord (a frame = host frame)."""
+    """One strip with an airfoil table, its host point at the quarter chord (a frame = host frame).
+
+    Parameters
+    ----------
+    table : AirfoilTable
+        The section's coefficients; its slope and zero-lift angle give Cl_a and alpha_0.
+    semichord_m : float
+        b, m.
+    stall : DynamicStall or None
+        With it, the strip carries the dynamic-stall model (its separation table and the
+        moment coefficients fitted to ``table``, :func:`flexbeam.aero.stall.moment_coefficients`).
+
+    Returns
+    -------
+    StripParams
+        One strip; the mid-chord b/2 behind the host point, the aerodynamic centre on it.
+    """
     one, z = np.ones(1), np.zeros(1)
     cla, a0 = table.lift_slope(), table.zero_lift_alpha()
     extra = {}
     if stall is not None:
-        extra = dict(sep_tables=(separation_table(table, cla, a0),), bl=np.ones(1, bool),
-                     Tp=stall.Tp * one, Tf=stall.Tf * one, alpha0=a0 * one,
-                     K1=stall.K1 * one, K2=stall.K2 * one)
+        sep = separation_table(table, cla, a0)
+        K1, K2 = moment_coefficients(table, sep, a0)
+        extra = dict(sep_tables=(sep,), bl=np.ones(1, bool), Tp=stall.Tp * one, Tf=stall.Tf * one,
+                     alpha0=a0 * one, K1=K1 * one, K2=K2 * one)
     return StripParams(R=np.eye(3)[None], b=semichord_m * one, r_mc=np.array([[0.0, -semichord_m / 2, 0.0]]),
                        r_ac=np.zeros((1, 3)), Cl0=z, Cla=cla * one, Cd0=z, Cm0=z, Cma=z, Cld=z, Cmd=z, Cdd2=z,
                        ctrl=-one.astype(int), gain=z, tables=(table,), itab=np.zeros(1, int), **extra)
 
 
 def oscillate_section(table: AirfoilTable, motion: PitchOscillation, stall: DynamicStall | None = None,
-                      inflow_states: int = 8, cycles: int = 4, points_per_cycle: int = 361) -> SectionLoop:
+                      inflow_states: int = 8, cycles: int = 3, points_per_cycle: int = 361) -> SectionLoop:
     """Integrate the section through ``cycles`` pitch cycles and return the last one.
 
     Parameters
@@ -116,8 +132,9 @@ def oscillate_section(table: AirfoilTable, motion: PitchOscillation, stall: Dyna
     inflow_states : int
         Peters inflow states N (the attached-flow lag).
     cycles : int
-        Cycles integrated from rest at the mean angle (the last is returned: the start-up
-        transient of the lags, a few semichords, has died out after the first).
+        Cycles integrated from the mean angle with the lags at rest (the last is returned: the
+        start-up transient, a few semichords, has died out; 3 and 5 cycles differ by < 1e-3
+        in Cl and Cm for frame 10022 of [MPMC82]).
     points_per_cycle : int
         Output points in the last cycle.
 
@@ -162,8 +179,7 @@ def oscillate_section(table: AirfoilTable, motion: PitchOscillation, stall: Dyna
         (f0, _, _), _ = P.sep_tables[0].evaluate(np.array([th0]))
         y0 = np.concatenate([y0, [th0, float(f0[0])]])
     T = 2 * np.pi / motion.omega_rad_s
-    sol = solve_ivp(rhs, (0.0, cycles * T), y0, method="LSODA", rtol=1e-8, atol=1e-10, dense_output=True,
-                    max_step=T / 100)
+    sol = solve_ivp(rhs, (0.0, cycles * T), y0, method="LSODA", rtol=1e-6, atol=1e-8, dense_output=True)
     t = np.linspace((cycles - 1) * T, cycles * T, points_per_cycle)
     Y = sol.sol(t)
     q = 0.5 * U * U

@@ -182,8 +182,9 @@ int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const dou
 /* ---- Dynamic stall (flexbeam.aero.stall; additions, n_stall > 0 only) ----
  * s (n_bl, 2): the states (alpha_F rad, f) of the strips stall_strips[j], in the layout's order.
  * The strips with the model lift with Cl_dyn = Cl_st + (Cl_inv - Cl_fs) (f - f_st) in place of the
- * table's Cl and add Cl_inv [h(f) - h(f_st)] to its Cm (Cl_inv = Cl_a (alpha - alpha_0),
- * h(f) = K1 (1 - f) + K2 sin(pi f^2)); with n_stall > 0 the element-load functions above need s: use
+ * table's Cl and add Cl_dyn h(f) - Cl_st h(f_st) to its Cm (Cl_inv = Cl_a (alpha - alpha_0),
+ * h(f) = K1 (1 - f) + K2 sin(pi f^2), K1 and K2 fitted to the table by Python); with n_stall > 0
+ * the element-load functions above need s: use
  * fb_aero_element_loads_s (the others refuse with FB_ERR_INPUT). */
 
 /* fb_aero_element_loads_g with the stall states s (may be NULL when n_stall = 0) and dstall

@@ -6,8 +6,8 @@ Checked here: f(x, u), dR/dx and E(u) of fmu_src/engine/model.c (aero.c's dynami
 stall equations) equal Python's to 1e-12 relative (globally and row by row) at random states
 through stall (every angle of attack, alpha_F beyond +-pi, f in 0..1), with the model on one
 surface of a two-surface aircraft and on all, with and without the Kuessner gust lag and the
-three inertial axes; a march of the flying wing with the NACA 0015 table and the model through
-a 7 m/s gust that stalls it (alpha to ~21 deg, f down to ~0.15) equals the Python march to 1e-9
+three inertial axes; a march of the flying wing with the NACA 0012 table and the model through
+an 8 m/s gust that stalls it (alpha to ~18 deg, f down to ~0.25) equals the Python march to 1e-9
 of each output's peak with the same Newton counts; the stall path runs under AddressSanitizer /
 UBSan (model_host.c, engine_check.c); bad stall data are refused.
 """
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import flexbeam as fb
-from flexbeam.aero.airfoils import naca0015_sk1981
+from flexbeam.aero.airfoils import naca0012_sk1981
 from flexbeam.aero.data import Airfoil
 from flexbeam.aero.stall import DynamicStall
 from flexbeam.engine import build, datafile
@@ -44,11 +44,14 @@ needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
 
 
 def stall_aircraft(name: str, where: str, gust_model: str = "kuessner"):
-    """test_aero_tables.tabled(name) (NACA 0015 / a partial table alternating on the surfaces,
-    4 inflow states) with dynamic stall on the first surface ("one") or on every tabled one
-    ("all"), time constants differing per surface."""
+    """test_aero_tables.tabled(name) (tables on the surfaces, 4 inflow states) with dynamic stall
+    on the first surface ("one") or on every tabled one ("all"), time constants differing per
+    surface; the first surface's table is the NACA 0012 built-in (its moment makes the model's
+    moment term nonzero)."""
     ac = tabled(name)
+    t = naca0012_sk1981()
     surfaces = list(ac.aero.surfaces)
+    surfaces[0] = replace(surfaces[0], airfoil=Airfoil("naca0012", Cl_alpha=t.lift_slope(), table=t))
     for i, s in enumerate(surfaces):
         if s.airfoil.table is not None and (where == "all" or i == 0):
             surfaces[i] = replace(s, dynamic_stall=DynamicStall(1.5 + 0.3 * i, 3.0 + 0.5 * i))
@@ -95,6 +98,7 @@ def test_f_jacobian_rate_equal_python(case):
     _, where, gm, axes = CASES[case]
     # the states sit on the strips with the model only
     assert L.n_stall == 2 and L.n_stall_strips == int(P.bl.sum()) > 0
+    assert np.any(P.K1[P.bl] != 0) and np.any(P.K2[P.bl] != 0)  # the moment term acts
     if where == "one":
         assert L.n_stall_strips < L.n_strips
     assert (L.n_gust > 0) == (gm == "kuessner" and L.n_dir == 3)
@@ -158,15 +162,15 @@ def test_element_loads_without_stall_states_refused():
 
 
 def _stalled_flying_wing():
-    """The flying wing with the NACA 0015 table and dynamic stall, trimmed, and a 7 m/s, 10 m
-    1-cos gust met after 0.1 s."""
+    """The flying wing with the NACA 0012 table and dynamic stall (lift and moment terms),
+    trimmed, and an 8 m/s, 10 m 1-cos gust met after 0.1 s."""
     ac = fb.load_aircraft(EX / "flying_wing.toml")
-    t = naca0015_sk1981()
-    af = Airfoil("naca0015", Cl_alpha=t.lift_slope(), table=t)
+    t = naca0012_sk1981()
+    af = Airfoil("naca0012", Cl_alpha=t.lift_slope(), table=t)
     surfaces = tuple(replace(s, airfoil=af, dynamic_stall=DynamicStall()) for s in ac.aero.surfaces)
     ac = replace(ac, aero=replace(ac.aero, surfaces=surfaces, inflow_states=4))
     tr = fb.trim(System(ac, inertial_axes=True))
-    return tr, fb.DiscreteGust(7.0, 10.0, front=2.0)
+    return tr, fb.DiscreteGust(8.0, 10.0, front=2.0)
 
 
 @needs_cc
