@@ -50,7 +50,7 @@ aero.n_stall               int            dynamic-stall states per strip with th
 aero.stall_strips          (n_b,) int     the strips with the model (the layout's order)
 aero.stall_Tp, stall_Tf    (n_b,)         their time constants T_p, T_f (semichords)
 aero.stall_alpha0          (n_b,)         their zero-lift angles, rad
-aero.stall_K1, stall_K2    (n_b,)         their moment coefficients K1, K2 (zeros: the table's)
+aero.stall_K1, stall_K2    (n_b,)         their moment coefficients K1, K2 (stall.moment_coefficients)
 aero.strip.tab_sep         (n_t,) int     1: table k has separation data
 aero.strip.sep_y, sep_m    (n_p, 3)       f_st, Cl_fs, 0 at the tables' angles and their
                                           Hermite node slopes (:func:`flexbeam.aero.stall.

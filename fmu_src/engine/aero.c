@@ -191,17 +191,16 @@ static void table_loads(const fb_strips *P, int i, double v2, double v3, double 
         val[0] = clst + gap * (f - fst);
         der[0] = dclst + (Cla - dclfs) * (f - fst) - gap * dfst;
         dCl_df = gap;
-        /* and the moment of the Kirchhoff centre of pressure: Cl_inv [h(f) - h(f_st)],
+        /* and the moment of the Kirchhoff centre of pressure: Cl_dyn h(f) - Cl_st h(f_st),
          * h(f) = K1 (1 - f) + K2 sin(pi f^2) */
         const double K1 = st->K1, K2 = st->K2;
         const double h = K1 * (1 - f) + K2 * sin(FB_PI * f * f);
         const double dh = -K1 + 2 * FB_PI * f * K2 * cos(FB_PI * f * f);
         const double hs = K1 * (1 - fst) + K2 * sin(FB_PI * fst * fst);
         const double dhs = -K1 + 2 * FB_PI * fst * K2 * cos(FB_PI * fst * fst);
-        const double lin = Cla * (alpha - st->alpha0);
-        val[2] += lin * (h - hs);
-        der[2] += Cla * (h - hs) - lin * dhs * dfst;
-        dCm_df = lin * dh;
+        val[2] += val[0] * h - clst * hs;
+        der[2] += der[0] * h - dclst * hs - clst * dhs * dfst;
+        dCm_df = dCl_df * h + val[0] * dh;
     }
     const double Cld = P->Cld[i], Cdd2 = P->Cdd2[i], Cmd = P->Cmd[i];
     const double Cl = val[0] + Cld * delta, Cd = val[1] + Cdd2 * delta * delta, Cm = val[2] + Cmd * delta;
