@@ -27,7 +27,7 @@
 
 #define ENGINE_FORMAT 1
 #define STATE_MAGIC "FBSTATE"
-#define STATE_VERSION 2
+#define STATE_VERSION 3 /* 3: the stepper keeps two Newton factors */
 #define MAX_HALVINGS_CAP 40
 #define N_OPTIONS 6
 #define MS_HEAD 7 /* march state layout (march.h): magic, version, n, nu, t, dt_prev, has_prev, ... */
@@ -649,10 +649,22 @@ static uint32_t get_u32(const unsigned char *p) { uint32_t v = 0; for (int i = 0
 static uint64_t get_u64(const unsigned char *p) { uint64_t v = 0; for (int i = 0; i < 8; i++) v |= (uint64_t)p[i] << (8 * i); return v; }
 static void put_f64(unsigned char **p, double v) { uint64_t b; memcpy(&b, &v, 8); put_u64(*p, b); *p += 8; }
 static double get_f64(const unsigned char **p) { uint64_t b = get_u64(*p); double v; memcpy(&v, &b, 8); *p += 8; return v; }
-static void put_arr(unsigned char **p, const double *a, size_t n) { for (size_t i = 0; i < n; i++) put_f64(p, a[i]); }
-static void get_arr(const unsigned char **p, double *a, size_t n) { for (size_t i = 0; i < n; i++) a[i] = get_f64(p); }
+/* On a little-endian host the image's bytes are the doubles' own: copied at once (a rollback
+ * state is saved every communication step), else byte by byte. */
+static int little_endian(void) { const uint16_t one = 1; unsigned char b; memcpy(&b, &one, 1); return b == 1; }
+static void put_arr(unsigned char **p, const double *a, size_t n)
+{
+    if (little_endian()) { memcpy(*p, a, 8 * n); *p += 8 * n; return; }
+    for (size_t i = 0; i < n; i++) put_f64(p, a[i]);
+}
+static void get_arr(const unsigned char **p, double *a, size_t n)
+{
+    if (little_endian()) { memcpy(a, *p, 8 * n); *p += 8 * n; return; }
+    for (size_t i = 0; i < n; i++) a[i] = get_f64(p);
+}
 
-int fb_engine_get_state(const fb_engine *e, unsigned char *buf, size_t len)
+/* The image without its checksum (the last 8 bytes are left as they are). */
+static int write_state(const fb_engine *e, unsigned char *buf, size_t len)
 {
     if (!e || !buf) return FB_ERR_INPUT;
     size_t size = fb_engine_state_size(e);
@@ -677,11 +689,40 @@ int fb_engine_get_state(const fb_engine *e, unsigned char *buf, size_t len)
     put_arr(&p, e->du_prev, (size_t)e->nu);
     put_arr(&p, stv, 5);
     put_arr(&p, e->save, e->save_len);
-    put_u64(p, fb_fnv1a(buf, (size_t)(p - buf)));
     return FB_OK;
 }
 
+int fb_engine_get_state(const fb_engine *e, unsigned char *buf, size_t len)
+{
+    int rc = write_state(e, buf, len);
+    if (!rc) fb_engine_seal_state(buf, fb_engine_state_size(e));
+    return rc;
+}
+
+int fb_engine_copy_state(const fb_engine *e, unsigned char *buf, size_t len)
+{
+    return write_state(e, buf, len);
+}
+
+void fb_engine_seal_state(unsigned char *buf, size_t len)
+{
+    if (buf && len >= 8) put_u64(buf + len - 8, fb_fnv1a(buf, len - 8));
+}
+
+static int read_state(fb_engine *e, const unsigned char *buf, size_t len, int verify);
+
 int fb_engine_set_state(fb_engine *e, const unsigned char *buf, size_t len)
+{
+    return read_state(e, buf, len, 1);
+}
+
+int fb_engine_restore_copy(fb_engine *e, const unsigned char *buf, size_t len)
+{
+    return read_state(e, buf, len, 0);
+}
+
+/* fb_engine_set_state; without verify the checksum is not checked (a copy of this process's). */
+static int read_state(fb_engine *e, const unsigned char *buf, size_t len, int verify)
 {
     if (!e) return FB_ERR_INPUT;
     size_t size = fb_engine_state_size(e);
@@ -691,7 +732,7 @@ int fb_engine_set_state(fb_engine *e, const unsigned char *buf, size_t len)
         return FB_ERR_STATE;
     }
     if (memcmp(buf, STATE_MAGIC, 8) != 0) return fail(e, FB_ERR_STATE, "%s", "serialised state: not an engine state");
-    if (get_u64(buf + size - 8) != fb_fnv1a(buf, size - 8))
+    if (verify && get_u64(buf + size - 8) != fb_fnv1a(buf, size - 8))
         return fail(e, FB_ERR_STATE, "%s", "serialised state: checksum mismatch (corrupted)");
     if (get_u32(buf + 8) != STATE_VERSION)
         return fail(e, FB_ERR_STATE, "%s", "serialised state: written by another engine version");

@@ -67,6 +67,13 @@ const double *fb_engine_x(const fb_engine *e);
 size_t fb_engine_state_size(const fb_engine *e);
 int fb_engine_get_state(const fb_engine *e, unsigned char *buf, size_t len);
 int fb_engine_set_state(fb_engine *e, const unsigned char *buf, size_t len);
+/* The same image without its checksum, for a copy kept in memory (a host's rollback state
+ * saved at every communication step: the checksum of the ~40 kB image cost more than the copy):
+ * fb_engine_restore_copy restores it (every check but the checksum's), fb_engine_seal_state
+ * writes its checksum, making it a serialised state for fb_engine_set_state. */
+int fb_engine_copy_state(const fb_engine *e, unsigned char *buf, size_t len);
+int fb_engine_restore_copy(fb_engine *e, const unsigned char *buf, size_t len);
+void fb_engine_seal_state(unsigned char *buf, size_t len);
 
 /* ---- Additions (engine-core), after the original API ----
  *

@@ -23,6 +23,7 @@ struct fb_fmu_state {
     double par[FB_N_PARAMS];
     double *in_value, *in_change, *in_last;
     unsigned char *engine;
+    int sealed;                   /* engine holds its checksum (deserialised), else a copy */
     int n_in;
     size_t engine_size;
 };
@@ -633,7 +634,9 @@ int fb_state_get(fb_instance *c, fb_fmu_state **ps)
         fb_log(c, FBS_ERROR, "getFMUState: out of memory");
         return FBS_ERROR;
     }
-    if (fb_engine_get_state(c->eng, s->engine, c->state_size)) {
+    /* an in-memory copy without the checksum (a master saves one every step to roll back) */
+    s->sealed = 0;
+    if (fb_engine_copy_state(c->eng, s->engine, c->state_size)) {
         if (!*ps) fb_state_free(s);
         return engine_fail(c, "getFMUState");
     }
@@ -655,7 +658,9 @@ int fb_state_set(fb_instance *c, const fb_fmu_state *s)
         fb_log(c, FBS_ERROR, "setFMUState: no state, or a state of another FMU");
         return FBS_ERROR;
     }
-    if (fb_engine_set_state(c->eng, s->engine, c->state_size)) return engine_fail(c, "setFMUState");
+    if ((s->sealed ? fb_engine_set_state(c->eng, s->engine, c->state_size)
+                   : fb_engine_restore_copy(c->eng, s->engine, c->state_size)))
+        return engine_fail(c, "setFMUState");
     c->time = s->time;
     c->start_time = s->start_time;
     c->last_h = s->last_h;
@@ -707,6 +712,7 @@ int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf
     for (int i = 0; i < s->n_in; i++) putd(&p, s->in_change[i]);
     for (int i = 0; i < s->n_in; i++) putd(&p, s->in_last[i]);
     memcpy(p, s->engine, s->engine_size);
+    if (!s->sealed) fb_engine_seal_state(p, s->engine_size);
     p += s->engine_size;
     put64(p, fb_fnv1a(buf, (size_t)(p - buf)));
     return FBS_OK;
@@ -752,6 +758,7 @@ int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, f
     for (int i = 0; i < c->n_in; i++) s->in_change[i] = getd(&p);
     for (int i = 0; i < c->n_in; i++) s->in_last[i] = getd(&p);
     memcpy(s->engine, p, c->state_size);
+    s->sealed = 1;
     *ps = s;
     return FBS_OK;
 }

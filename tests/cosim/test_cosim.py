@@ -231,6 +231,41 @@ def test_fmu_alone_replays_the_cosimulation_bit_for_bit(fmu):
     assert np.max(np.abs(Yh[:, k] - ref[:, k])) > 1e-3  # the gust bent the wing in the co-simulation only
 
 
+def test_rollback_state_updated_in_place_restores_the_later_point(fmu):
+    """The master's rollback state: one FMU state overwritten by fmi2GetFMUstate at each step
+    (no allocation) restores the point of the last save, and the run from there repeats bit for
+    bit; inputs and outputs go through one fmi2SetReal / fmi2GetReal (RealPort)."""
+    from cosim.master import _open_slave
+
+    sc = load_scenario(SCENARIOS / "flying_wing_gust.toml")
+    slave = _open_slave(Path(fmu), sc, JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m))
+    try:
+        out, inp = slave.port(slave.outputs), slave.port(["wind_down_m_s"])
+        np.testing.assert_array_equal(out.read(), slave.get(slave.outputs))
+        state = slave.save_state()
+        address = state.value
+        inp.write([-0.5])
+        assert slave.value("wind_down_m_s") == -0.5
+        slave.step(0.1)
+        assert slave.save_state(state) is state and state.value == address  # overwritten in place
+        t_saved = slave.time_s
+
+        def later():
+            rows = []
+            for _ in range(3):
+                slave.step(0.1)
+                rows.append(out.read().copy())
+            return np.array(rows)
+
+        first = later()
+        slave.fmu.setFMUState(state)
+        slave.time_s = t_saved
+        np.testing.assert_array_equal(later(), first)
+        slave.fmu.freeFMUState(state)
+    finally:
+        slave.close()
+
+
 def test_recorder_grows_past_its_preallocated_rows():
     """Rows beyond the preallocated count are kept, in order."""
     from cosim.recording import Recorder
