@@ -242,7 +242,8 @@ def main() -> None:
         print(json.dumps({"cosim": r}) if args.json else
               f"co-simulation over the FMU fed the same inputs: {r['ratio']:.3f} (target <= 1.2; "
               f"{1e3 * r['cosim_step_s']:.3f} / {1e3 * r['fmu_step_s']:.3f} ms per macro step); over the FMU "
-              f"with its inputs held: {r['ratio_held_inputs']:.3f}; load average {r['load_average_1min']}")
+              f"with its inputs held: {r['ratio_held_inputs']:.3f}; in CPU time {r['ratio_cpu']:.3f} and "
+              f"{r['ratio_held_inputs_cpu']:.3f}; load average {r['load_average_1min']}")
         return
     if args.campaign_only:
         r = campaign_throughput()
@@ -276,10 +277,14 @@ def main() -> None:
         # the same co-simulation over the FMU left at trim with its inputs held (no input change,
         # so no restart and one Newton iteration per step): not the same work, for reference
         res["cosim_over_fmu_held_inputs"] = round(r["ratio_held_inputs"], 3)
+        # the same in this thread's CPU time (not inflated by other processes on a loaded machine)
+        res["cosim_over_fmu_cpu"] = round(r["ratio_cpu"], 3)
+        res["cosim_over_fmu_held_inputs_cpu"] = round(r["ratio_held_inputs_cpu"], 3)
         res["cosim_macro_step_ms"] = round(1e3 * r["cosim_step_s"], 3)
         res["cosim_fmu_macro_step_ms"] = round(1e3 * r["fmu_step_s"], 3)
     except ImportError:  # the cosim extra is not installed
         res["cosim_over_fmu"] = res["cosim_over_fmu_held_inputs"] = None
+        res["cosim_over_fmu_cpu"] = res["cosim_over_fmu_held_inputs_cpu"] = None
     if args.json:
         print(json.dumps(res))
         return
@@ -292,6 +297,7 @@ def main() -> None:
     cosim_ratio = res.pop("cosim_over_fmu")
     cosim_held = res.pop("cosim_over_fmu_held_inputs")
     cosim_ms = (res.pop("cosim_macro_step_ms", None), res.pop("cosim_fmu_macro_step_ms", None))
+    cosim_cpu = (res.pop("cosim_over_fmu_cpu", None), res.pop("cosim_over_fmu_held_inputs_cpu", None))
     cant = res.pop("hale_cantilever_march")
     for name, r in res.items():
         extra = (f"{r.get('trim_ms', float('nan')):>9.1f}{r.get('trim_stability_ms', float('nan')):>13.1f}"
@@ -329,7 +335,8 @@ def main() -> None:
     if cosim_ratio is not None:
         print(f"co-simulation cost over the FMU alone fed the same inputs and reading every output (gust "
               f"scenario, per 0.1 s macro step: {cosim_ms[0]:.3f} / {cosim_ms[1]:.3f} ms): {cosim_ratio:.3f} "
-              f"(target <= 1.2); over the FMU left at trim, inputs held: {cosim_held:.3f}")
+              f"(target <= 1.2); over the FMU left at trim, inputs held: {cosim_held:.3f}; in CPU time "
+              f"{cosim_cpu[0]:.3f} and {cosim_cpu[1]:.3f}")
 
 
 if __name__ == "__main__":

@@ -152,7 +152,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
         saved = [None]
         retries: list = []
         status, message = "ok", ""
-        t_loop = time.perf_counter()
+        t_loop, c_loop = time.perf_counter(), time.thread_time()
         try:
             with Progress(n_steps, "cosim", unit="step", enabled=progress) as bar:
                 for k in range(n_steps + 1):
@@ -171,13 +171,13 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
                         status, message = "stopped", failure
                         break
                     bar.advance(1)
-            stepping = time.perf_counter() - t_loop
+            stepping, stepping_cpu = time.perf_counter() - t_loop, time.thread_time() - c_loop
         finally:
             if saved[0] is not None:
                 slave.fmu.freeFMUState(saved[0])
     finally:
         slave.close()
-    rec = recorder.recording(status, message, retries, sc.record, stepping)
+    rec = recorder.recording(status, message, retries, sc.record, stepping, stepping_cpu)
     if out is not None:
         rec.to_csv(out)
     if plot is not None:
@@ -267,7 +267,7 @@ def trim_jsbsim_throttle(prop: JSBSimAtmosphere, thrust_N: float, tol: float = 1
     return th
 
 
-def replay(fmu_file, sc: Scenario, rec: Recording, rho0: float, held: bool = False) -> tuple[float, np.ndarray]:
+def replay(fmu_file, sc: Scenario, rec: Recording, rho0: float, held: bool = False) -> tuple[float, float, np.ndarray]:
     """The FMU alone through a recorded co-simulation's macro steps: per step, set the inputs
     the master set (``held``: none, they stay at their start values), ``doStep`` and read
     every output, each with one FMI call on preallocated arrays (the cheapest master).
@@ -285,8 +285,8 @@ def replay(fmu_file, sc: Scenario, rec: Recording, rho0: float, held: bool = Fal
 
     Returns
     -------
-    wall_s : float
-        Wall time of the loop (set-up excluded), s.
+    wall_s, cpu_s : float
+        Wall time and this thread's CPU time of the loop (set-up excluded), s.
     outputs : ndarray, shape (steps + 1, n_outputs)
         The outputs at every macro-step boundary (those of ``rec`` unless ``held``).
     """
@@ -300,16 +300,16 @@ def replay(fmu_file, sc: Scenario, rec: Recording, rho0: float, held: bool = Fal
         Y = np.empty((n_steps + 1, len(out.names)))
         Y[0] = out.read()
         do_step, comp = slave.fmu.fmi2DoStep, slave.fmu.component
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         for k in range(n_steps):
             if not held:
                 inp.write(U[k])
             do_step(comp, k * H, H, 1)
             Y[k + 1] = out.read()
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
     finally:
         slave.close()
-    return wall, Y
+    return wall, cpu, Y
 
 
 def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None, repeats: int = 3, details: bool = False):
@@ -324,7 +324,9 @@ def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None, repeats: int = 
     Set-up (FMU instantiation, JSBSim loading, trim, propeller spin-up) is excluded from both:
     the co-simulation's time is the recording's
     :attr:`~cosim.recording.Recording.stepping_wall_time_s`.  Each time is the fastest of
-    ``repeats`` (runs alternate), against a loaded machine.
+    ``repeats`` (runs alternate), against a loaded machine; the ratio of this thread's CPU times
+    (:attr:`~cosim.recording.Recording.stepping_cpu_time_s`), which preemption by other
+    processes does not inflate, comes with ``details``.
 
     Parameters
     ----------
@@ -343,8 +345,10 @@ def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None, repeats: int = 
     -------
     float or dict
         The ratio (target <= 1.2, issue 12), or with ``details``: ``ratio``,
-        ``ratio_held_inputs``, ``cosim_step_s``, ``fmu_step_s``, ``fmu_held_step_s`` (per macro
-        step), ``n_steps``, ``repeats``.
+        ``ratio_held_inputs``, ``cosim_step_s``, ``fmu_step_s``, ``fmu_held_step_s`` (wall time
+        per macro step, s), ``ratio_cpu``, ``ratio_held_inputs_cpu``, ``cosim_cpu_step_s``,
+        ``fmu_cpu_step_s``, ``fmu_held_cpu_step_s`` (the same in CPU time), ``n_steps``,
+        ``repeats``.
 
     Raises
     ------
@@ -359,7 +363,7 @@ def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None, repeats: int = 
     rho0 = sc.density_kg_m3 if sc.density_kg_m3 is not None else JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m)
     fmu_file = Path(fmu_path) if fmu_path else (sc.fmu if sc.fmu else
                                                 fmu_for(sc.aircraft, airspeed_m_s=sc.airspeed_m_s, density_kg_m3=rho0))
-    t_cosim, t_alone, t_held = [], [], []
+    t_cosim, t_alone, t_held, c_cosim, c_alone, c_held = [], [], [], [], [], []
     for _ in range(max(int(repeats), 1)):
         rec = run(sc, progress=False, fmu_path=fmu_file)
         if rec.status != "ok":
@@ -369,15 +373,21 @@ def cost_ratio(scenario_path, n_steps: int = 100, fmu_path=None, repeats: int = 
             raise RuntimeError(f"the co-simulation recorded {len(rec.time_s) - 1} macro steps to "
                                f"t = {rec.time_s[-1]:g} s, the FMU alone {n_steps} to {n_steps * H:g} s")
         t_cosim.append(rec.stepping_wall_time_s)
-        wall, Y = replay(fmu_file, sc, rec, rho0)
+        c_cosim.append(rec.stepping_cpu_time_s)
+        wall, cpu, Y = replay(fmu_file, sc, rec, rho0)
         t_alone.append(wall)
+        c_alone.append(cpu)
         ref = np.column_stack(list(rec.outputs.values()))
         if not np.array_equal(Y, ref, equal_nan=True):
             raise RuntimeError("the FMU alone, given the co-simulation's inputs, did not reproduce its outputs "
                                f"(largest difference {np.nanmax(np.abs(Y - ref)):.3g}): not the same work")
-        t_held.append(replay(fmu_file, sc, rec, rho0, held=True)[0])
+        wall, cpu, _ = replay(fmu_file, sc, rec, rho0, held=True)
+        t_held.append(wall)
+        c_held.append(cpu)
     c, a, h = min(t_cosim) / n_steps, min(t_alone) / n_steps, min(t_held) / n_steps
     if not details:
         return c / a
+    cc, ca, ch = min(c_cosim) / n_steps, min(c_alone) / n_steps, min(c_held) / n_steps
     return {"ratio": c / a, "ratio_held_inputs": c / h, "cosim_step_s": c, "fmu_step_s": a, "fmu_held_step_s": h,
-            "n_steps": n_steps, "repeats": max(int(repeats), 1)}
+            "ratio_cpu": cc / ca, "ratio_held_inputs_cpu": cc / ch, "cosim_cpu_step_s": cc, "fmu_cpu_step_s": ca,
+            "fmu_held_cpu_step_s": ch, "n_steps": n_steps, "repeats": max(int(repeats), 1)}

@@ -43,6 +43,8 @@ class Recording:
     stepping_wall_time_s : float
         Wall time of the macro-step loop, from just before the first ``doStep`` to the end of
         the last macro step (set-up excluded), s.
+    stepping_cpu_time_s : float
+        CPU time of this thread over the same loop (what a loaded machine does not inflate), s.
     """
 
     time_s: np.ndarray
@@ -60,6 +62,7 @@ class Recording:
     retries: list = field(default_factory=list)
     record: tuple | None = None
     stepping_wall_time_s: float = 0.0
+    stepping_cpu_time_s: float = 0.0
 
     @property
     def time(self):
@@ -187,7 +190,8 @@ class Recorder:
             self.S[i, j] = setpoints[name]
         self.n = i + 1
 
-    def recording(self, status: str, message: str, retries: list, record, stepping_wall_time_s: float) -> Recording:
+    def recording(self, status: str, message: str, retries: list, record, stepping_wall_time_s: float,
+                  stepping_cpu_time_s: float = 0.0) -> Recording:
         """The :class:`Recording` of the rows so far.
 
         Parameters
@@ -195,7 +199,7 @@ class Recorder:
         status, message : str
         retries : list
         record : tuple or None
-        stepping_wall_time_s : float
+        stepping_wall_time_s, stepping_cpu_time_s : float
 
         Returns
         -------
@@ -214,4 +218,4 @@ class Recorder:
                          pitch_rad=outputs["pitch_rad"], tip_dz_wing_m=outputs.get("tip_dz_wing_m", missing),
                          thrust_N=U[:, -1], density_kg_m3=inputs["density_kg_m3"], outputs=outputs, inputs=inputs,
                          status=status, message=message, retries=retries, record=record,
-                         stepping_wall_time_s=stepping_wall_time_s)
+                         stepping_wall_time_s=stepping_wall_time_s, stepping_cpu_time_s=stepping_cpu_time_s)

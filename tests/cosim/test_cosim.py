@@ -224,9 +224,9 @@ def test_fmu_alone_replays_the_cosimulation_bit_for_bit(fmu):
     assert np.count_nonzero(np.diff(rec.inputs["wind_down_m_s"])) >= 4
     ref = np.column_stack(list(rec.outputs.values()))
     rho0 = JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m)  # the trim density, as run takes it
-    _, Y = replay(fmu, sc, rec, rho0)
+    _, _, Y = replay(fmu, sc, rec, rho0)
     np.testing.assert_array_equal(Y, ref)
-    _, Yh = replay(fmu, sc, rec, rho0, held=True)
+    _, _, Yh = replay(fmu, sc, rec, rho0, held=True)
     k = list(rec.outputs).index("tip_dz_wing_m")
     assert np.max(np.abs(Yh[:, k] - ref[:, k])) > 1e-3  # the gust bent the wing in the co-simulation only
 
