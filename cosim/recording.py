@@ -43,6 +43,8 @@ class Recording:
     stepping_wall_time_s : float
         Wall time of the macro-step loop, from just before the first ``doStep`` to the end of
         the last macro step (set-up excluded), s.
+    stepping_cpu_time_s : float
+        CPU time of this thread over the same loop (what a loaded machine does not inflate), s.
     validity : flexbeam.aero.validity.ValidityReport or None
         Where the run left the range of the FMU's aerodynamic model, from the recorded
         ``max_alpha_<surface>_rad`` and ``beta_rad`` at the macro-step boundaries and the ranges
@@ -67,6 +69,7 @@ class Recording:
     retries: list = field(default_factory=list)
     record: tuple | None = None
     stepping_wall_time_s: float = 0.0
+    stepping_cpu_time_s: float = 0.0
     validity: object = None
     validity_log: list = field(default_factory=list)
 
@@ -212,7 +215,8 @@ class Recorder:
             self.S[i, j] = setpoints[name]
         self.n = i + 1
 
-    def recording(self, status: str, message: str, retries: list, record, stepping_wall_time_s: float) -> Recording:
+    def recording(self, status: str, message: str, retries: list, record, stepping_wall_time_s: float,
+                  stepping_cpu_time_s: float = 0.0) -> Recording:
         """The :class:`Recording` of the rows so far.
 
         Parameters
@@ -220,7 +224,7 @@ class Recorder:
         status, message : str
         retries : list
         record : tuple or None
-        stepping_wall_time_s : float
+        stepping_wall_time_s, stepping_cpu_time_s : float
 
         Returns
         -------
@@ -239,4 +243,4 @@ class Recorder:
                          pitch_rad=outputs["pitch_rad"], tip_dz_wing_m=outputs.get("tip_dz_wing_m", missing),
                          thrust_N=U[:, -1], density_kg_m3=inputs["density_kg_m3"], outputs=outputs, inputs=inputs,
                          status=status, message=message, retries=retries, record=record,
-                         stepping_wall_time_s=stepping_wall_time_s)
+                         stepping_wall_time_s=stepping_wall_time_s, stepping_cpu_time_s=stepping_cpu_time_s)

@@ -224,11 +224,46 @@ def test_fmu_alone_replays_the_cosimulation_bit_for_bit(fmu):
     assert np.count_nonzero(np.diff(rec.inputs["wind_down_m_s"])) >= 4
     ref = np.column_stack(list(rec.outputs.values()))
     rho0 = JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m)  # the trim density, as run takes it
-    _, Y = replay(fmu, sc, rec, rho0)
+    _, _, Y = replay(fmu, sc, rec, rho0)
     np.testing.assert_array_equal(Y, ref)
-    _, Yh = replay(fmu, sc, rec, rho0, held=True)
+    _, _, Yh = replay(fmu, sc, rec, rho0, held=True)
     k = list(rec.outputs).index("tip_dz_wing_m")
     assert np.max(np.abs(Yh[:, k] - ref[:, k])) > 1e-3  # the gust bent the wing in the co-simulation only
+
+
+def test_rollback_state_updated_in_place_restores_the_later_point(fmu):
+    """The master's rollback state: one FMU state overwritten by fmi2GetFMUstate at each step
+    (no allocation) restores the point of the last save, and the run from there repeats bit for
+    bit; inputs and outputs go through one fmi2SetReal / fmi2GetReal (RealPort)."""
+    from cosim.master import _open_slave
+
+    sc = load_scenario(SCENARIOS / "flying_wing_gust.toml")
+    slave = _open_slave(Path(fmu), sc, JSBSimAtmosphere(sc.altitude_m).density(sc.altitude_m))
+    try:
+        out, inp = slave.port(slave.outputs), slave.port(["wind_down_m_s"])
+        np.testing.assert_array_equal(out.read(), slave.get(slave.outputs))
+        state = slave.save_state()
+        address = state.value
+        inp.write([-0.5])
+        assert slave.value("wind_down_m_s") == -0.5
+        slave.step(0.1)
+        assert slave.save_state(state) is state and state.value == address  # overwritten in place
+        t_saved = slave.time_s
+
+        def later():
+            rows = []
+            for _ in range(3):
+                slave.step(0.1)
+                rows.append(out.read().copy())
+            return np.array(rows)
+
+        first = later()
+        slave.fmu.setFMUState(state)
+        slave.time_s = t_saved
+        np.testing.assert_array_equal(later(), first)
+        slave.fmu.freeFMUState(state)
+    finally:
+        slave.close()
 
 
 def test_recorder_grows_past_its_preallocated_rows():
