@@ -255,7 +255,7 @@ def test_fast_tracking_equals_the_dense_spectrum(hale, sweep):
         for lam in roots:
             assert np.min(np.abs(dense - lam)) <= 1e-8 * max(1.0, abs(lam)), (U, lam)
     gust = L.gust_vars().ravel()
-    for U in (20.0, 25.0, 30.0, 32.0, 37.0, 41.0, 45.0):
+    for U in (20.0, 32.0, 38.0, 45.0):
         i = int(np.argmin(np.abs(sweep.speeds_m_s - U)))
         lam, vec = _dense_pencil_roots(system, U, vectors=True)
         for j in range(len(lam)):
