@@ -244,7 +244,7 @@ def _dense_pencil_roots(system, U, vectors=False):
 def test_fast_tracking_equals_the_dense_spectrum(hale, sweep):
     """The fast path (roots followed one by one) against the dense QZ spectrum of the whole
     pencil: every followed root is a root of the pencil to 1e-8 (relative) at every speed; at
-    seven speeds every root that is not an inflow root (vector mostly structural, no gust-lag
+    four speeds every root that is not an inflow root (vector mostly structural, no gust-lag
     component) is followed; and the crossings equal those of method="full" (every root in the
     disk at every speed) to 1e-3 m/s."""
     system = fb.System(hale)
