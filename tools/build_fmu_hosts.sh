@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Build two independent FMU hosts from their public sources and run them on flexbeam's FMUs:
+# Build independent FMU hosts from their public sources and run them on flexbeam's FMUs:
 #   * FMU Compliance Checker (modelica-tools/FMUComplianceChecker) over FMI Library 2.0.3
 #     (modelon-community/fmi-library): FMI 1.0/2.0 only;
-#   * OMSimulator (OpenModelica/OMSimulator with its 3rdParty submodule): FMI 2.0 and 3.0 CS.
+#   * OMSimulator (OpenModelica/OMSimulator with its 3rdParty submodule): FMI 2.0 and 3.0 CS;
+#   * fmusim 0.0.39 (modelica/Reference-FMUs): FMI 2.0 and 3.0;  * PyFMI 2.5 (PYFMI=1).
 # Not run by CI (here, on 2 cores: FMI Library ~1 min, OMSimulator ~5 min).
 # Results are recorded in fmu_src/README.md,
 # section "Checked with".
@@ -72,6 +73,28 @@ fi
 OMS="$H/OMSimulator/install/bin/OMSimulator"
 "$OMS" --version
 
+# ---------------------------------------------------------------- fmusim (FMI 2.0 and 3.0)
+# The FMI Reference FMUs' simulator, at the last commit holding it (modelica/Reference-FMUs
+# c8d4e6d, fmusim 0.0.39; it has moved to a repository of its own since).  Compiled directly
+# against the system's libxml2, zlib and CVODE (Debian: libxml2-dev zlib1g-dev libsundials-dev,
+# SUNDIALS 6.4: SUN_COMM_NULL is SUNDIALS 7's NULL) with minizip from OMSimulator's 3rdParty zlib.
+SRC_REFFMUS=${SRC_REFFMUS:-https://github.com/modelica/Reference-FMUs.git}
+FMUSIM_COMMIT=c8d4e6d
+if [ ! -d Reference-FMUs ]; then
+    git clone -q "$SRC_REFFMUS" Reference-FMUs
+    git -C Reference-FMUs checkout -q "$FMUSIM_COMMIT"
+fi
+MZ="$H/OMSimulator/3rdParty/zlib/contrib/minizip"
+mkdir -p Reference-FMUs/build-fmusim
+(cd Reference-FMUs/build-fmusim &&
+ nice -n 10 gcc -O2 -w -std=gnu11 '-DFMUSIM_VERSION="0.0.39-c8d4e6d"' -DSUN_COMM_NULL=NULL \
+     -I../fmusim -I../include -I/usr/include/libxml2 -I"$MZ" \
+     ../src/FMI.c ../src/FMI1.c ../src/FMI2.c ../src/FMI3.c ../fmusim/*.c "$MZ/ioapi.c" "$MZ/unzip.c" \
+     ../src/structured_variable_name.yy.c ../src/structured_variable_name.tab.c \
+     -lxml2 -lz -lsundials_cvode -lsundials_nvecserial -ldl -lm -o fmusim)
+FMUSIM="$H/Reference-FMUs/build-fmusim/fmusim"
+"$FMUSIM" --version
+
 # ---------------------------------------------------------------- run them (RUN=1)
 [ "${RUN:-0}" = 1 ] || exit 0
 OUT=${OUT:-/tmp/fmu_hosts}
@@ -94,6 +117,21 @@ for case in "flying_wing fw" "hale_wing hale" "conventional conv"; do
 done
 # several FMUs and instances in one system, inputs, FMU state, reset, outputs fed back
 (cd "$OUT" && "$OMS" "$ROOT/tools/oms_check.lua")
+# fmusim: 5 s plain; 2.5 s saving the serialised FMU state, then 2.5 s from it in a new process
+for f in fw2 fw3 hale2 hale3 conv2 conv3; do
+    (cd "$OUT/tmp dir" && cp "$OUT/$f.fmu" . &&
+     "$FMUSIM" --interface-type cs --stop-time 5 --output-interval 0.01 --logging-on \
+         --log-file "$f.fs.log" --output-file "$f.fs.csv" "$f.fmu" && echo "fmusim $f: OK" && cat "$f.fs.log")
+done
+for f in fw2 fw3; do
+    (cd "$OUT/tmp dir" &&
+     "$FMUSIM" --interface-type cs --stop-time 2.5 --output-interval 0.01 --logging-on --log-file "$f.a.log" \
+         --final-fmu-state-file "$f.state" --output-file "$f.a.csv" "$f.fmu" &&
+     "$FMUSIM" --interface-type cs --start-time 2.5 --stop-time 5 --output-interval 0.01 --logging-on \
+         --log-file "$f.b.log" --initial-fmu-state-file "$f.state" --output-file "$f.b.csv" "$f.fmu" &&
+     echo "fmusim $f via a state file: OK" && cat "$f.a.log" "$f.b.log" && tail -1 "$f.b.csv" | cut -c1-80 &&
+     tail -1 "$f.fs.csv" | cut -c1-80)
+done
 
 # ---------------------------------------------------------------- PyFMI 2.5 (PYFMI=1)
 # In its own virtual environment (PyFMI 2.5 needs NumPy < 2 and Cython < 3), compiled against

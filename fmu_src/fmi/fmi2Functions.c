@@ -189,11 +189,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     CHECK("fmi2FreeFMUstate", FBM_LIVE);
-    if (FMUstate) {
-        fb_state_free((fb_fmu_state *)*FMUstate);
-        *FMUstate = NULL;
-    }
-    return fmi2OK;
+    return ret(c, fb_state_release(INST, (void **)FMUstate, "fmi2FreeFMUstate"));
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)

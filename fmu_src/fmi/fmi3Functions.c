@@ -270,11 +270,7 @@ fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState)
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState)
 {
     CHECK("fmi3FreeFMUState", FBM_LIVE);
-    if (FMUState) {
-        fb_state_free((fb_fmu_state *)*FMUState);
-        *FMUState = NULL;
-    }
-    return fmi3OK;
+    return ret(c, fb_state_release(INST, (void **)FMUState, "fmi3FreeFMUState"));
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, size_t *size)

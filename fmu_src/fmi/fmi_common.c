@@ -16,7 +16,13 @@
 /* a step shorter than this fraction of the internal step only advances time (state held) */
 #define TINY_STEP 1e-9
 
+/* The first word of every live FMU state: not a valid address on 64-bit platforms (on x86-64
+ * and AArch64 its top bits make it non-canonical), so a state is never mistaken for the address
+ * of the importer's variable holding one, and the reverse (fb_state_release). */
+#define LIVE_STATE UINT64_C(0x8BADF00D5EED57A7)
+
 struct fb_fmu_state {
+    uint64_t live;   /* LIVE_STATE while allocated */
     double time, start_time;
     int fmi_state;
     double last_h;
@@ -591,9 +597,18 @@ int fb_set_real(fb_instance *c, const uint32_t *vr, size_t n, const double *valu
 
 /* ------------------------------------------------------------------ FMU state */
 
+static int is_state(const void *p)
+{
+    uint64_t w;
+    if (!p) return 0;
+    memcpy(&w, p, sizeof w);
+    return w == LIVE_STATE;
+}
+
 void fb_state_free(fb_fmu_state *s)
 {
     if (!s) return;
+    s->live = 0;
     free(s->in_value);
     free(s->in_change);
     free(s->in_last);
@@ -601,10 +616,33 @@ void fb_state_free(fb_fmu_state *s)
     free(s);
 }
 
+int fb_state_release(fb_instance *c, void **ps, const char *fn)
+{
+    if (!ps) return FBS_OK;
+    if (is_state(ps)) {
+        /* the state itself where the address of the variable holding it belongs (fmusim
+         * 0.0.39 does this): freeing *ps would free the state's first word.  Free the state,
+         * say so, and return OK: what the importer asked for is done (fmusim stops at any
+         * status but OK), only its variable cannot be set to NULL */
+        fb_log(c, FBS_WARNING, "%s: given the FMU state itself instead of the address of the variable holding "
+               "it; the state is freed, but that variable cannot be set to NULL", fn);
+        fb_state_free((fb_fmu_state *)ps);
+        return FBS_OK;
+    }
+    if (*ps && !is_state(*ps)) {
+        fb_log(c, FBS_ERROR, "%s: *FMUState is not a live FMU state (freed already?); nothing freed", fn);
+        return FBS_ERROR;
+    }
+    fb_state_free((fb_fmu_state *)*ps);
+    *ps = NULL;
+    return FBS_OK;
+}
+
 static fb_fmu_state *state_new(const fb_instance *c)
 {
     fb_fmu_state *s = calloc(1, sizeof *s);
     if (!s) return NULL;
+    s->live = LIVE_STATE;
     s->n_in = c->n_in;
     s->engine_size = c->state_size;
     s->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
@@ -625,8 +663,8 @@ int fb_state_get(fb_instance *c, fb_fmu_state **ps)
         return FBS_ERROR;
     }
     fb_fmu_state *s = *ps;
-    if (s && (s->n_in != c->n_in || s->engine_size != c->state_size)) {
-        fb_log(c, FBS_ERROR, "getFMUState: the state given belongs to another FMU");
+    if (s && (!is_state(s) || s->n_in != c->n_in || s->engine_size != c->state_size)) {
+        fb_log(c, FBS_ERROR, "getFMUState: the state given is not a live state of this FMU (freed, or another FMU's)");
         return FBS_ERROR;
     }
     if (!s && !(s = state_new(c))) {
@@ -651,8 +689,8 @@ int fb_state_get(fb_instance *c, fb_fmu_state **ps)
 
 int fb_state_set(fb_instance *c, const fb_fmu_state *s)
 {
-    if (!s || s->n_in != c->n_in || s->engine_size != c->state_size) {
-        fb_log(c, FBS_ERROR, "setFMUState: no state, or a state of another FMU");
+    if (!is_state(s) || s->n_in != c->n_in || s->engine_size != c->state_size) {
+        fb_log(c, FBS_ERROR, "setFMUState: no state, a freed one, or a state of another FMU");
         return FBS_ERROR;
     }
     if (fb_engine_set_state(c->eng, s->engine, c->state_size)) return engine_fail(c, "setFMUState");
@@ -664,8 +702,15 @@ int fb_state_set(fb_instance *c, const fb_fmu_state *s)
     memcpy(c->in_change, s->in_change, sizeof(double) * (size_t)c->n_in);
     memcpy(c->in_last, s->in_last, sizeof(double) * (size_t)c->n_in);
     c->y_valid = 0;
-    /* back to a state that can step (a rollback after a discarded step) */
-    if (c->state == FBM_STEP_FAILED) c->state = FBM_STEP;
+    /* the parameters that configure the engine, as exitInitializationMode applies them */
+    if (fb_engine_set_option(c->eng, "internal_step_s", c->par[FB_PAR_INTERNAL_STEP]) ||
+        fb_engine_set_option(c->eng, "initial_altitude_m", c->par[FB_PAR_INITIAL_ALTITUDE]))
+        return engine_fail(c, "setFMUState");
+    /* the mode is part of the state: a state saved in step mode makes a fresh instance (or one
+     * after reset, a discarded step or an error) continue from it, as fmusim's
+     * --initial-fmu-state-file does (instantiate, deserialise, set, doStep) */
+    if (s->fmi_state & (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_TERMINATED)) c->state = s->fmi_state;
+    else if (c->state == FBM_STEP_FAILED) c->state = FBM_STEP;  /* (a state got in error mode) */
     return FBS_OK;
 }
 
@@ -690,7 +735,7 @@ static double getd(const unsigned char **p) { uint64_t b = get64(*p); double x; 
 int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf, size_t len)
 {
     size_t need = fb_state_image_size(c);
-    if (!s || !buf || len < need || s->n_in != c->n_in || s->engine_size != c->state_size) {
+    if (!is_state(s) || !buf || len < need || s->n_in != c->n_in || s->engine_size != c->state_size) {
         fb_log(c, FBS_ERROR, "serializeFMUState: no state, a state of another FMU, or a buffer under %zu bytes", need);
         return FBS_ERROR;
     }
@@ -737,7 +782,7 @@ int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, f
         return FBS_ERROR;
     }
     fb_fmu_state *s = *ps;
-    if (s && (s->n_in != c->n_in || s->engine_size != c->state_size)) s = NULL;
+    if (s && (!is_state(s) || s->n_in != c->n_in || s->engine_size != c->state_size)) s = NULL;
     int fresh = s == NULL;
     if (fresh && !(s = state_new(c))) {
         fb_log(c, FBS_ERROR, "deserializeFMUState: out of memory");

@@ -132,6 +132,9 @@ typedef struct fb_fmu_state fb_fmu_state;
 int fb_state_get(fb_instance *c, fb_fmu_state **s);   /* *s NULL: new, else overwrite */
 int fb_state_set(fb_instance *c, const fb_fmu_state *s);
 void fb_state_free(fb_fmu_state *s);
+/* free *ps and set it NULL (the front ends' freeFMUState); ps may also be, wrongly, the state
+ * itself: freed with a logged warning (status OK), never a crash; *ps not a live state: error */
+int fb_state_release(fb_instance *c, void **ps, const char *fn);
 size_t fb_state_image_size(const fb_instance *c);
 int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf, size_t len);
 int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, fb_fmu_state **s);

@@ -8,6 +8,7 @@ without ``dependencies`` depends on all knowns, an empty list on none) and [FMI3
 """
 from __future__ import annotations
 
+import ctypes
 import sys
 import zipfile
 from pathlib import Path
@@ -19,7 +20,8 @@ import pytest
 pytest.importorskip("fmpy")
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_fmu import VERSIONS, open_instance  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from test_fmu import ERROR, VERSIONS, logged, open_instance, state_calls  # noqa: E402
 
 
 def _structure(path, version):
@@ -77,3 +79,69 @@ def test_outputs_declare_and_have_no_direct_feedthrough(built, version):
         s.close()
     moved = np.abs(after - before) > 1e-9 * (1.0 + np.abs(before))
     assert moved.sum() >= 5  # ... the inputs act at the next step
+
+
+def _raw_free(s, version):
+    """The FMU's freeFMUState function and the instance handle, as the C ABI has them."""
+    f = s.fmu
+    return (f.fmi2FreeFMUstate if version == 2 else f.fmi3FreeFMUState), f.component
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_free_state_given_the_state_itself_frees_it_without_a_crash(built, version):
+    """fmusim 0.0.39 (the FMI Reference FMUs' simulator, --final-fmu-state-file and
+    --initial-fmu-state-file) calls freeFMUState(instance, state) instead of (instance, &state):
+    the FMU used to free the state's first word and crash (SIGSEGV in fb_state_free).  Now a
+    live state passed that way is freed with a logged warning (status OK, fmusim stops at any
+    other); a pointer to something that is not a live state is an error, nothing freed."""
+    s = open_instance(built, version, name="free")
+    try:
+        get, set_, free, _, _ = state_calls(s, version)
+        raw, inst = _raw_free(s, version)
+        s.step(0.01)
+        state, spare = get(), get()
+        assert raw(inst, ctypes.cast(state, ctypes.POINTER(ctypes.c_void_p))) == 0  # OK, and no crash
+        assert logged(s, 1, r"given the FMU state itself instead of the address")
+        stranger = ctypes.c_void_p(ctypes.addressof(ctypes.c_double(1.0)))  # *ps is not a state
+        with pytest.raises(FMICallException):
+            raw(inst, ctypes.byref(stranger))
+        assert logged(s, ERROR, r"is not a live FMU state")
+        set_(spare)  # out of the error mode through a saved state, as the standards allow
+        s.step(0.01)
+        free(spare)  # the standard's call frees and clears the variable
+        assert spare.value is None
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_a_state_set_into_a_fresh_instance_continues_the_run(built, version):
+    """fmusim --initial-fmu-state-file: instantiate, deserialise, set the state, doStep (no
+    initialisation).  The mode is part of the FMU state (it used to stay 'instantiated', so the
+    step was refused): the fresh instance continues bit for bit as the saved run does, with
+    the saved parameters (internal_step_s 0.005, not the fresh instance's default)."""
+    a = open_instance(built, version, name="saved", parameters={"internal_step_s": 0.005})
+    b = open_instance(built, version, name="fresh", init=False)
+    try:
+        get_a, _, _, ser_a, _ = state_calls(a, version)
+        _, set_b, free_b, _, deser_b = state_calls(b, version)
+        a.set(flap_rad=a.value("flap_rad") - 0.02)
+        for _ in range(5):
+            a.step(0.02)
+        blob = bytes(ser_a(get_a()))
+        state = deser_b(blob)
+        set_b(state)
+        free_b(state)
+        b.time_s = a.time_s
+        assert b.value("internal_step_s") == 0.005
+        ya, yb = [], []
+        for _ in range(5):
+            a.step(0.02)
+            b.step(0.02)
+            ya.append(a.get(a.outputs))
+            yb.append(b.get(b.outputs))
+        np.testing.assert_array_equal(np.array(yb), np.array(ya))
+        assert np.ptp(np.array(ya)[:, a.outputs.index("pitch_rad")]) > 1e-6  # the flap acts
+    finally:
+        a.close()
+        b.close()
