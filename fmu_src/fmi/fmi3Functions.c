@@ -92,8 +92,13 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     tmp.env = f;
     tmp.logger = fmi3_log;
     if (eventModeUsed || nRequiredIntermediateVariables) {
-        fb_log(&tmp, FBS_ERROR, "fmi3InstantiateCoSimulation: this FMU has no event mode and no intermediate "
-               "variables (hasEventMode is false)");
+        if (eventModeUsed)
+            fb_log(&tmp, FBS_ERROR, "fmi3InstantiateCoSimulation: eventModeUsed is true, but this FMU has no event "
+                   "mode (hasEventMode is false)");
+        else  /* (fmusim --record-intermediate-values asks for every output) */
+            fb_log(&tmp, FBS_ERROR, "fmi3InstantiateCoSimulation: requiredIntermediateVariables lists %zu "
+                   "variables, but none of this FMU's has intermediateUpdate = true (providesIntermediateUpdate "
+                   "is false): pass none", nRequiredIntermediateVariables);
         free(f);
         return NULL;
     }

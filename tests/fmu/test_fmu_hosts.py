@@ -9,6 +9,7 @@ without ``dependencies`` depends on all knowns, an empty list on none) and [FMI3
 from __future__ import annotations
 
 import ctypes
+import re
 import sys
 import zipfile
 from pathlib import Path
@@ -145,3 +146,27 @@ def test_a_state_set_into_a_fresh_instance_continues_the_run(built, version):
     finally:
         a.close()
         b.close()
+
+
+@pytest.mark.parametrize("flags, why", [
+    ({"eventModeUsed": True}, r"eventModeUsed is true, but this FMU has no event mode"),
+    ({"requiredIntermediateVariables": [12, 13]},
+     r"requiredIntermediateVariables lists 2 variables, but none of this FMU's has intermediateUpdate = true"),
+])
+def test_fmi3_instantiation_refuses_event_mode_and_intermediate_variables_with_the_reason(built, flags, why):
+    """fmusim --event-mode-used / --record-intermediate-values (the latter passes every output as
+    a required intermediate variable): [FMI3] section 4.2 allows neither here (hasEventMode and
+    providesIntermediateUpdate are false, no variable has intermediateUpdate = true), so
+    instantiation fails, and the message names the argument at fault (it used to blame the
+    event mode for both)."""
+    from fmpy import read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    d = built.unzipped("flying_wing", 3)
+    md = read_model_description(str(d))
+    log = []
+    f = FMU3Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier=md.coSimulation.modelIdentifier)
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        f.instantiate(loggingOn=True, logMessage=lambda env, status, cat, msg: log.append(msg.decode()), **flags)
+    assert any(re.search(why, m) for m in log), log
+    f.freeLibrary()
