@@ -28,6 +28,13 @@ pyfmi.fmi.create_temp_dir = lambda: tempfile.mkdtemp(prefix="pyfmi ", dir=os.env
 
 
 def check(path):
+    """Run the checks above on the FMI 2.0 FMU at ``path`` and print what they find.
+
+    Parameters
+    ----------
+    path : str
+        The ``.fmu`` file (its results go next to it: ``<path>.pyfmi.npz``, ``.pyfmi.log``).
+    """
     # load_fmu passes the unpacked folder as bytes (the same bug): build the CS model directly
     m = pyfmi.fmi.FMUModelCS2(path, log_file_name=path + ".pyfmi.log", log_level=4)
     opts = m.simulate_options()
