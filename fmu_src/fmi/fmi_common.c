@@ -619,7 +619,8 @@ void fb_state_free(fb_fmu_state *s)
 int fb_state_release(fb_instance *c, void **ps, const char *fn)
 {
     if (!ps) return FBS_OK;
-    if (is_state(ps)) {
+    /* (only where a pointer is 8 bytes: elsewhere reading 8 bytes at ps would overrun it) */
+    if (sizeof(void *) >= sizeof(uint64_t) && is_state(ps)) {
         /* the state itself where the address of the variable holding it belongs (fmusim
          * 0.0.39 does this): freeing *ps would free the state's first word.  Free the state,
          * say so, and return OK: what the importer asked for is done (fmusim stops at any
