@@ -92,8 +92,13 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     tmp.env = f;
     tmp.logger = fmi3_log;
     if (eventModeUsed || nRequiredIntermediateVariables) {
-        fb_log(&tmp, FBS_ERROR, "fmi3InstantiateCoSimulation: this FMU has no event mode and no intermediate "
-               "variables (hasEventMode is false)");
+        if (eventModeUsed)
+            fb_log(&tmp, FBS_ERROR, "fmi3InstantiateCoSimulation: eventModeUsed is true, but this FMU has no event "
+                   "mode (hasEventMode is false)");
+        else  /* (fmusim --record-intermediate-values asks for every output) */
+            fb_log(&tmp, FBS_ERROR, "fmi3InstantiateCoSimulation: requiredIntermediateVariables lists %zu "
+                   "variables, but none of this FMU's has intermediateUpdate = true (providesIntermediateUpdate "
+                   "is false): pass none", nRequiredIntermediateVariables);
         free(f);
         return NULL;
     }
@@ -270,11 +275,7 @@ fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState)
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState)
 {
     CHECK("fmi3FreeFMUState", FBM_LIVE);
-    if (FMUState) {
-        fb_state_free((fb_fmu_state *)*FMUState);
-        *FMUState = NULL;
-    }
-    return fmi3OK;
+    return ret(c, fb_state_release(INST, (void **)FMUState, "fmi3FreeFMUState"));
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, size_t *size)
