@@ -14,12 +14,15 @@ largest angle of attack per surface with its range and the table's stall angle, 
 and the validity flags against time), the recording as CSV into ``--csv-dir`` (not kept in the
 repository) and its key figures into ``<out>/long_turbulence_<name>.json``: max |alpha|, max
 |sideslip|, minimum altitude, when the ranges were left, wall time and the process's resident
-memory sampled every 10 s.
+memory sampled every 10 s, with the growth a recorder alone shows for as many rows (a run keeps
+every row until its end).  Run one scenario per process for a clean memory baseline.
 
 Usage (from the repository root; each 30-minute run takes minutes)::
 
-    PYTHONPATH=$PWD OPENBLAS_NUM_THREADS=1 nice python docs/scripts/long_turbulence.py open lqg \\
-        [--duration 1800] [--baseline] [--out docs/figures] [--csv-dir /tmp/long_turbulence]
+    for r in open lqg linear; do
+        PYTHONPATH=$PWD OPENBLAS_NUM_THREADS=1 nice python docs/scripts/long_turbulence.py $r \\
+            [--duration 1800] [--out docs/figures] [--csv-dir /tmp/long_turbulence]
+    done
 """
 from __future__ import annotations
 
@@ -75,6 +78,27 @@ class MemorySampler(threading.Thread):
         self.samples.append((time.perf_counter() - self.t0, rss_mb()))
 
 
+def recorder_growth_mb(rec) -> float:
+    """Memory a :class:`cosim.recording.Recorder` alone takes for as many rows as ``rec``, MB
+    (traced Python and numpy allocations): the co-simulation keeps every row until the end, the
+    growth a run is expected to show."""
+    import tracemalloc
+
+    from cosim.recording import Recorder
+
+    ins = [k for k in rec.inputs if k != "throttle" and not k.startswith("setpoint:")]
+    sps = [k[len("setpoint:"):] for k in rec.inputs if k.startswith("setpoint:")]
+    y, u, sp = np.zeros(len(rec.outputs)), {k: 0.0 for k in ins}, {k: 0.0 for k in sps}
+    tracemalloc.start()
+    r = Recorder(list(rec.outputs), ins, sps)
+    for k in range(len(rec.time_s)):
+        r.add(float(k), y + k, {n: v + k for n, v in u.items()}, float(k), float(k), sp or None)
+    grown = tracemalloc.get_traced_memory()[0] / 1e6
+    tracemalloc.stop()
+    del r
+    return grown
+
+
 def table_stall(aircraft_file) -> dict:
     """Per surface, the angle of its table's maximum lift near zero lift (the static stall), rad
     (None without a table)."""
@@ -105,7 +129,9 @@ def key_figures(rec, stall: dict, wall_s: float, mem: list) -> dict:
            "surfaces": {}, "validity": rec.validity.to_json() if rec.validity is not None else None,
            "fmu_log": list(rec.validity_log),
            "rss_mb": {"first": mem[0][1], "min": min(m for _, m in mem), "max": max(m for _, m in mem),
-                      "last": mem[-1][1], "samples": len(mem)}}
+                      "last": mem[-1][1], "samples": len(mem),
+                      "series_wall_s_mb": [[round(w, 1), round(m, 1)] for w, m in mem],
+                      "recorder_rows_mb": recorder_growth_mb(rec)}}
     for name, a in alphas.items():
         s = stall.get(name)
         out["surfaces"][name] = {"max_abs_alpha_rad": float(np.nanmax(np.abs(a))), "table_stall_rad": s,
