@@ -6,8 +6,9 @@
  * Loads two different FMUs (extracted in DIR_A, DIR_B; binaries/<platform>/<ID>.so), makes two
  * instances of A and one of B, steps them interleaved, saves a state, steps on, restores it and
  * steps again (the outputs must repeat bit for bit), serialises and reads back the state,
- * checks that garbage state bytes are refused, resets an instance and runs again, then frees
- * everything and unloads both libraries.  Prints key=value lines; exit 0 on success.
+ * checks that garbage state bytes are refused, sets a state into a fresh instance and frees states
+ * as fmusim does, resets an instance and runs again, then frees everything and unloads both
+ * libraries.  Prints key=value lines; exit 0 on success.
  */
 #include <dlfcn.h>
 #include <math.h>
@@ -216,6 +217,40 @@ static void refuse_garbage(fmu *f)
     if (f->version == 2) f->free2(c); else f->free3(c);
 }
 
+static void finish(fmu *f, void *c);
+
+/* fmusim 0.0.39's --final-fmu-state-file / --initial-fmu-state-file calls: serialise a state of
+ * c (at time t), deserialise it into a fresh instance that is never initialised, set it and
+ * step there; free each state passing the state itself instead of its address (fmusim's
+ * mistake: the FMU must free it, with no leak and no crash).  Returns the largest difference
+ * of the fresh instance's outputs from c's over 5 further steps (0: bit for bit). */
+static double fmusim_calls(fmu *f, void *c, double t)
+{
+    void *s = get_state(f, c);
+    size_t n = 0;
+    if (f->version == 2 ? f->sz2(c, s, &n) : f->sz3(c, s, &n)) FAIL("state size failed");
+    unsigned char *buf = malloc(n);
+    if (!buf) FAIL("oom");
+    if (f->version == 2 ? f->ser2(c, s, (fmi2Byte *)buf, n) : f->ser3(c, s, buf, n)) FAIL("serialise failed");
+    if (f->version == 2 ? f->fs2(c, (fmi2FMUstate *)s) : f->fs3(c, (fmi3FMUState *)s))
+        FAIL("freeing a state passed as itself failed");
+    void *fresh = instantiate(f, "fresh"), *back = NULL;
+    int rc = f->version == 2 ? f->de2(fresh, (const fmi2Byte *)buf, n, (fmi2FMUstate *)&back)
+                             : f->de3(fresh, buf, n, (fmi3FMUState *)&back);
+    if (rc || !back) FAIL("deserialise into a fresh instance failed");
+    free(buf);
+    set_state(f, fresh, back);
+    if (f->version == 2 ? f->fs2(fresh, (fmi2FMUstate *)back) : f->fs3(fresh, (fmi3FMUState *)back))
+        FAIL("freeing a state passed as itself failed");
+    double diff = 0.0;
+    for (int k = 0; k < 5; k++, t += H) {
+        if (step(f, c, t, H) || step(f, fresh, t, H)) FAIL("step after a state set into a fresh instance");
+        diff = fmax(diff, fabs(value(f, fresh) - value(f, c)));
+    }
+    finish(f, fresh);
+    return diff;
+}
+
 static void finish(fmu *f, void *c)
 {
     if (f->version == 2) { if (f->term2(c)) FAIL("terminate"); f->free2(c); }
@@ -255,6 +290,7 @@ int main(int argc, char **argv)
     free_state(&A, a1, s);
     double rollback_diff = 0.0;
     for (int k = 0; k < 5; k++) rollback_diff = fmax(rollback_diff, fmax(fabs(first[k] - again[k]), fabs(first[k] - third[k])));
+    double fresh_diff = fmusim_calls(&A, a1, t);
     refuse_garbage(&A);
     /* reset and run again: the same values */
     if (version == 2 ? A.reset2(a2) : A.reset3(a2)) FAIL("reset");
@@ -269,7 +305,7 @@ int main(int argc, char **argv)
     finish(&A, a2);
     finish(&B, b1);
     if (dlclose(A.lib) || dlclose(B.lib)) FAIL("dlclose");
-    printf("a=%.17g\nb=%.17g\nrollback_diff=%g\nreset_diff=%g\n", ya[NSTEP - 1], yb[NSTEP - 1], rollback_diff,
-           reset_diff);
+    printf("a=%.17g\nb=%.17g\nrollback_diff=%g\nreset_diff=%g\nfresh_diff=%g\n", ya[NSTEP - 1], yb[NSTEP - 1],
+           rollback_diff, reset_diff, fresh_diff);
     return 0;
 }

@@ -58,4 +58,5 @@ def test_c_host_two_fmus_two_instances_under_sanitizers(built, version, tmp_path
     assert abs(float(values["a"]) - 20.0) < 1e-6  # flying wing: trimmed flight holds at 20 m/s
     assert abs(float(values["b"]) - 20.0) < 1e-6  # conventional aircraft: 20 m/s as well
     assert float(values["rollback_diff"]) == 0.0  # restored and deserialised states repeat bit for bit
+    assert float(values["fresh_diff"]) == 0.0  # a state set into a fresh instance continues bit for bit
     assert float(values["reset_diff"]) == 0.0  # a reset instance runs the same again
