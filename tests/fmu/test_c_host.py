@@ -72,4 +72,5 @@ def test_c_host_two_fmus_two_instances_under_sanitizers(built, version, tmp_path
     # trimmed at initialisation at 25 m/s (trim_airspeed_m_s), the flight holds; at 8 m/s an Error
     assert abs(float(values["trimmed"]) - 25.0) < 1e-6
     assert int(values["trim_fail_status"]) == 3
+    assert float(values["fresh_diff"]) == 0.0  # a state set into a fresh instance continues bit for bit
     assert float(values["reset_diff"]) == 0.0  # a reset instance runs the same again
