@@ -1,10 +1,12 @@
 """Regressions for what independent FMI hosts found in the native FMUs (fmu_src/README.md,
-"Checked with": the FMU Compliance Checker and OMSimulator, built by tools/build_fmu_hosts.sh).
-Those hosts are not needed here: each test replays the host's calls through fmpy.
+"Checked with": the FMU Compliance Checker, OMSimulator, fmusim and PyFMI, built by
+tools/build_fmu_hosts.sh).  Those hosts are not needed here: each test replays the host's
+calls through fmpy (fmusim's state-file sequence also runs in the C host, test_c_host.py).
 
 The standards' rules referred to are [FMI2] section 2.2.8 (ModelStructure: an Unknown
-without ``dependencies`` depends on all knowns, an empty list on none) and [FMI3] section
-2.4.8 (the same for ``Output`` elements); docs/references.md.
+without ``dependencies`` depends on all knowns, an empty list on none), [FMI3] section
+2.4.8 (the same for ``Output`` elements) and the FMU state functions of both
+(docs/references.md).
 """
 from __future__ import annotations
 
