@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import flexbeam as fb
-from flexbeam.aero.validity import SIDESLIP_LIMIT_RAD, AlphaMonitor
+from flexbeam.aero.validity import AlphaMonitor
 from flexbeam.engine import build
 from flexbeam.engine.clib import F64, f64
 from flexbeam.signals import validity_signals

@@ -21,6 +21,7 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description  # noqa: E402
 
 import flexbeam  # noqa: E402
+from flexbeam.aero.validity import ValidityWarning  # noqa: E402
 from flexbeam.fmu_slave import FMUSlave  # noqa: E402
 from flexbeam.system import System  # noqa: E402
 
@@ -40,7 +41,9 @@ def updraft(t):
 def reference():
     system = System(flexbeam.load_aircraft(FLYING_WING), inertial_axes=True)
     tr = flexbeam.trim(system)
-    return flexbeam.simulate(system, tr, t_end=T_END, dt=0.01, inputs={"wind_down_m_s": updraft}, engine="native")
+    with pytest.warns(ValidityWarning, match="surface 'wing'"):  # simulate warns too, once
+        return flexbeam.simulate(system, tr, t_end=T_END, dt=0.01, inputs={"wind_down_m_s": updraft},
+                                 engine="native")
 
 
 @pytest.mark.parametrize("version", [2, 3])
