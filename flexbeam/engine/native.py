@@ -62,6 +62,7 @@ def lib():
             "fb_engine_n_surfaces": ([vp], i), "fb_engine_surface_name": ([vp, i], s),
             "fb_engine_validity": ([vp, F64], i),
             "fb_engine_validity_message": ([vp, ct.c_char_p, ct.c_size_t], i),
+            "fb_engine_validity_pause": ([vp, i], None),
         }
         for name, (args, res) in sig.items():
             f = getattr(L, name)
@@ -218,6 +219,10 @@ class NativeEngine:
             out.surfaces[name] = SurfaceValidity(name, float(arr["out.alpha_low"][k]), float(arr["out.alpha_high"][k]),
                                                  bound, float(rep[2 * k]), first[k])
         return out
+
+    def pause_validity(self, paused: bool = True):
+        """Outputs evaluated while paused leave the validity record alone (fb_engine_validity_pause)."""
+        self._lib.fb_engine_validity_pause(self._e, int(bool(paused)))
 
     def validity_messages(self) -> list[str]:
         """The validity events not reported before (fb_engine_validity_message), each once."""

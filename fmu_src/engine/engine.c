@@ -81,6 +81,7 @@ struct fb_engine {
     double *alpha_s, *alpha_r;    /* n_strips, n_rigid: scratch */
     double *val;                  /* 2 n_surfaces + 2: [max |alpha|, first outside] per surface, then beta's */
     int val_said;                 /* bit 1: a surface's event reported, bit 2: the sideslip's */
+    int val_paused;               /* outputs evaluated now leave the record alone */
 };
 
 /* ------------------------------------------------------------------ helpers */
@@ -500,7 +501,7 @@ static int validity_angles(fb_engine *e)
 static void validity_update(fb_engine *e)
 {
     int ns = e->out.n_surfaces;
-    if (!ns) return;
+    if (!ns || e->val_paused) return;
     double t = e->ms[4];
     const double *Q = fb_outputs_quantities(&e->out) + e->out.n_quantities - ns;
     for (int s = 0; s < ns; s++) {
@@ -693,6 +694,11 @@ int fb_engine_validity(const fb_engine *e, double *report)
     if (!e || !report) return FB_ERR_INPUT;
     memcpy(report, e->val, sizeof(double) * (2 * (size_t)e->out.n_surfaces + 2));
     return FB_OK;
+}
+
+void fb_engine_validity_pause(fb_engine *e, int paused)
+{
+    if (e) e->val_paused = paused != 0;
 }
 
 int fb_engine_validity_message(fb_engine *e, char *buf, size_t len)

@@ -149,5 +149,8 @@ int fb_engine_n_surfaces(const fb_engine *e);
 const char *fb_engine_surface_name(const fb_engine *e, int i);
 int fb_engine_validity(const fb_engine *e, double *report);
 int fb_engine_validity_message(fb_engine *e, char *buf, size_t len);
+/* paused = 1: outputs evaluated from now on leave the record alone (steps taken to be undone,
+ * e.g. the FMU's directional derivatives); 0: they update it again. */
+void fb_engine_validity_pause(fb_engine *e, int paused);
 
 #endif

@@ -818,6 +818,7 @@ int fb_directional(fb_instance *c, const uint32_t *unknown, size_t nu, const uin
     double *saved = c->y_pert + c->n_out;  /* the importer's inputs, kept aside */
     memcpy(saved, c->in_value, sizeof(double) * (size_t)c->n_in);
     int rc = FBS_OK;
+    fb_engine_validity_pause(c->eng, 1);  /* the perturbed steps are undone: not part of the run */
     for (int sgn = -1; sgn <= 1 && rc == FBS_OK; sgn += 2) {
         memcpy(c->in_value, saved, sizeof(double) * (size_t)c->n_in);
         for (size_t j = 0; j < nk; j++) c->in_value[c->vars[known[j] - 1].index] += sgn * eps * seed[j];
@@ -832,6 +833,7 @@ int fb_directional(fb_instance *c, const uint32_t *unknown, size_t nu, const uin
         }
         if (fb_engine_set_state(c->eng, c->dd_state, c->state_size)) rc = engine_fail(c, "getDirectionalDerivative");
     }
+    fb_engine_validity_pause(c->eng, 0);
     memcpy(c->in_value, saved, sizeof(double) * (size_t)c->n_in);
     c->y_valid = 0;
     return rc;

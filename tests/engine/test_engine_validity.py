@@ -90,6 +90,18 @@ def test_flying_wing_gust_leaves_attached_range(native):
     assert f"t = {pw.first_outside_s:.6g} s" in messages[0]
     eng.reset()  # a reset clears the record
     assert eng.validity().ok and eng.validity().surfaces["wing"].max_abs_alpha_rad == 0.0
+    eng.set_gust_field(gust)  # paused (steps to be undone): the same gust leaves the record alone
+    eng.pause_validity(True)
+    for _ in range(40):
+        eng.step(0.02)
+        eng.outputs()
+    assert eng.validity().ok and eng.validity().surfaces["wing"].max_abs_alpha_rad == 0.0
+    assert eng.validity_messages() == []
+    eng.pause_validity(False)
+    eng.outputs()
+    assert eng.validity().surfaces["wing"].max_abs_alpha_rad > 0.05  # recording again
+    eng.reset()
+    assert eng.validity().ok and eng.validity().surfaces["wing"].max_abs_alpha_rad == 0.0
 
 
 def ac_stall(system):
