@@ -26,7 +26,8 @@ FLAGS = ("-std=c99", "-O1", "-g", "-fno-omit-frame-pointer", "-Wall", "-Wextra",
          "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
 
 
-@pytest.mark.parametrize("gust_model", ["kuessner", "uniform"])
+# the uniform gust model's run is in the slow set (CI's second command): the default run keeps its budget
+@pytest.mark.parametrize("gust_model", ["kuessner", pytest.param("uniform", marks=pytest.mark.slow)])
 def test_engine_under_sanitizers(tmp_path, gust_model):
     try:
         cc = build.compiler()

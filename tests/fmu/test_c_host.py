@@ -43,7 +43,8 @@ def _sanitized_copy(built, name, version, dest: Path, cache: dict):
     return str(dest), ident, token, vr
 
 
-@pytest.mark.parametrize("version", [2, 3])
+# FMI 3.0's run is in the slow set (CI's second command): the default run stays within its budget
+@pytest.mark.parametrize("version", [2, pytest.param(3, marks=pytest.mark.slow)])
 def test_c_host_two_fmus_two_instances_under_sanitizers(built, version, tmp_path):
     from fmu_src.build import fmi_headers
 
