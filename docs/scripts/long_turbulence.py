@@ -1,11 +1,13 @@
 """Issue 16's long severe-turbulence runs with stall data, and their figures (docs/stall.md section 4).
 
 Runs, with the co-simulation (JSBSim MIL-F-8785C turbulence, severity 5, seed 1, at 20 km) and
-the native FMU of ``examples/flying_wing_stall.toml`` (NACA 0015 tables over -180..180 deg,
-static, no dynamic stall):
+the native FMU of ``examples/flying_wing_stall.toml`` (NACA 0015 tables over -180..180 deg;
+static, except the ``dynamic`` run):
 
 ``open``   examples/scenarios/flying_wing_turbulence_stall.toml: open loop;
 ``lqg``    examples/scenarios/flying_wing_lqg_turbulence_stall.toml: the LQG controller;
+``dynamic`` examples/scenarios/flying_wing_turbulence_dynamic_stall.toml: open loop with the
+           Beddoes-Leishman dynamic-stall model on the wing (``examples/flying_wing_dynamic_stall.toml``);
 ``linear`` (``--baseline``) flying_wing_turbulence.toml as issue 16 ran it (the seed's linear
            lift), for comparison.
 
@@ -19,7 +21,7 @@ every row until its end).  Run one scenario per process for a clean memory basel
 
 Usage (from the repository root; each 30-minute run takes minutes)::
 
-    for r in open lqg linear; do
+    for r in open lqg dynamic linear; do
         PYTHONPATH=$PWD OPENBLAS_NUM_THREADS=1 nice python docs/scripts/long_turbulence.py $r \\
             [--duration 1800] [--out docs/figures] [--csv-dir /tmp/long_turbulence]
     done
@@ -47,6 +49,7 @@ from flexbeam.aero.validity import SIDESLIP_LIMIT_RAD  # noqa: E402
 SCENARIOS = ROOT / "examples" / "scenarios"
 RUNS = {"open": SCENARIOS / "flying_wing_turbulence_stall.toml",
         "lqg": SCENARIOS / "flying_wing_lqg_turbulence_stall.toml",
+        "dynamic": SCENARIOS / "flying_wing_turbulence_dynamic_stall.toml",
         "linear": SCENARIOS / "flying_wing_turbulence.toml"}
 
 
