@@ -327,6 +327,7 @@ class _Sweep:
         self.n_disk = 0
         self.perm = None
         self.checked = False
+        self.poly = None
 
     def inputs(self, U: float) -> np.ndarray:
         u = self.base.copy()
@@ -374,6 +375,48 @@ class _Sweep:
         p = Pencil(Jr, Mr, *sc, perm=self.perm)
         self.perm = p.perm
         return p
+
+    def quadratic(self, speeds, first, sc) -> bool:
+        """Prepare :meth:`pencil_at`: J(U) = J0 + U J1 + U^2 J2 and likewise M(U), from the
+        linearisations at the lowest, middle and highest speeds, when that is exact.
+
+        About the undeformed state the state does not depend on the airspeed and the strip
+        loads are polynomials of degree two in the wind (dynamic pressure, U times the
+        motion), so the pencil is too; this is checked, not assumed: at two more speeds the
+        interpolated pencil must equal the linearisation to 1e-13 of its scaled norm (round-off),
+        else every speed is linearised (return False).  Keeps the highest speed's (x, u, J, M)
+        as ``self.top``.
+        """
+        self.poly = None
+        if self.about != "undeformed" or len(speeds) < 3:
+            return False
+        x0 = first[0]
+        ua, ub = float(speeds[0]), float(speeds[-1])
+        samples = {ua: first}
+        for U in (0.5 * (ua + ub), ub, ua + 0.29 * (ub - ua), ua + 0.83 * (ub - ua)):
+            samples[U] = self.linearise(U, x0)
+        red = {U: self.pencil(J, M) for U, (_x, _u, J, M) in samples.items()}
+        union = [sum(abs(red[U][k]) for U in red) for k in (0, 1)]
+        tpl = Pencil(union[0], union[1], *sc, perm=self.perm)
+        self.perm = tpl.perm
+        data = {U: (tpl.data_of(Jr), tpl.data_of(Mr)) for U, (Jr, Mr) in red.items()}
+        fit = [ua, 0.5 * (ua + ub), ub]
+        V = np.vander(np.array(fit), 3, increasing=True)
+        coef = [np.linalg.solve(V, np.array([data[U][k] for U in fit])) for k in (0, 1)]
+        for U in list(samples)[3:]:
+            for k in (0, 1):
+                w = tpl._w
+                err = np.linalg.norm((coef[k][0] + U * coef[k][1] + U * U * coef[k][2] - data[U][k]) * w)
+                if err > 1e-13 * max(np.linalg.norm(data[U][k] * w), 1e-300):
+                    return False
+        self.poly = (tpl, coef)
+        self.top = samples[ub]
+        return True
+
+    def pencil_at(self, U: float) -> Pencil:
+        """The reduced pencil at airspeed U from :meth:`quadratic` (no linearisation)."""
+        tpl, (cj, cm) = self.poly
+        return tpl.with_data(cj[0] + U * (cj[1] + U * cj[2]), cm[0] + U * (cm[1] + U * cm[2]))
 
     def expand(self, v) -> np.ndarray:
         """A vector of the reduced pencil in the full layout (gust-lag states zero)."""
@@ -514,6 +557,8 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
     sc = (x_scale[sw.keep_x], r_scale[sw.keep_r])
     n_disk = sw.n_disk
     warn = []
+    if fast:
+        sw.quadratic(speeds, lin, sc)
     tr = _track(sw, speeds, lin, max_frequency, sc, progress, k=n_disk + 12, method=method)
     # the highest speed: the whole spectrum again
     top = tr.last
@@ -530,8 +575,12 @@ def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, a
 
     def evaluate(U, guess, ref):
         near = int(np.argmin(np.abs(speeds - U)))
-        x, _u, J, M = sw.linearise(U, states[near] if about == "static" else xs)
-        lam, vec, _c, _found, _ok = follow_root(sw.prepared(J, M, sc), guess, ref * sc[0])
+        if sw.poly is not None and tr.method == "fast":
+            pencil = sw.pencil_at(U)
+        else:
+            x, _u, J, M = sw.linearise(U, states[near] if about == "static" else xs)
+            pencil = sw.prepared(J, M, sc)
+        lam, vec, _c, _found, _ok = follow_root(pencil, guess, ref * sc[0])
         return lam, vec / sc[0]
 
     for b, pts in enumerate(points):
@@ -675,9 +724,13 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
     i = 0
     while i < len(grid):
         U = grid[i]
-        if i > 0:
-            x, u, J, M = sw.linearise(U, states[-1])
-        Jr, Mr = sw.pencil(J, M)
+        quick = method == "fast" and i > 0 and sw.poly is not None
+        if quick:  # the pencil from its polynomial in U: exact, no linearisation
+            x, u, J, M = first[0], sw.inputs(U), None, None
+        else:
+            if i > 0:
+                x, u, J, M = sw.linearise(U, states[-1])
+            Jr, Mr = sw.pencil(J, M)
         if method == "full" or i == 0:
             if method == "full":
                 lam, vec, _k = disk_roots(Jr, Mr, radius, k, v0=v0)
@@ -687,7 +740,7 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
                 lam, vec = lam[keep], vec[:, keep]
             vec = vec * scale[:, None]
         else:
-            pencil = sw.prepared(Jr, Mr, sc, reduced=True)
+            pencil = sw.pencil_at(U) if quick else sw.prepared(Jr, Mr, sc, reduced=True)
             lam, vec = _follow(sw, pencil, points, open_, prev_lam, prev_vec, grid, i, radius)
         cur = [-1] * len(lam)
         if prev_lam is not None:
@@ -720,6 +773,8 @@ def _track(sw: _Sweep, speeds, first, radius: float, sc, progress: bool, k: int,
             top = eigs[-1][0] if len(lam) else np.nan
             print(f"  U = {U:7.3f} m/s: {len(lam)} roots tracked, least stable {top:.4f}", file=sys.stderr)
         i += 1
+    if J is None:  # the highest speed's linearisation, kept by the polynomial's set-up
+        x, u, J, M = sw.top
     grid = np.array(grid)
     branches = [FlutterBranch(speeds_m_s=grid[[p[0] for p in pts]], eigenvalues=np.array([p[1] for p in pts]),
                               label=_label(sw.system, sw.expand(pts[0][2] / scale))) for pts in points]

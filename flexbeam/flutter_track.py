@@ -115,6 +115,34 @@ LOCAL_DIM = 10       # Krylov dimension of a local shift-and-invert search
 LOCAL_RESIDUAL = 1e-12  # a root is converged when its backward error is below this
 
 
+def fill_order(pattern) -> np.ndarray:
+    """A column order of low fill for the LU factorisations of matrices with this pattern.
+
+    The orderings depend on the pattern only, so any regular values do (random ones, fixed
+    seed: reproducible); of COLAMD and minimum degree on A^T A the one whose LU has less
+    fill is kept (on the HALE wing minimum degree: a third less fill, the factorisations
+    40 % faster).  The pattern's own diagonal is used as it is: adding one (to make sure the
+    random matrix is regular) changes the orderings, and for the worse; it is added only when
+    the random matrix is singular.
+    """
+    n = pattern.shape[0]
+    rnd = pattern.tocsc(copy=True)
+    rnd.data = 1.0 + np.random.default_rng(0).random(rnd.nnz)
+    best = None
+    for A in (rnd, (rnd + sp.identity(n, format="csc")).tocsc()):
+        for spec in ("MMD_ATA", "COLAMD"):
+            try:
+                lu = spla.splu(A, permc_spec=spec)
+            except RuntimeError:  # singular: the next candidate
+                continue
+            fill = lu.L.nnz + lu.U.nnz
+            if best is None or fill < best[0]:
+                best = (fill, np.argsort(lu.perm_c))
+        if best is not None:
+            return best[1]
+    raise RuntimeError("the pencil's pattern is structurally singular")
+
+
 class Pencil:
     """The pencil J v = lambda M v prepared for many shifted factorisations.
 
@@ -133,39 +161,82 @@ class Pencil:
     """
 
     def __init__(self, J, M, x_scale, r_scale, perm=None):
-        self.J, self.M = J.tocsc(copy=True), M.tocsc(copy=True)
-        for A in (self.J, self.M):  # stored zeros would be missing from the pattern below
+        J, M = J.tocsc(copy=True), M.tocsc(copy=True)
+        for A in (J, M):  # stored zeros would be missing from the pattern below
             A.eliminate_zeros()
             A.sum_duplicates()
+        self._J, self._M = J, M
         n = self.n = J.shape[0]
         self.x_scale, self.r_scale = np.asarray(x_scale, float), np.asarray(r_scale, float)
-        pat = (abs(self.J) + abs(self.M)).tocsc()
+        pat = (abs(J) + abs(M)).tocsc()
         pat.sum_duplicates()
-        if perm is None:  # COLAMD depends on the pattern only: any regular values do
-            rnd = pat.copy()
-            rnd.data = 1.0 + np.random.default_rng(0).random(rnd.nnz)
-            rnd = rnd + sp.identity(n, format="csc")
-            perm = np.argsort(spla.splu(rnd.tocsc()).perm_c)
+        if perm is None:
+            perm = fill_order(pat)
         self.perm = np.asarray(perm)
         P = pat[:, self.perm].tocsc()
         P.sort_indices()
         self.indices, self.indptr = P.indices, P.indptr
-        keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(P.indptr)) * n + P.indices
-        inv = np.argsort(self.perm)
-
-        def onto(A):
-            A = A.tocoo()
-            k = inv[A.col].astype(np.int64) * n + A.row
-            pos = np.searchsorted(keys, k)
-            d = np.zeros(P.nnz)
-            d[pos] = A.data  # one entry per position: duplicates were summed
-            return d
-
-        self.Jd, self.Md = onto(self.J), onto(self.M)
+        self._keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(P.indptr)) * n + P.indices
+        self._inv = np.argsort(self.perm)
         xs, rs = self.x_scale, self.r_scale
         col = np.repeat(np.arange(n), np.diff(P.indptr))
-        w = xs[self.perm][col] / rs[P.indices]
-        self.norms = (float(np.linalg.norm(self.Jd * w)), float(np.linalg.norm(self.Md * w)))
+        self._w = xs[self.perm][col] / rs[P.indices]
+        self._set(self.data_of(J), self.data_of(M))
+
+    def _set(self, Jd, Md):
+        """The values on the pattern: the permuted matrices (they share the pattern's index
+        arrays) and the scaled norms."""
+        self.Jd, self.Md = Jd, Md
+        shape = (self.n, self.n)
+        self._Jp = sp.csc_matrix((Jd, self.indices, self.indptr), shape=shape)
+        self._Mp = sp.csc_matrix((Md, self.indices, self.indptr), shape=shape)
+        self.norms = (float(np.linalg.norm(Jd * self._w)), float(np.linalg.norm(Md * self._w)))
+
+    def data_of(self, A) -> np.ndarray:
+        """A matrix's values in the pattern's (permuted, column-major) order; its nonzeros
+        must lie in the pattern (ValueError otherwise)."""
+        A = sp.coo_matrix(A)
+        A.sum_duplicates()
+        n = self.n
+        k = self._inv[A.col].astype(np.int64) * n + A.row
+        pos = np.minimum(np.searchsorted(self._keys, k), len(self._keys) - 1)
+        inside = self._keys[pos] == k
+        if np.any(A.data[~inside] != 0):
+            raise ValueError(f"{int(np.sum(A.data[~inside] != 0))} nonzeros outside the pencil's pattern")
+        d = np.zeros(len(self._keys))
+        d[pos[inside]] = A.data[inside]  # stored zeros outside the pattern are dropped
+        return d
+
+    def with_data(self, Jd, Md) -> "Pencil":
+        """A pencil on the same pattern and column order with other values (in the order of
+        :meth:`data_of`): no pattern work at all."""
+        other = object.__new__(Pencil)
+        other.__dict__.update(self.__dict__)
+        other._J = other._M = None
+        other._set(np.asarray(Jd, float), np.asarray(Md, float))
+        return other
+
+    @property
+    def J(self):
+        """J (CSC, the unknowns in their own order)."""
+        if self._J is None:
+            self._J = self._Jp[:, self._inv].tocsc()
+        return self._J
+
+    @property
+    def M(self):
+        """M (CSC, the unknowns in their own order)."""
+        if self._M is None:
+            self._M = self._Mp[:, self._inv].tocsc()
+        return self._M
+
+    def J_times(self, X):
+        """J @ X."""
+        return self._Jp @ X[self.perm]
+
+    def M_times(self, X):
+        """M @ X."""
+        return self._Mp @ X[self.perm]
 
     def factor(self, shift):
         """A solver of (J - shift M) x = b (real arithmetic for a real shift)."""
@@ -186,7 +257,7 @@ class Pencil:
     def residual(self, lam, X) -> np.ndarray:
         """Backward error ||(J - lam M) x|| / ((||J|| + |lam| ||M||) ||x||) per column, scaled."""
         rs = self.r_scale[:, None]
-        JX, MX = (self.J @ X) / rs, (self.M @ X) / rs
+        JX, MX = self.J_times(X) / rs, self.M_times(X) / rs
         num = np.linalg.norm(JX - MX * lam[None, :], axis=0)
         den = (self.norms[0] + np.abs(lam) * self.norms[1]) * np.linalg.norm(X / self.x_scale[:, None], axis=0)
         return num / np.maximum(den, 1e-300)
@@ -230,7 +301,6 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
     dtype = float if real else complex
     shift = float(np.real(shift)) if real else complex(shift)
     solve = pencil.factor(shift)
-    M = pencil.M
     dim = min(dim, size - 1)
     V = np.empty((size, dim + 1), dtype)
     H = np.zeros((dim + 1, dim), dtype)
@@ -239,7 +309,7 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
     m = dim
     ritz = None  # the eigen-decomposition of H[:m, :m] when the early stop computed it
     for j in range(dim):
-        w = solve(np.asarray(M @ (V[:, j] * x_scale), dtype=dtype)) / x_scale
+        w = solve(np.asarray(pencil.M_times(V[:, j] * x_scale), dtype=dtype)) / x_scale
         for _ in range(2):  # Gram-Schmidt twice: orthogonal to round-off
             h = V[:, :j + 1].conj().T @ w
             w -= V[:, :j + 1] @ h
