@@ -330,22 +330,25 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
             # Arnoldi's residual of the shifted-inverted operator, then the pencil's own
             if abs(H[j + 1, j] * Y[j, k]) < 1e-9 * abs(theta[k]) * ny[k]:
                 x = (V[:, :j + 1] @ Y[:, k]) * x_scale
-                if pencil.residual(lam[k:k + 1], x[:, None])[0] < LOCAL_RESIDUAL:
+                r_k = pencil.residual(lam[k:k + 1], x[:, None])[0]
+                if r_k < LOCAL_RESIDUAL:
                     m = j + 1
-                    ritz = theta, Y
+                    ritz = theta, Y, k, r_k
                     break
     if ritz is None:
         theta, Y = np.linalg.eig(H[:m, :m])
         ok = np.abs(theta) > 1e-300
         theta, Y = theta[ok], Y[:, ok]
     else:
-        theta, Y = ritz
+        theta, Y = ritz[:2]
     lam = shift + 1.0 / theta
     X = (V[:, :m] @ Y) * x_scale[:, None]
     # only pairs that Arnoldi's estimate says may have converged get the true residual
     est = np.abs(H[m, m - 1] * Y[m - 1]) / (np.abs(theta) * np.sqrt(np.sum(np.abs(Y) ** 2, axis=0)))
     res = np.ones(len(lam))
     maybe = est < 1e-8
+    if ritz is not None:  # the early stop's pair has its residual already
+        res[ritz[2]], maybe[ritz[2]] = ritz[3], False
     if np.any(maybe):
         res[maybe] = pencil.residual(lam[maybe], X[:, maybe])
     order = np.argsort(np.abs(lam - shift))
