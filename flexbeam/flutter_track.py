@@ -195,16 +195,21 @@ class Pencil:
     def data_of(self, A) -> np.ndarray:
         """A matrix's values in the pattern's (permuted, column-major) order; its nonzeros
         must lie in the pattern (ValueError otherwise)."""
-        A = sp.coo_matrix(A)
-        A.sum_duplicates()
         n = self.n
-        k = self._inv[A.col].astype(np.int64) * n + A.row
+        if sp.issparse(A) and A.format == "csc" and A.has_canonical_format:
+            row, data = A.indices, A.data
+            col = np.repeat(np.arange(n), np.diff(A.indptr))
+        else:
+            A = sp.coo_matrix(A)
+            A.sum_duplicates()
+            row, col, data = A.row, A.col, A.data
+        k = self._inv[col].astype(np.int64) * n + row
         pos = np.minimum(np.searchsorted(self._keys, k), len(self._keys) - 1)
         inside = self._keys[pos] == k
-        if np.any(A.data[~inside] != 0):
-            raise ValueError(f"{int(np.sum(A.data[~inside] != 0))} nonzeros outside the pencil's pattern")
+        if np.any(data[~inside] != 0):
+            raise ValueError(f"{int(np.sum(data[~inside] != 0))} nonzeros outside the pencil's pattern")
         d = np.zeros(len(self._keys))
-        d[pos[inside]] = A.data[inside]  # stored zeros outside the pattern are dropped
+        d[pos[inside]] = data[inside]  # stored zeros outside the pattern are dropped
         return d
 
     def with_data(self, Jd, Md) -> "Pencil":
@@ -302,34 +307,36 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
     shift = float(np.real(shift)) if real else complex(shift)
     solve = pencil.factor(shift)
     dim = min(dim, size - 1)
-    V = np.empty((size, dim + 1), dtype)
+    R = np.empty((dim + 1, size), dtype)  # the basis vectors as rows (contiguous)
     H = np.zeros((dim + 1, dim), dtype)
     w = np.asarray(v0, dtype=dtype) / x_scale
-    V[:, 0] = w / np.linalg.norm(w)
+    R[0] = w / np.linalg.norm(w)
     m = dim
     ritz = None  # the eigen-decomposition of H[:m, :m] when the early stop computed it
     for j in range(dim):
-        w = solve(np.asarray(pencil.M_times(V[:, j] * x_scale), dtype=dtype)) / x_scale
+        w = solve(np.asarray(pencil.M_times(R[j] * x_scale), dtype=dtype)) / x_scale
         for _ in range(2):  # Gram-Schmidt twice: orthogonal to round-off
-            h = V[:, :j + 1].conj().T @ w
-            w -= V[:, :j + 1] @ h
+            h = R[:j + 1] @ w.conj()
+            if not real:
+                h = h.conj()
+            w -= h @ R[:j + 1]
             H[:j + 1, j] += h
         H[j + 1, j] = np.linalg.norm(w)
         if H[j + 1, j] <= 1e-14 * np.abs(H[:j + 2, j]).max():  # an invariant subspace: exact
             m = j + 1
             break
-        V[:, j + 1] = w / H[j + 1, j]
+        R[j + 1] = w / H[j + 1, j]
         if target is not None and j >= 2:
             theta, Y = np.linalg.eig(H[:j + 1, :j + 1])
             ok = np.abs(theta) > 1e-300
             theta, Y = theta[ok], Y[:, ok]
             lam = shift + 1.0 / theta
             ny = np.sqrt(np.sum(np.abs(Y) ** 2, axis=0))
-            c = np.abs(Y[0]) ** 2 / ny ** 2  # MAC with v0 = V[:, 0]
+            c = np.abs(Y[0]) ** 2 / ny ** 2  # MAC with v0 = R[0]
             k = int(np.argmax(c - 1e-3 * np.abs(lam - target) / (1.0 + abs(target))))
             # Arnoldi's residual of the shifted-inverted operator, then the pencil's own
             if abs(H[j + 1, j] * Y[j, k]) < 1e-9 * abs(theta[k]) * ny[k]:
-                x = (V[:, :j + 1] @ Y[:, k]) * x_scale
+                x = (Y[:, k] @ R[:j + 1]) * x_scale
                 r_k = pencil.residual(lam[k:k + 1], x[:, None])[0]
                 if r_k < LOCAL_RESIDUAL:
                     m = j + 1
@@ -342,7 +349,7 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
     else:
         theta, Y = ritz[:2]
     lam = shift + 1.0 / theta
-    X = (V[:, :m] @ Y) * x_scale[:, None]
+    X = (R[:m].T @ Y) * x_scale[:, None]
     # only pairs that Arnoldi's estimate says may have converged get the true residual
     est = np.abs(H[m, m - 1] * Y[m - 1]) / (np.abs(theta) * np.sqrt(np.sum(np.abs(Y) ** 2, axis=0)))
     res = np.ones(len(lam))
