@@ -329,3 +329,67 @@ def test_a_root_that_does_not_converge_falls_back_to_the_disk(hale, sweep, monke
     assert abs(res.divergence_speed_m_s - sweep.divergence_speed_m_s) < 1e-3
     for a, b in zip(res.eigenvalues, sweep.eigenvalues):
         assert all(np.min(np.abs(a - lam)) <= 1e-8 * max(1.0, abs(lam)) for lam in b)
+
+
+def test_the_pencil_is_a_quadratic_in_the_airspeed_about_the_undeformed_wing(hale):
+    """The fast path's pencil at a speed from J0 + U J1 + U^2 J2 (three linearisations): equal
+    to the linearisation at speeds that are not sample points (inside and outside the range)
+    to round-off; stored zeros outside the pattern are dropped, a nonzero outside it is an
+    error."""
+    import sys as _sys
+
+    import scipy.sparse as sp
+
+    mod = _sys.modules["flexbeam.flutter"]
+    system = fb.System(hale)
+    sw = mod._Sweep(system, system.default_inputs(), hale.flight.density, "undeformed")
+    x0 = system.initial_state()
+    first = sw.linearise(20.0, x0)
+    xs, rs = system.scales(first[1])
+    sc = (xs[sw.keep_x], rs[sw.keep_r])
+    sw.pencil(first[2], first[3])
+    assert sw.quadratic(np.linspace(20, 45, 26), first, sc)
+    for U in (23.3, 37.9, 52.0):
+        _x, _u, J, M = sw.linearise(U, x0)
+        Jr, Mr = sw.pencil(J, M)
+        p = sw.pencil_at(U)
+        for A, B in ((p.J, Jr), (p.M, Mr)):
+            assert abs(A - B).max() <= 1e-13 * abs(B).max(), U
+        v = np.random.default_rng(1).standard_normal(p.n)
+        assert np.allclose(p.J_times(v), Jr @ v, rtol=0, atol=1e-12 * abs(Jr).max() * np.abs(v).sum())
+    tpl = sw.poly[0]
+    with pytest.raises(ValueError, match="outside the pencil's pattern"):
+        tpl.data_of(sp.csc_matrix(np.ones((tpl.n, tpl.n))))
+    # about the deflected wing the state depends on the speed: every speed is linearised
+    sw2 = mod._Sweep(system, system.default_inputs(), hale.flight.density, "static")
+    assert not sw2.quadratic(np.linspace(20, 45, 26), first, sc) and sw2.poly is None
+
+
+def test_a_pencil_that_is_not_quadratic_in_the_airspeed_is_linearised_at_every_speed(hale, sweep, monkeypatch):
+    """If J(U) were not a quadratic in U (here: a U^3 term added to one entry), the check at
+    the two extra speeds refuses the interpolation and the sweep linearises every speed; a
+    tiny U^3 term gives the same crossings as the normal sweep."""
+    import sys as _sys
+
+    mod = _sys.modules["flexbeam.flutter"]
+    orig = mod._Sweep.linearise
+    used = []
+
+    def cubic(self, U, x0):
+        x, u, J, M = orig(self, U, x0)
+        J = J.tolil()
+        J[0, 0] += 1e-9 * U ** 3
+        return x, u, J.tocsc(), M
+
+    orig_q = mod._Sweep.quadratic
+
+    def spy(self, *a):
+        used.append(orig_q(self, *a))
+        return used[-1]
+
+    monkeypatch.setattr(mod._Sweep, "linearise", cubic)
+    monkeypatch.setattr(mod._Sweep, "quadratic", spy)
+    res = fb.flutter(hale, np.linspace(20, 45, 26))
+    assert used == [False] and res.method == "fast" and not res.warnings
+    assert abs(res.flutter_speed_m_s - sweep.flutter_speed_m_s) < 1e-3
+    assert abs(res.divergence_speed_m_s - sweep.divergence_speed_m_s) < 1e-3
