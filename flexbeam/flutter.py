@@ -14,7 +14,8 @@ Which roots are computed (docs/flutter_tracking.md has the argument and the evid
   speed, from its dense spectrum; then only those that can matter, every root that is not in
   the core of an inflow cluster (:func:`is_tracked`), each followed by a local shift-and-invert
   search about its predicted position, one sparse LU per root and speed
-  (:func:`flexbeam.flutter_track.follow_root`).  An inflow-cluster root can go unstable only
+  (:func:`flexbeam.flutter_track.follow_root`); about the undeformed wing the pencil at each
+  speed comes from its exact quadratic in U (:meth:`_Sweep.quadratic`, checked at two speeds).  An inflow-cluster root can go unstable only
   after it has turned structural (the inflow part of a vector is the stable Peters filter's
   response to the structure's motion); the checks at the highest speed (an unstable or a
   structural root that no branch explains; the sign of det J at every speed for real roots
