@@ -308,6 +308,16 @@ def _finite_roots(J, M, shift: float, radius: float | None = None):
     return lam, (lam[disk], vec)
 
 
+def _lagrange(nodes, U: float) -> np.ndarray:
+    """The weights of the values at ``nodes`` that interpolate a polynomial at U (Lagrange)."""
+    w = np.ones(len(nodes))
+    for i, a in enumerate(nodes):
+        for j, b in enumerate(nodes):
+            if i != j:
+                w[i] *= (U - b) / (a - b)
+    return w
+
+
 class _Sweep:
     """The linearisation of the wing at an airspeed (one place for inputs and the static state).
 
@@ -393,6 +403,8 @@ class _Sweep:
             return False
         x0 = first[0]
         ua, ub = float(speeds[0]), float(speeds[-1])
+        if float(-first[1][self.L.u_wind][0]) != ua:  # not the lowest speed's: linearise it
+            first = self.linearise(ua, x0)
         samples = {ua: first}
         for U in (0.5 * (ua + ub), ub, ua + 0.29 * (ub - ua), ua + 0.83 * (ub - ua)):
             samples[U] = self.linearise(U, x0)
@@ -401,23 +413,26 @@ class _Sweep:
         tpl = Pencil(union[0], union[1], *sc, perm=self.perm)
         self.perm = tpl.perm
         data = {U: (tpl.data_of(Jr), tpl.data_of(Mr)) for U, (Jr, Mr) in red.items()}
-        fit = [ua, 0.5 * (ua + ub), ub]
-        V = np.vander(np.array(fit), 3, increasing=True)
-        coef = [np.linalg.solve(V, np.array([data[U][k] for U in fit])) for k in (0, 1)]
+        nodes = np.array([ua, 0.5 * (ua + ub), ub])
+        values = [np.array([data[U][k] for U in nodes]) for k in (0, 1)]  # (3, nnz) each
+        self.poly = (tpl, nodes, values)
         for U in list(samples)[3:]:
+            w = _lagrange(nodes, U)
             for k in (0, 1):
-                w = tpl._w
-                err = np.linalg.norm((coef[k][0] + U * coef[k][1] + U * U * coef[k][2] - data[U][k]) * w)
-                if err > 1e-13 * max(np.linalg.norm(data[U][k] * w), 1e-300):
+                err = np.linalg.norm((w @ values[k] - data[U][k]) * tpl._w)
+                if err > 1e-13 * max(np.linalg.norm(data[U][k] * tpl._w), 1e-300):
+                    self.poly = None
                     return False
-        self.poly = (tpl, coef)
         self.top = samples[ub]
         return True
 
     def pencil_at(self, U: float) -> Pencil:
-        """The reduced pencil at airspeed U from :meth:`quadratic` (no linearisation)."""
-        tpl, (cj, cm) = self.poly
-        return tpl.with_data(cj[0] + U * (cj[1] + U * cj[2]), cm[0] + U * (cm[1] + U * cm[2]))
+        """The reduced pencil at airspeed U from :meth:`quadratic` (no linearisation): the
+        quadratic through the three sample speeds, in Lagrange form (no ill-conditioned
+        monomial coefficients for wide speed ranges)."""
+        tpl, nodes, (vj, vm) = self.poly
+        w = _lagrange(nodes, U)
+        return tpl.with_data(w @ vj, w @ vm)
 
     def expand(self, v) -> np.ndarray:
         """A vector of the reduced pencil in the full layout (gust-lag states zero)."""
