@@ -105,24 +105,42 @@ def wrap(a):
     return a - 2.0 * np.pi * np.round(np.real(a) / (2.0 * np.pi))
 
 
-def dynamic_lift(P, rows, alpha, f):
-    """Cl_dyn of the strips ``rows`` at effective angle ``alpha`` and separation state ``f``,
-    with d/dalpha and d/df (the table's Cl, Cl_fs and f_st at ``alpha``; module docstring)."""
-    cl = np.zeros(len(rows), dtype=np.result_type(alpha, f))
-    da = np.zeros_like(cl)
-    df = np.zeros_like(cl)
+def section_state(P, rows, alpha):
+    """The static table's Cl and the separation table's f_st and Cl_fs of the strips ``rows`` at
+    effective angle ``alpha``, with their d/dalpha: the table look-ups that :func:`dynamic_lift`
+    and :func:`dynamic_moment` share (evaluate once, pass to both).
+
+    Returns
+    -------
+    dict of str -> ndarray
+        ``clst``, ``dclst``, ``fst``, ``dfst``, ``clfs``, ``dclfs`` (len(rows); zero for strips
+        whose table has no separation table) and ``has`` (bool: the strip's table has one).
+    """
+    out = {k: np.zeros(len(rows), dtype=np.result_type(alpha, float))
+           for k in ("clst", "dclst", "fst", "dfst", "clfs", "dclfs")}
+    out["has"] = np.zeros(len(rows), bool)
     itab = P.itab[rows]
     for k, sep in enumerate(P.sep_tables):
         sel = itab == k
         if not np.any(sel) or sep is None:
             continue
-        (fst, clfs, _), (dfst, dclfs, _) = sep.evaluate(alpha[sel])
-        (clst, _, _), (dclst, _, _) = P.tables[k].evaluate(alpha[sel])
-        cla, a0, ff = P.Cla[rows][sel], P.alpha0[rows][sel], f[sel]
-        gap = cla * (alpha[sel] - a0) - clfs  # Cl_inv - Cl_fs
-        cl[sel] = clst + gap * (ff - fst)
-        da[sel] = dclst + (cla - dclfs) * (ff - fst) - gap * dfst
-        df[sel] = gap
+        out["has"][sel] = True
+        (out["fst"][sel], out["clfs"][sel], _), (out["dfst"][sel], out["dclfs"][sel], _) = sep.evaluate(alpha[sel])
+        (out["clst"][sel], _, _), (out["dclst"][sel], _, _) = P.tables[k].evaluate(alpha[sel])
+    return out
+
+
+def dynamic_lift(P, rows, alpha, f, sec=None):
+    """Cl_dyn of the strips ``rows`` at effective angle ``alpha`` and separation state ``f``,
+    with d/dalpha and d/df (the table's Cl, Cl_fs and f_st at ``alpha``; module docstring).
+    ``sec``: :func:`section_state` of the same strips and angles, if already evaluated."""
+    sec = section_state(P, rows, alpha) if sec is None else sec
+    fst, dfst, clst, dclst = sec["fst"], sec["dfst"], sec["clst"], sec["dclst"]
+    gap = P.Cla[rows] * (alpha - P.alpha0[rows]) - sec["clfs"]  # Cl_inv - Cl_fs
+    has = sec["has"]
+    cl = np.where(has, clst + gap * (f - fst), 0.0)
+    da = np.where(has, dclst + (P.Cla[rows] - sec["dclfs"]) * (f - fst) - gap * dfst, 0.0)
+    df = np.where(has, gap, 0.0)
     return cl, da, df
 
 
@@ -163,29 +181,23 @@ def moment_coefficients(tab: AirfoilTable, sep: AirfoilTable, alpha0: float) -> 
     return float(k[0]), float(k[1])
 
 
-def dynamic_moment(P, rows, alpha, f, cl, dcl_da, dcl_df):
+def dynamic_moment(P, rows, alpha, f, cl, dcl_da, dcl_df, sec=None):
     """The moment change Cl_dyn h(f) - Cl_st h(f_st(alpha)) of the strips ``rows`` at effective
     angle ``alpha`` and separation state ``f``, given their Cl_dyn ``cl`` and its derivatives
-    (:func:`dynamic_lift`), with d/dalpha and d/df (zero for strips without K1, K2)."""
+    (:func:`dynamic_lift`), with d/dalpha and d/df (zero for strips without K1, K2).
+    ``sec``: :func:`section_state` of the same strips and angles, if already evaluated."""
     dtype = np.result_type(alpha, f, cl)
-    dcm = np.zeros(len(rows), dtype=dtype)
-    da = np.zeros_like(dcm)
-    df = np.zeros_like(dcm)
     if P.K1 is None:
-        return dcm, da, df
-    itab = P.itab[rows]
-    for k, sep in enumerate(P.sep_tables):
-        sel = itab == k
-        if not np.any(sel) or sep is None:
-            continue
-        (fst, _, _), (dfst, _, _) = sep.evaluate(alpha[sel])
-        (clst, _, _), (dclst, _, _) = P.tables[k].evaluate(alpha[sel])
-        K1, K2 = P.K1[rows][sel], P.K2[rows][sel]
-        h, dh = moment_shape(f[sel], K1, K2)
-        hs, dhs = moment_shape(fst, K1, K2)
-        dcm[sel] = cl[sel] * h - clst * hs
-        da[sel] = dcl_da[sel] * h - dclst * hs - clst * dhs * dfst
-        df[sel] = dcl_df[sel] * h + cl[sel] * dh
+        z = np.zeros(len(rows), dtype=dtype)
+        return z, z.copy(), z.copy()
+    sec = section_state(P, rows, alpha) if sec is None else sec
+    fst, dfst, clst, dclst = sec["fst"], sec["dfst"], sec["clst"], sec["dclst"]
+    K1, K2 = P.K1[rows], P.K2[rows]
+    h, dh = moment_shape(f, K1, K2)
+    hs, dhs = moment_shape(fst, K1, K2)
+    dcm = np.asarray(cl * h - clst * hs, dtype=dtype)
+    da = np.asarray(dcl_da * h - dclst * hs - clst * dhs * dfst, dtype=dtype)
+    df = np.asarray(dcl_df * h + cl * dh, dtype=dtype)
     return dcm, da, df
 
 
@@ -228,5 +240,6 @@ def stall_equations(P, ef: dict, s):
 
 
 __all__ = ["DynamicStall", "LB89_TF", "LB89_TP", "MOMENT_FIT_RANGE_RAD", "N_STATES", "dynamic_lift",
-           "dynamic_moment", "moment_coefficients", "moment_shape", "separation_table", "stall_equations",
+           "dynamic_moment", "moment_coefficients", "moment_shape", "section_state", "separation_table",
+           "stall_equations",
            "wrap"]

@@ -189,12 +189,14 @@ def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None):
     dCl_df = np.zeros(m, dtype=np.result_type(dtype, float if stall is None else stall))
     dCm_df = np.zeros_like(dCl_df)
     if stall is not None and P.bl is not None:  # Beddoes-Leishman lift and moment (flexbeam.aero.stall)
-        from .stall import dynamic_lift, dynamic_moment
+        from .stall import dynamic_lift, dynamic_moment, section_state
 
         bl = P.bl[rows]
         if np.any(bl):
-            cl, dcl_da, dcl_df = dynamic_lift(P, rows[bl], alpha[bl], stall[rows[bl], 1])
-            dcm, dcm_da, dcm_df = dynamic_moment(P, rows[bl], alpha[bl], stall[rows[bl], 1], cl, dcl_da, dcl_df)
+            sec = section_state(P, rows[bl], alpha[bl])  # the table look-ups both terms use, once
+            cl, dcl_da, dcl_df = dynamic_lift(P, rows[bl], alpha[bl], stall[rows[bl], 1], sec)
+            dcm, dcm_da, dcm_df = dynamic_moment(P, rows[bl], alpha[bl], stall[rows[bl], 1], cl, dcl_da, dcl_df,
+                                                 sec)
             val = val.astype(np.result_type(val, cl, dcm))
             der = der.astype(val.dtype)
             val[0, bl], der[0, bl] = cl, dcl_da
