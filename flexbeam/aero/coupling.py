@@ -244,16 +244,22 @@ class AeroCoupling:
             return np.broadcast_to(u[self.L.u_wind], (n, 3))
         return self.station_wind(u, "strips", n)
 
+    def _strip_flow(self, z, u, g):
+        """The strips' effective wind (:meth:`strip_wind`) and their velocity and angular velocity
+        relative to it in the a frame (:func:`flexbeam.aero.strip.strip_velocity`), from the strip
+        elements' unknowns ``z``."""
+        e = self.am.strip_elems
+        D = z[e, 12:].reshape(len(e), self.L.n_dir, 3)
+        sw = self.strip_wind(D, u, g)
+        v, om = strip_velocity(self.am.strips, z[e, 6:9], z[e, 9:12], sw["wind"])
+        return sw, v, om
+
     # ----------------------------------------------------------------- inflow equations
     def _strip_airspeed(self, z, u, g, with_jacobian):
         """V_T of every strip with the effective wind, and (with_jacobian) its derivatives:
         dY (n, 6) on host [V; Omega], dD (n, n_dir, 3), dU, dS (n, 3), dg (n, n_gust)."""
-        L, P = self.L, self.am.strips
-        e = self.am.strip_elems
-        nd = L.n_dir
-        D = z[e, 12:].reshape(len(e), nd, 3)
-        sw = self.strip_wind(D, u, g)
-        v, _ = strip_velocity(P, z[e, 6:9], z[e, 9:12], sw["wind"])
+        P = self.am.strips
+        sw, v, _ = self._strip_flow(z, u, g)
         VT = np.sqrt(v[:, 1] ** 2 + v[:, 2] ** 2)
         if not with_jacobian:
             return VT, sw, None
@@ -333,12 +339,8 @@ class AeroCoupling:
         unknowns): d/dz (n_stall_strips, 2, nz), d/dlam (., 2, N), d/dg ``dgust``
         (., 2, n_gust), d/ds (., 2, 2), d/dwind and d/d(own station wind) ``dstation`` (., 2, 3).
         """
-        L, P = self.L, self.am.strips
-        e = self.am.strip_elems
-        nd = L.n_dir
-        D = z[e, 12:].reshape(len(e), nd, 3)
-        sw = self.strip_wind(D, u, g)
-        v, om = strip_velocity(P, z[e, 6:9], z[e, 9:12], sw["wind"])
+        P, nd = self.am.strips, self.L.n_dir
+        sw, v, om = self._strip_flow(z, u, g)
         lam0 = self._lam0(lam) + 0 * v[:, 2]
         ef = effective_flow(P, np.arange(P.n), v[:, 1], v[:, 2], om[:, 0], lam0)
         r, dloc, ds = stall_equations(P, ef, self._stall_full(s))
@@ -372,10 +374,7 @@ class AeroCoupling:
         P = self.am.strips
         if not P.n:
             return np.zeros(0)
-        e = self.am.strip_elems
-        D = z[e, 12:].reshape(len(e), self.L.n_dir, 3)
-        sw = self.strip_wind(D, u, g)
-        v, om = strip_velocity(P, z[e, 6:9], z[e, 9:12], sw["wind"])
+        _, v, om = self._strip_flow(z, u, g)
         return strip_alpha(P, v, om, self._lam0(lam))
 
     def rigid_angles(self, V, W, D, u) -> np.ndarray:
