@@ -29,16 +29,6 @@ EX = Path(__file__).resolve().parents[2] / "examples"
 REL, ABS = 1e-9, 1e-12
 
 
-@pytest.fixture(scope="module")
-def native():
-    try:
-        build.library()
-    except build.CompilerNotFound as exc:
-        pytest.skip(str(exc))
-    from flexbeam.engine import native
-
-    return native
-
 
 def assert_same_march(hp, hn, what="", ignore=()):
     """Outputs (but ``ignore``) and states of two TimeHistories agree (REL of each output's peak,

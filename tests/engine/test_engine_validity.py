@@ -20,22 +20,11 @@ import pytest
 
 import flexbeam as fb
 from flexbeam.aero.validity import AlphaMonitor
-from flexbeam.engine import build
 from flexbeam.engine.clib import F64, f64
 from flexbeam.signals import validity_signals
 
 EX = Path(__file__).resolve().parents[2] / "examples"
 
-
-@pytest.fixture(scope="module")
-def native():
-    try:
-        build.library(extra=("-Werror",))
-    except build.CompilerNotFound as exc:
-        pytest.skip(str(exc))
-    from flexbeam.engine import native
-
-    return native
 
 
 def _march_state(eng):

@@ -27,16 +27,6 @@ def _hale(gust_model="kuessner"):
     return fb.System(replace(ac, aero=replace(ac.aero, gust_model=gust_model)))
 
 
-@pytest.fixture(scope="module")
-def native():
-    from flexbeam.engine.native import available
-
-    if not available():
-        pytest.skip("no C compiler")
-    from flexbeam.engine import native
-
-    return native
-
 
 def test_model_data_carry_the_coefficients():
     s = _hale()

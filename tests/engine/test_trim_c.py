@@ -18,21 +18,10 @@ import numpy as np
 import pytest
 
 import flexbeam as fb
-from flexbeam.engine import build
 from flexbeam.system import System
 
 EX = Path(__file__).resolve().parents[2] / "examples"
 
-
-@pytest.fixture(scope="module")
-def native():
-    try:
-        build.library()
-    except build.CompilerNotFound as exc:
-        pytest.skip(str(exc))
-    from flexbeam.engine import native
-
-    return native
 
 
 def _case(glide: bool):
