@@ -12,6 +12,7 @@ masses at the root, engines, clamped root with a point mass and a load on it).
 from __future__ import annotations
 
 import dataclasses
+import zlib
 import subprocess
 from pathlib import Path
 
@@ -187,7 +188,7 @@ def native():
 def test_f_jacobian_rate_equal_python(name, native):
     s = _system(name)
     nm = native(name)
-    rng = np.random.default_rng(abs(hash(name)) % 2 ** 32)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))  # per case, the same in every run (str hash is salted)
     L = s.layout
     assert (nm.n, nm.nu) == (L.n_x, L.n_u)
     for _ in range(3):
