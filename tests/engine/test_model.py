@@ -12,8 +12,8 @@ masses at the root, engines, clamped root with a point mass and a load on it).
 from __future__ import annotations
 
 import dataclasses
-import zlib
 import subprocess
+import zlib
 from pathlib import Path
 
 import numpy as np
