@@ -6,6 +6,7 @@ by ``r_scale``.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -95,7 +96,8 @@ def continuation(solve_at: Callable[[float, np.ndarray], NewtonOutcome], x0: np.
 
     The full step is tried first; a failed step is halved, a successful one lets the next
     step double (up to the rest of the way).  Stops when the parameter reaches 1, or when a
-    step smaller than ``min_step`` fails (``complete`` is then False).
+    step smaller than ``min_step`` fails (``complete`` is then False).  ``verbose``: a line per
+    step on stderr (progress, not a result).
     """
     x, lam, dlam = np.array(x0, dtype=float), 0.0, 1.0
     steps, failures, history, iterations = [], [], [], 0
@@ -108,12 +110,12 @@ def continuation(solve_at: Callable[[float, np.ndarray], NewtonOutcome], x0: np.
             lam, x = target, out.x
             steps.append(lam)
             if verbose:
-                print(f"  {label} {lam:.4f}: converged in {out.iterations} iterations")
+                print(f"  {label} {lam:.4f}: converged in {out.iterations} iterations", file=sys.stderr)
             dlam = min(2.0 * dlam, 1.0)
             continue
         failures.append((target, out.reason))
         if verbose:
-            print(f"  {label} {target:.4f}: {out.reason}; halving the step")
+            print(f"  {label} {target:.4f}: {out.reason}; halving the step", file=sys.stderr)
         dlam *= 0.5
         if dlam < min_step:
             return Continuation(x, steps, failures, iterations, history, False)

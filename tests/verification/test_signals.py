@@ -111,20 +111,44 @@ def test_csv_round_trip_and_missing_values(tmp_path):
         write_columns(tmp_path / "bad.csv", {"a": [1.0], "b": [1.0, 2.0]})
 
 
-def test_progress_bar_only_on_a_terminal():
-    """A redirected stream gets nothing; a terminal gets the bar."""
+def test_progress_is_a_bar_on_a_terminal_and_lines_in_a_log(monkeypatch):
+    """A terminal gets the tqdm bar; a redirected stream (a log, CI) one line when the run
+    starts, one per tenth of the work (at most one a second) and one when it ends, with no
+    carriage return; a run in stages says each stage; nothing at all when not enabled."""
+    import flexbeam.io.progress as progress
+
     class Tty(io.StringIO):
         def isatty(self):
             return True
 
+    clock = iter(np.arange(0.0, 1000.0, 0.6))  # every call to the clock: 0.6 s later
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: float(next(clock)))
     log, tty = io.StringIO(), Tty()
     for stream in (log, tty):
         with Progress(10, "run", unit="step", stream=stream) as bar:
             for _ in range(10):
                 bar.advance(1)
-    assert log.getvalue() == ""
+    lines = log.getvalue().splitlines()
+    assert "\r" not in log.getvalue()
+    assert lines[0] == "run: started, 10 steps" and lines[-1].startswith("run: done in ")
+    middle = lines[1:-1]
+    assert 3 <= len(middle) <= 9 and all(ln.startswith("run: ") and " % (" in ln for ln in middle)  # <= 1 a second
     assert "run" in tty.getvalue() and "10/10" in tty.getvalue()
-    off = Tty()
-    with Progress(10, "run", enabled=False, stream=off) as bar:
-        bar.advance(10)
-    assert off.getvalue() == ""
+    off, off_log = Tty(), io.StringIO()
+    for stream in (off, off_log):
+        with Progress(10, "run", enabled=False, stream=stream) as bar:
+            bar.advance(10)
+    assert off.getvalue() == "" and off_log.getvalue() == ""
+    staged = io.StringIO()
+    with Progress(2, "flexbeam fmu build", unit="stage", stream=staged) as bar:
+        bar.stage("trimming")
+        bar.stage("compiling")
+    lines = staged.getvalue().splitlines()
+    assert [ln.split(" (")[0] for ln in lines[:2]] == ["flexbeam fmu build: trimming", "flexbeam fmu build: compiling"]
+    assert lines[2].startswith("flexbeam fmu build: done in ") and len(lines) == 3
+    failed = io.StringIO()
+    with pytest.raises(RuntimeError):
+        with Progress(2, "x", unit="stage", stream=failed) as bar:
+            bar.stage("one")
+            raise RuntimeError("the error says what happened")
+    assert len(failed.getvalue().splitlines()) == 1  # no "done"/"stopped" line after an error
