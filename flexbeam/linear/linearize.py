@@ -231,7 +231,7 @@ class LinearModel:
                 if abs(l) <= max_frequency and l.imag >= -1e-12]
 
     def reduce(self, method: str = "modal", elastic_modes: int = 2, order: int | None = None,
-               tolerance: float | None = None, residualize: bool = True):
+               tolerance: float | None = None, residualize: bool = True, band=None):
         """A reduced-order model (see :mod:`flexbeam.linear.reduce`).
 
         Parameters
@@ -247,11 +247,15 @@ class LinearModel:
         order : int, optional
         tolerance : float, optional
         residualize : bool
+        band : float or (float, float), optional
+            Frequency band of the reported error (``.band``), rad/s: upper end, or lower and upper
+            end (default 0 to a decade above the highest retained mode).
 
         Returns
         -------
         flexbeam.linear.reduce.Reduction
-            The reduced model (``.system``), its measured H-infinity error and bound.
+            The reduced model (``.system``), its measured H-infinity error and bound, and its
+            error over the band, overall and per channel (``.band``).
         """
         from . import reduce as red
 
@@ -264,10 +268,10 @@ class LinearModel:
             el = sorted([l for l, lab in zip(lam, labels) if lab.startswith("elastic") and l.imag >= 0],
                         key=abs)[:elastic_modes]
             keep = rigid + el + [np.conj(l) for l in el]
-            return red.modal_truncation(sys, keep, residualize=residualize)
+            return red.modal_truncation(sys, keep, residualize=residualize, band=band)
         if method in ("balanced", "matchdc"):
             return red.balanced_truncation(sys, order, method="truncate" if method == "balanced" else "matchdc",
-                                           tolerance=tolerance)
+                                           tolerance=tolerance, band=band)
         raise ValueError(f"method must be 'modal', 'balanced' or 'matchdc', got {method!r}")
 
     def with_statespace(self, sys, note: str = "") -> "LinearModel":

@@ -10,7 +10,11 @@ integrators) up to stiff axial and shear roots near 1e5 rad/s.  Two reductions a
   stable part by balanced truncation or singular perturbation approximation (SLICOT through
   slycot), with the a priori bound 2 * (sum of the discarded Hankel singular values).
 
-Every result carries the measured H-infinity error, :func:`hinf_error`.
+Every result carries the measured H-infinity error, :func:`hinf_error`, and the error over the
+band that matters for control (:class:`BandError`, :func:`band_error`): by default from 0 to a
+decade above the highest retained mode, overall and per input-output channel, relative to each
+channel's own gain in the band.  The H-infinity error alone is often set by content far above
+any control bandwidth (the residualised stiff roots of a flexible aircraft near 1e4 rad/s).
 
 Numerics: the model is first equilibrated (a diagonal scaling, SLICOT TB01ID, rounded to powers of 2),
 then brought to an ordered real Schur form (LAPACK DTRSEN) and split by a Sylvester equation
@@ -24,7 +28,7 @@ from __future__ import annotations
 
 import numbers
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -40,6 +44,121 @@ AXIS_RTOL = 1e-9  # grid points this close (relative) to a pole on the jw axis a
 _X_MERGE = 1e6  # within the kept part, merge two blocks rather than decouple them beyond this
 _X_WARN = 1e8  # kept/discarded and stable/unstable splits: warn beyond this
 _COINCIDE_RTOL = 1e-8  # eigenvalues this close (relative) are a repeated root
+BAND_DECADES = 1.0  # the default error band reaches this many decades above the highest retained mode
+#: A channel whose gain in the band is below this fraction of the largest gain of its input column
+#: is round-off (e.g. a lateral output of a symmetric aircraft from a symmetric input): not coupled,
+#: no relative error reported.
+CHANNEL_FLOOR = 1e-8
+
+
+@dataclass(frozen=True, eq=False)
+class BandError:
+    """The error of a reduced model over a frequency band, overall and per channel.
+
+    E(jw) = G_full(jw) - G_reduced(jw) on a grid of the band (0, log-spaced points from 1e-4
+    rad/s or the band's lower end to its upper end, and the damped frequencies of both models'
+    poles inside it; grid points on a pole of the jw axis skipped, as :func:`hinf_error` does).
+
+    Attributes
+    ----------
+    band_rad_s : (float, float)
+        Lower and upper end of the band, rad/s.
+    frequencies_rad_s : ndarray
+        The grid, rad/s.
+    error : float
+        Largest singular value of E over the band (refined near its peak), output unit per
+        input unit.
+    peak_frequency_rad_s : float
+        Where it peaks.
+    channel_error : ndarray (p, m)
+        Per output i and input j, max over the grid of |E_ij(jw)| (the unit of output i per unit
+        of input j).
+    channel_gain : ndarray (p, m)
+        Max over the grid of |G_full,ij(jw)|.
+    channel_relative : ndarray (p, m)
+        ``channel_error / channel_gain``; NaN for a channel that is not coupled (its gain below
+        :data:`CHANNEL_FLOOR` times the largest of its input column: round-off).
+    channel_peak_frequency_rad_s : ndarray (p, m)
+        Where each channel's error peaks, rad/s.
+    input_names, output_names : list of str
+    """
+
+    band_rad_s: tuple
+    frequencies_rad_s: np.ndarray
+    error: float
+    peak_frequency_rad_s: float
+    channel_error: np.ndarray
+    channel_gain: np.ndarray
+    channel_relative: np.ndarray
+    channel_peak_frequency_rad_s: np.ndarray
+    input_names: list
+    output_names: list
+
+    def worst(self) -> tuple[str, str, float, float] | None:
+        """The coupled channel of largest relative error.
+
+        Returns
+        -------
+        (output, input, relative error, frequency rad/s) or None
+            None when no channel is coupled.
+        """
+        rel = np.where(np.isfinite(self.channel_relative), self.channel_relative, -1.0)
+        if not rel.size or rel.max() < 0:
+            return None
+        i, j = np.unravel_index(int(np.argmax(rel)), rel.shape)
+        return (self.output_names[i], self.input_names[j], float(rel[i, j]),
+                float(self.channel_peak_frequency_rad_s[i, j]))
+
+    def table(self) -> str:
+        """The relative error per channel, one row per output, one column per input ("-": not
+        coupled).
+
+        Returns
+        -------
+        str
+        """
+        width = max([len(n) for n in self.output_names] + [6])
+        cols = [max(len(n), 8) for n in self.input_names]
+        lines = [" " * width + "  " + "  ".join(f"{n:>{c}}" for n, c in zip(self.input_names, cols))]
+        for i, out in enumerate(self.output_names):
+            cells = ["-" if not np.isfinite(v) else f"{100 * v:.3g} %" for v in self.channel_relative[i]]
+            lines.append(f"{out:<{width}}  " + "  ".join(f"{c:>{w}}" for c, w in zip(cells, cols)))
+        return "\n".join(lines)
+
+    def summary(self) -> str:
+        """A few lines: the band, the overall error and the worst channel (also the ``repr``).
+
+        Returns
+        -------
+        str
+        """
+        lo, hi = self.band_rad_s
+        lines = [f"error over {lo:.4g} .. {hi:.4g} rad/s: largest singular value {self.error:.3e} at "
+                 f"{self.peak_frequency_rad_s:.4g} rad/s (absolute, output unit per input unit)"]
+        w = self.worst()
+        lines.append("no coupled channel" if w is None else
+                     f"worst channel {w[0]} from {w[1]}: {w[2]:.2%} of its largest gain in the band (error peak "
+                     f"at {w[3]:.4g} rad/s)")
+        return "\n".join(lines)
+
+    __repr__ = summary
+
+    def to_json(self) -> dict:
+        """The band error as JSON: band, overall error and per-channel relative errors (null:
+        not coupled).
+
+        Returns
+        -------
+        dict
+        """
+        w = self.worst()
+        return {"band_rad_s": [float(v) for v in self.band_rad_s], "error": float(self.error),
+                "peak_frequency_rad_s": float(self.peak_frequency_rad_s),
+                "channel_relative_error": {o: {n: (float(v) if np.isfinite(v) else None)
+                                               for n, v in zip(self.input_names, self.channel_relative[i])}
+                                           for i, o in enumerate(self.output_names)},
+                "worst_channel": None if w is None else {"output": w[0], "input": w[1], "relative_error": w[2],
+                                                         "frequency_rad_s": w[3]}}
 
 
 class ReductionError(FlexbeamError, ValueError):
@@ -83,6 +202,9 @@ class Reduction:
         Number of states of the full model.
     n_unstable : int
         Unstable or marginal states kept unchanged (balanced methods; 0 for modal).
+    band : BandError or None
+        The error over the band (default 0 to a decade above the highest retained mode,
+        :data:`BAND_DECADES`), overall and per channel; :meth:`error_in_band` for another band.
     """
 
     system: object
@@ -96,6 +218,24 @@ class Reduction:
     error_peak_frequency_rad_s: float
     full_order: int = 0
     n_unstable: int = 0
+    band: BandError | None = None
+    _parts: tuple | None = field(default=None, repr=False)  # (error responses, signs, poles, atol, full)
+
+    def error_in_band(self, band) -> BandError:
+        """The error over another band (same evaluation as :attr:`band`).
+
+        Parameters
+        ----------
+        band : float or (float, float)
+            Upper end, or lower and upper end, rad/s.
+
+        Returns
+        -------
+        BandError
+        """
+        if self._parts is None:
+            raise ReductionError("error_in_band: this Reduction carries no error parts (built by hand)")
+        return _band_error(*self._parts, _check_band(band, self.kept_eigenvalues), self.system)
 
     def summary(self) -> str:
         """A few lines for a log or a terminal.
@@ -126,6 +266,8 @@ class Reduction:
         if hsv is not None and len(hsv):
             lead = ", ".join(f"{h:.3g}" for h in hsv[:6]) + (", ..." if len(hsv) > 6 else "")
             lines.append(f"Hankel singular values (stable part): {lead}")
+        if self.band is not None:
+            lines += self.band.summary().splitlines()
         return "\n".join(lines)
 
     __repr__ = summary
@@ -201,7 +343,36 @@ def hinf_error(full, reduced, frequencies=None) -> tuple[float, float]:
     return peak, w_peak
 
 
-def modal_truncation(sys, keep, residualize: bool = True) -> Reduction:
+def band_error(full, reduced, band=None) -> BandError:
+    """The error of a reduced model over a frequency band, overall and per channel.
+
+    Evaluated as G_full(jw) - G_reduced(jw) (the reductions of this module evaluate the same
+    difference on the parts that differ, free of cancellation: :attr:`Reduction.band`).
+
+    Parameters
+    ----------
+    full, reduced : control.StateSpace
+        Continuous-time models with the same inputs and outputs.
+    band : float or (float, float), optional
+        Upper end, or lower and upper end, rad/s.  Default: 0 to :data:`BAND_DECADES` decade(s)
+        above the largest |eigenvalue| of ``reduced``.
+
+    Returns
+    -------
+    BandError
+    """
+    Af, Bf, Cf, Df = _matrices(full, "band_error")
+    Ar, Br, Cr, Dr = _matrices(reduced, "band_error")
+    if Df.shape != Dr.shape:
+        raise ReductionError(f"band_error: the full model has {Df.shape[0]} outputs and {Df.shape[1]} "
+                             f"inputs, the reduced one {Dr.shape[0]} and {Dr.shape[1]}: they must match")
+    rf, rr = _Response(Af, Bf, Cf, Df), _Response(Ar, Br, Cr, Dr)
+    poles = np.concatenate([rf.eigenvalues, rr.eigenvalues])
+    return _band_error([rf, rr], [1.0, -1.0], poles, rf.atol + rr.atol, rr,
+                       _check_band(band, np.linalg.eigvals(Ar) if Ar.size else np.zeros(0)), reduced)
+
+
+def modal_truncation(sys, keep, residualize: bool = True, band=None) -> Reduction:
     """Keep chosen eigenvalues exactly; drop or residualise the others.
 
     The model is brought to a real Schur form ordered with the kept eigenvalues first, and the
@@ -227,6 +398,9 @@ def modal_truncation(sys, keep, residualize: bool = True) -> Reduction:
     residualize : bool
         Add the static contribution -C2 A2^-1 B2 of the discarded part to D (DC gain kept
         exactly); the discarded part must then have no zero eigenvalue.  False: drop it.
+    band : float or (float, float), optional
+        Band of :attr:`Reduction.band`, rad/s (upper end, or lower and upper end); default 0 to
+        a decade above the highest kept eigenvalue's magnitude.
 
     Returns
     -------
@@ -268,14 +442,16 @@ def modal_truncation(sys, keep, residualize: bool = True) -> Reduction:
     err = _Response(T2, B2, C2, (-Dres if residualize and k < n else np.zeros_like(D)))
     w = _grid(eig, kept)
     peak, w_peak = _peak([err], [1.0], w, err.eigenvalues, err.atol)
+    parts = ([err], [1.0], np.concatenate([err.eigenvalues, kept]), err.atol, _Response(Am, Bm, Cm, Dr))
     return Reduction(system=red, method="modal residualisation" if residualize else "modal truncation",
                      order=red.nstates, kept_eigenvalues=kept, error_hinf=peak, error_bound=None,
                      hankel_singular_values=None, frequencies_rad_s=w, error_peak_frequency_rad_s=w_peak,
-                     full_order=n, n_unstable=0)
+                     full_order=n, n_unstable=0, band=_band_error(*parts, _check_band(band, kept), red),
+                     _parts=parts)
 
 
 def balanced_truncation(sys, order: int | None = None, method: str = "truncate",
-                        stability_margin: float = 0.0, *, tolerance: float | None = None) -> Reduction:
+                        stability_margin: float = 0.0, *, tolerance: float | None = None, band=None) -> Reduction:
     """Balanced truncation of the stable part; unstable and marginal part kept unchanged.
 
     The model is split (ordered real Schur form and a Sylvester equation) into the part with
@@ -301,6 +477,9 @@ def balanced_truncation(sys, order: int | None = None, method: str = "truncate",
         when slow stable roots sit close to unstable or zero ones (a warning says so).
     tolerance : float, optional
         Instead of ``order``: the smallest order whose a priori bound is <= tolerance.
+    band : float or (float, float), optional
+        Band of :attr:`Reduction.band`, rad/s (upper end, or lower and upper end); default 0 to
+        a decade above the highest kept eigenvalue's magnitude.
 
     Returns
     -------
@@ -364,10 +543,12 @@ def balanced_truncation(sys, order: int | None = None, method: str = "truncate",
     w = _grid(eig, kept)
     peak, w_peak = _peak([full_s, red_s], [1.0, -1.0], w, np.zeros(0), 0.0)
     bound = float(2.0 * np.sum(hsv[r:]))
+    parts = ([full_s, red_s], [1.0, -1.0], np.zeros(0), 0.0, _Response(Ared, Bred, Cred, Dr))
     return Reduction(system=red, method="balanced truncation" if method == "truncate" else "singular perturbation",
                      order=red.nstates, kept_eigenvalues=kept, error_hinf=peak, error_bound=bound,
                      hankel_singular_values=hsv, frequencies_rad_s=w, error_peak_frequency_rad_s=w_peak,
-                     full_order=n, n_unstable=nu)
+                     full_order=n, n_unstable=nu, band=_band_error(*parts, _check_band(band, kept), red),
+                     _parts=parts)
 
 
 # --------------------------------------------------------------------------- input checks
@@ -412,6 +593,18 @@ def _check_grid(frequencies) -> np.ndarray:
     if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w < 0):
         raise ReductionError("hinf_error: frequencies must be a non-empty array of finite values >= 0 (rad/s)")
     return np.unique(w)
+
+
+def _check_band(band, kept) -> tuple[float, float]:
+    """(lo, hi) of a band given as None (0 to BAND_DECADES above max |kept|), HI or (LO, HI), rad/s."""
+    if band is None:
+        kept = np.asarray(kept, complex)
+        top = float(np.max(np.abs(kept))) if kept.size else 0.0
+        return 0.0, max(top, W_MIN) * 10.0 ** BAND_DECADES
+    lo, hi = (0.0, band) if np.ndim(band) == 0 else tuple(band) if len(band) == 2 else (None, None)
+    if lo is None or not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo < hi):
+        raise ReductionError(f"band must be HI or (LO, HI) with 0 <= LO < HI, rad/s; got {band!r}")
+    return float(lo), float(hi)
 
 
 # --------------------------------------------------------------------------- Schur machinery
@@ -793,6 +986,47 @@ def _grid(eig_full, eig_red) -> np.ndarray:
     return np.unique(np.concatenate([[0.0], np.logspace(np.log10(W_MIN), np.log10(top), N_GRID), damped]))
 
 
+def _band_grid(lo: float, hi: float, poles) -> np.ndarray:
+    """0 (when the band starts there), N_GRID log-spaced points over the band (from W_MIN when it
+    starts at 0) and the damped frequencies of the poles inside it."""
+    start = max(lo, min(W_MIN, 1e-3 * hi)) if lo == 0 else lo
+    damped = np.abs(np.asarray(poles, complex).imag)
+    damped = damped[(damped >= lo) & (damped <= hi)]
+    w = np.concatenate([[0.0] if lo == 0 else [], np.logspace(np.log10(start), np.log10(hi), N_GRID), damped])
+    return np.unique(np.clip(w, lo, hi))  # (logspace's ends are hi and start to rounding)
+
+
+def _band_error(responses, signs, poles, atol, red, band, reduced) -> BandError:
+    """The :class:`BandError` of an error E = sum(sign * response) of the reduced model ``red``
+    (a _Response; ``reduced`` its StateSpace): the full model's response is G_red + E."""
+    lo, hi = band
+    allpoles = np.concatenate([np.asarray(poles, complex), red.eigenvalues])
+    w = _band_grid(lo, hi, allpoles)
+    w = w[_axis_mask(w, allpoles, atol + red.atol)]
+    E = sum(s * r(w) for r, s in zip(responses, signs))
+    G = red(w) + E
+    p, m = G.shape[1:]
+    if not w.size or not p or not m:
+        z = np.zeros((p, m))
+        return BandError(band, w, 0.0, lo, z, z.copy(), np.full((p, m), np.nan), z.copy(),
+                         list(reduced.input_labels), list(reduced.output_labels))
+    with np.errstate(invalid="ignore"):
+        absE, absG = np.abs(E), np.abs(G)
+    absE[~np.isfinite(absE)] = np.inf
+    absG[~np.isfinite(absG)] = 0.0  # (a point on a pole of one model only: no finite gain there)
+    k = np.argmax(absE, axis=0)
+    ch_err = np.take_along_axis(absE, k[None], axis=0)[0]
+    ch_gain = absG.max(axis=0)
+    coupled = ch_gain > CHANNEL_FLOOR * ch_gain.max(axis=0, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(coupled & (ch_gain > 0), ch_err / ch_gain, np.nan)
+    peak, w_peak = _peak(responses, signs, w, np.asarray(poles, complex), atol, top=hi, bottom=lo)
+    return BandError(band_rad_s=(lo, hi), frequencies_rad_s=w, error=peak, peak_frequency_rad_s=w_peak,
+                     channel_error=ch_err, channel_gain=ch_gain, channel_relative=rel,
+                     channel_peak_frequency_rad_s=w[k], input_names=list(reduced.input_labels),
+                     output_names=list(reduced.output_labels))
+
+
 def _axis_mask(w, poles, atol) -> np.ndarray:
     """True at grid points to evaluate: not within AXIS_RTOL of a pole on the jw axis."""
     ok = np.ones(len(w), bool)
@@ -813,8 +1047,9 @@ def _sigma_max(responses, signs, w) -> np.ndarray:
     return out
 
 
-def _peak(responses, signs, w, poles, atol) -> tuple[float, float]:
-    """Largest singular value of sum(sign * G) over the grid, refined near the peak."""
+def _peak(responses, signs, w, poles, atol, top: float = np.inf, bottom: float = 0.0) -> tuple[float, float]:
+    """Largest singular value of sum(sign * G) over the grid, refined near the peak (within
+    ``bottom`` .. ``top``, rad/s)."""
     ok = _axis_mask(w, poles, atol)
     wv = w[ok]
     if wv.size == 0:
@@ -825,8 +1060,10 @@ def _peak(responses, signs, w, poles, atol) -> tuple[float, float]:
     if not np.isfinite(peak) or wv.size < 2 or wv[i] == 0.0:
         return peak, w_peak
     # bounded search in log w between the neighbouring grid points (half/double at the ends)
-    lo = wv[i - 1] if i > 0 and wv[i - 1] > 0 else 0.5 * wv[i]
-    hi = wv[i + 1] if i + 1 < wv.size else 2.0 * wv[i]
+    lo = max(wv[i - 1] if i > 0 and wv[i - 1] > 0 else 0.5 * wv[i], bottom)
+    hi = wv[i + 1] if i + 1 < wv.size else min(2.0 * wv[i], top)
+    if not hi > lo:
+        return peak, w_peak
 
     def neg(x):
         om = 10.0 ** x

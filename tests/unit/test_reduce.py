@@ -10,8 +10,8 @@ import scipy.linalg as sla
 control = pytest.importorskip("control")
 pytest.importorskip("slycot")
 
-from flexbeam.linear.reduce import (Reduction, ReductionError, balanced_truncation, frequency_response,  # noqa: E402
-                                    hinf_error, modal_truncation)
+from flexbeam.linear.reduce import (Reduction, ReductionError, balanced_truncation, band_error,  # noqa: E402
+                                    frequency_response, hinf_error, modal_truncation)
 
 INPUTS, OUTPUTS = ["aileron", "elevator"], ["p", "q", "nz"]
 
@@ -364,3 +364,77 @@ def test_reduction_is_a_frozen_result(stable):
         r.order = 3
     text = r.summary()
     assert "modal residualisation: 30 -> 4 states" in text and "H-inf error" in text
+
+
+# --------------------------------------------------------------------------- the error over a band
+
+def test_band_error_against_dense_brute_force(stable):
+    """The band error of a reduction (its default band: 0 to a decade above the highest kept
+    eigenvalue) against fresh dense solves of both models on the same grid and on a 20 x finer
+    one: the channel errors and gains are the grid maxima of |G_full,ij - G_red,ij| and
+    |G_full,ij|, the overall error the largest singular value over the band, refined, never
+    above a finer scan's maximum, never outside the band."""
+    red = modal_truncation(stable, 10)
+    b = red.band
+    top = 10 * np.abs(red.kept_eigenvalues).max()
+    assert b.band_rad_s == (0.0, pytest.approx(top, rel=1e-12))
+    w = b.frequencies_rad_s
+    assert w[0] == 0.0 and w[-1] == pytest.approx(top, rel=1e-12) and np.all(w <= top * (1 + 1e-12))
+    E = _dense_response(stable, w) - _dense_response(red.system, w)
+    G = _dense_response(stable, w)
+    np.testing.assert_allclose(b.channel_error, np.abs(E).max(axis=0), rtol=1e-8)
+    np.testing.assert_allclose(b.channel_gain, np.abs(G).max(axis=0), rtol=1e-8)
+    np.testing.assert_allclose(b.channel_relative, np.abs(E).max(axis=0) / np.abs(G).max(axis=0), rtol=1e-8)
+    grid = _dense_sigma_max(stable, red.system, w)
+    assert grid.max() * (1 - 1e-9) <= b.error
+    i = int(np.argmax(grid))
+    scan = _dense_sigma_max(stable, red.system, np.linspace(w[i - 1], w[min(i + 1, len(w) - 1)], 4001))
+    assert scan.max() <= b.error * (1 + 1e-9) and b.error <= scan.max() * (1 + 1e-6)  # the local peak, refined
+    assert 0.0 <= b.peak_frequency_rad_s <= top
+    np.testing.assert_allclose(b.error, _dense_sigma_max(stable, red.system, [b.peak_frequency_rad_s])[0],
+                               rtol=1e-9)
+    # the worst channel is the largest relative error, named by the model's labels
+    out, inp, rel, w_peak = b.worst()
+    i, j = np.unravel_index(np.nanargmax(b.channel_relative), b.channel_relative.shape)
+    assert (out, inp, rel) == (OUTPUTS[i], INPUTS[j], pytest.approx(b.channel_relative[i, j]))
+    assert w_peak == w[np.argmax(np.abs(E[:, i, j]))]
+    # a band above everything kept sees more error than the default one
+    wide = red.error_in_band(10 * top)
+    assert wide.band_rad_s == (0.0, 10 * top) and wide.error >= b.error * (1 - 1e-12)
+
+
+def test_band_error_of_balanced_truncation_and_of_any_pair(unstable):
+    """A band (LO, HI) of balanced truncation, with the unstable part and the integrator kept:
+    the error over the band equals band_error of the two models (the direct difference), and a
+    lower band edge keeps the grid and the peak inside it."""
+    red = balanced_truncation(unstable, 12, band=(0.5, 20.0))
+    b = red.band
+    assert b.band_rad_s == (0.5, 20.0)
+    assert b.frequencies_rad_s.min() >= 0.5 and b.frequencies_rad_s.max() <= 20.0
+    assert 0.5 <= b.peak_frequency_rad_s <= 20.0
+    direct = band_error(unstable, red.system, (0.5, 20.0))
+    np.testing.assert_allclose(direct.channel_error, b.channel_error, rtol=1e-6)
+    np.testing.assert_allclose(direct.error, b.error, rtol=1e-6)
+    E = _dense_response(unstable, b.frequencies_rad_s) - _dense_response(red.system, b.frequencies_rad_s)
+    np.testing.assert_allclose(b.channel_error, np.abs(E).max(axis=0), rtol=1e-6)
+    with pytest.raises(ReductionError, match="LO < HI"):
+        red.error_in_band((20.0, 1.0))
+
+
+def test_band_error_leaves_out_channels_at_round_off():
+    """An output that no input reaches (a lateral output of a symmetric aircraft from symmetric
+    inputs: its gain at round-off) has no relative error (NaN, '-' in the table), while its
+    absolute error is still reported; the summary names the worst coupled channel."""
+    A = np.diag([-1.0, -10.0, -100.0])
+    B = np.array([[1.0], [1.0], [1.0]])
+    C = np.array([[1.0, 1.0, 1.0], [1e-17, 0.0, 0.0]])
+    sys = control.ss(A, B, C, np.zeros((2, 1)), inputs=["u"], outputs=["y", "lateral"])
+    red = modal_truncation(sys, 2)
+    b = red.band
+    assert np.isfinite(b.channel_relative[0, 0]) and np.isnan(b.channel_relative[1, 0])
+    assert b.channel_error[1, 0] >= 0
+    rows = b.table().splitlines()
+    assert rows[2].split()[:2] == ["lateral", "-"]
+    assert b.worst()[:2] == ("y", "u")
+    assert "worst channel y from u" in red.summary() and len(repr(red)) < 1000
+    assert b.to_json()["channel_relative_error"]["lateral"]["u"] is None

@@ -254,6 +254,25 @@ def test_reduced_models_of_the_aircraft(wing):
         assert red.error_hinf == pytest.approx(float(norm), rel=_peak_rtol(err, float(w_peak))), red.method
         assert red.error_peak_frequency_rad_s == pytest.approx(float(w_peak), rel=1e-3), red.method
     assert bal.order == 30 and bal.error_hinf <= bal.error_bound * (1 + 1e-6)
+    # the error over a band, per channel (what `flexbeam linearize --reduce` reports): both models'
+    # frequency responses, with their integrators, from python-control (SLICOT TB05AD: a Hessenberg
+    # form, not flexbeam's Schur back substitution) on the band's own grid from 0.01 rad/s (below
+    # it the integrators' 1/w dominates both responses); the default band reaches a decade above
+    # the highest kept eigenvalue
+    for red in (bal, mod):
+        assert red.band.band_rad_s == (0.0, pytest.approx(10 * np.abs(red.kept_eigenvalues).max(), rel=1e-12))
+        b = red.error_in_band((0.01, red.band.band_rad_s[1]))
+        w = b.frequencies_rad_s
+        assert w.min() >= 0.01 and w.max() <= red.band.band_rad_s[1]
+        G_full = np.moveaxis(control.frequency_response(full, omega=w).complex, -1, 0)
+        E = G_full - np.moveaxis(control.frequency_response(red.system, omega=w).complex, -1, 0)
+        gain = np.abs(G_full).max(axis=0)
+        np.testing.assert_allclose(b.channel_gain, gain, rtol=2e-6)  # (the two solvers agree to ~4e-7 here)
+        assert np.all(np.abs(b.channel_error - np.abs(E).max(axis=0)) <= 1e-6 * gain + 1e-5 * b.channel_error)
+        assert np.linalg.svd(E, compute_uv=False)[:, 0].max() <= b.error * (1 + 1e-5)
+        coupled = np.isfinite(b.channel_relative)
+        assert coupled.all()  # (longitudinal outputs of longitudinal inputs: all coupled)
+        np.testing.assert_allclose(b.channel_relative, b.channel_error / b.channel_gain, rtol=1e-12)
     marginal = lm.poles[lm.poles.real > -1e-9]
     assert np.all(_match(np.linalg.eigvals(bal.system.A), marginal, 1e-8))
     assert mod.order < lm.n_states
