@@ -257,16 +257,27 @@ def test_resume_computes_only_the_missing_cases(tmp_path):
     assert all(read_result(tmp_path / "part", c) is None for c in changed.cases())
 
 
-def test_cli_runs_serial_and_writes_the_outputs(tmp_path):
+def test_cli_runs_serial_and_writes_the_outputs(tmp_path, capsys):
+    """The campaign's stdout counts its warnings (by kind, as summary.json lists them: here the
+    short settle_s leaves extremes at the end of the runs); progress goes to stderr (silent with
+    --quiet)."""
     from flexbeam.cli import main
 
-    text = SMALL.replace("gradient_lengths_m = [9.0, 15.0, 25.0]", "gradient_lengths_m = [9.0]")
+    text = SMALL.replace("gradient_lengths_m = [9.0, 15.0, 25.0]", "gradient_lengths_m = [9.0]").replace(
+        "settle_s = 0.5", "settle_s = 0.0")
     out = tmp_path / "out"
     assert main(["campaign", str(small_campaign(tmp_path, text)), "--out", str(out), "--serial", "--quiet"]) == 0
     for f in ("summary.json", "envelope.csv", "envelope.png", "correlated_loads.png"):
         assert (out / f).is_file(), f
     s = json.loads((out / "summary.json").read_text())
     assert (s["cases"], s["completed"], s["failed"]) == (4, 4, [])
+    stdout, stderr = capsys.readouterr()
+    n, cases = len(s["warnings"]), len({w["case"] for w in s["warnings"]})
+    assert n > 0 and stderr == ""
+    assert f"4/4 cases completed (4 computed now, 0 failed, {n} warnings in {cases} case" in stdout
+    extreme = sum("extreme in the last 5 %" in w["warning"] for w in s["warnings"])
+    assert f"  {extreme} x in " in stdout and "extreme in the last 5 % of the run; gusts.settle_s may be too short" \
+        in stdout and "summary.json" in stdout
     r = json.loads(next((out / "cases").glob("*H9_up.json")).read_text())
     # an up gust bends the wing up: the root bending grows in magnitude, the tip rises
     assert r["loads"]["tip_dz_wing_m"]["max"] > r["loads"]["tip_dz_wing_m"]["trim"] + 0.01
@@ -390,3 +401,19 @@ def test_cases_report_validity_and_the_summary_flags_those_that_left_the_range(t
     assert rows[0].split(",")[:3] == ["case", "kind", "surface"] and len(rows) == 3
     flagged = {line.split(",")[0]: line.split(",")[-1] for line in rows[1:]}
     assert flagged == {up: "False", down: "True"}
+
+
+@pytest.mark.slow
+def test_the_bundled_campaign_converges_its_envelope(tmp_path):
+    """examples/campaigns/flying_wing_gusts.toml flies each gust run one phugoid period past the
+    gust: no case has an extreme in the last 5 % of its run, no case fails, and the campaign's
+    own warnings are zero (66 cases; a few minutes serially)."""
+    spec = load_campaign(ROOT / "examples" / "campaigns" / "flying_wing_gusts.toml")
+    res = run_campaign(spec, tmp_path / "out", progress=False, plots=False)
+    assert len(res.completed) == 66 and res.failed == []
+    assert res.warnings == [], res.warning_counts()
+    for c in spec.cases():
+        r = json.loads((tmp_path / "out" / "cases" / f"{c.id}.json").read_text())
+        if c.kind == "gust":  # the root bending's extremes, directly: inside the run
+            ld = r["loads"]["root_M2_wing_Nm"]
+            assert max(ld["t_max_s"], ld["t_min_s"]) < 0.95 * r["t_end_s"], c.id

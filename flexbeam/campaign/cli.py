@@ -20,7 +20,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--serial", action="store_true", help="run in this process (no Dask)")
     p.add_argument("--no-resume", action="store_true", help="recompute every case")
     p.add_argument("--no-plots", action="store_true", help="do not draw the plots")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
@@ -64,8 +64,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"flexbeam: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     s = res.summary()
+    n_cases = len({w["case"] for w in res.warnings})
     print(f"{spec.name}: {s['completed']}/{s['cases']} cases completed ({len(res.computed)} computed now, "
-          f"{len(s['failed'])} failed) in {res.wall_time_s:.1f} s; results in {args.out}")
+          f"{len(s['failed'])} failed, {len(res.warnings)} warning{'s' if len(res.warnings) != 1 else ''}"
+          + (f" in {n_cases} case{'s' if n_cases != 1 else ''}" if res.warnings else "")
+          + f") in {res.wall_time_s:.1f} s; results in {args.out}")
+    counts = res.warning_counts()
+    for kind, n, in_cases in counts[:5]:
+        print(f"  {n} x in {in_cases} case{'s' if in_cases != 1 else ''}: {kind[:200]}")
+    if len(counts) > 5:
+        print(f"  ... and {len(counts) - 5} other kinds")
+    if res.warnings:
+        print(f"  (every warning with its case in {args.out}/summary.json)")
     for f in s["failed"][:10]:
         print(f"  failed: {f['case']}: {f['reason'][:200]}")
     if s["completed"] == 0:

@@ -154,6 +154,7 @@ def write_outputs(spec, cases, res, plots: bool = True) -> None:
     summary["name"] = spec.name
     summary["computed_now"] = len(res.computed)
     summary["warnings"] = [{"case": c.id, "warning": w} for c, r in _results(cases, out) for w in r.get("warnings", [])]
+    res.warnings = list(summary["warnings"])
     summary["wall_time_s"] = res.wall_time_s
     results = _results(cases, out)
     val = validity_rows(results)
@@ -178,5 +179,6 @@ def write_outputs(spec, cases, res, plots: bool = True) -> None:
             return
         from .plots import plot_correlated, plot_envelope
 
-        plot_envelope(results, out / "envelope.png")
-        plot_correlated(results, env, out / "correlated_loads.png")
+        title = f"{spec.name} ({spec.description})" if spec.description else spec.name
+        plot_envelope(results, out / "envelope.png", title=title)
+        plot_correlated(results, env, out / "correlated_loads.png", title=title)

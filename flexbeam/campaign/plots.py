@@ -16,11 +16,29 @@ def _pyplot():
     return plt
 
 
+def _unit(unit: str) -> tuple[float, str]:
+    """(factor, unit drawn) of a load's unit: angles in degrees (the data stay in radians)."""
+    return {"rad": (180.0 / np.pi, "deg"), "rad/s": (180.0 / np.pi, "deg/s")}.get(unit, (1.0, unit))
+
+
+def _suptitle(fig, text: str) -> None:
+    """The figure's title, wrapped to its width (about 13 characters per inch at 10 pt)."""
+    import textwrap
+
+    fig.suptitle("\n".join(textwrap.wrap(text, width=max(int(13 * fig.get_figwidth()), 40))), fontsize=10)
+
+
+def _plain(ax) -> None:
+    from ..io.plot import plain_axis
+
+    plain_axis(ax, "both")
+
+
 def _gusts(results):
     return [(c, r) for c, r in results if r.get("kind") == "gust" and r.get("status") == "ok"]
 
 
-def plot_envelope(results, path, loads=None) -> None:
+def plot_envelope(results, path, loads=None, title: str = "") -> None:
     """Peak loads of the gust cases: against the gradient length H (a line per airspeed,
     direction and mass case: solid the maximum, dashed the minimum) and, over every H,
     against the airspeed.
@@ -32,6 +50,8 @@ def plot_envelope(results, path, loads=None) -> None:
         PNG file.
     loads : list of str, optional
         Default: every monitored load.
+    title : str
+        The campaign: its name and what it flies (and the aircraft).
     """
     plt = _pyplot()
     g = _gusts(results)
@@ -46,33 +66,37 @@ def plot_envelope(results, path, loads=None) -> None:
     speeds: dict = {}
     for i, name in enumerate(loads):
         ax, ax2 = axes[i]
+        f, unit = _unit(g[0][1]["loads"][name]["unit"])
         for (mass, cond, d), items in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1].airspeed_m_s,
                                                                              kv[0][2])):
             items.sort(key=lambda t: t[0])
             H = [t[0] for t in items]
             lab = f"{mass} {cond.label} {d}" if len({k[0] for k in groups}) > 1 else f"{cond.label} {d}"
-            ln, = ax.plot(H, [t[1]["loads"][name]["max"] for t in items], "o-", ms=3, label=lab)
-            ax.plot(H, [t[1]["loads"][name]["min"] for t in items], "o--", ms=3, color=ln.get_color())
+            ln, = ax.plot(H, [f * t[1]["loads"][name]["max"] for t in items], "o-", ms=3, label=lab)
+            ax.plot(H, [f * t[1]["loads"][name]["min"] for t in items], "o--", ms=3, color=ln.get_color())
             key = (mass, cond.density_kg_m3)
             s = speeds.setdefault(name, {}).setdefault(key, {})
             v = cond.airspeed_m_s
             hi = max(t[1]["loads"][name]["max"] for t in items)
             lo = min(t[1]["loads"][name]["min"] for t in items)
             s[v] = (max(hi, s.get(v, (hi, lo))[0]), min(lo, s.get(v, (hi, lo))[1]))
-        unit = g[0][1]["loads"][name]["unit"]
         ax.set_ylabel(f"{name}\n[{unit}]", fontsize=8)
         ax.grid(True, alpha=0.3)
         for (mass, rho), s in speeds[name].items():
             V = sorted(s)
-            ln, = ax2.plot(V, [s[v][0] for v in V], "s-", ms=4, label=f"{mass} rho={rho:.4g}")
-            ax2.plot(V, [s[v][1] for v in V], "s--", ms=4, color=ln.get_color())
+            ln, = ax2.plot(V, [f * s[v][0] for v in V], "s-", ms=4, label=f"{mass} rho={rho:.4g}")
+            ax2.plot(V, [f * s[v][1] for v in V], "s--", ms=4, color=ln.get_color())
         ax2.grid(True, alpha=0.3)
+        _plain(ax)
+        _plain(ax2)
     axes[0, 0].legend(fontsize=6, ncol=2)
     axes[0, 1].legend(fontsize=6)
     axes[-1, 0].set_xlabel("gust gradient length H [m]")
     axes[-1, 1].set_xlabel("airspeed [m/s] (envelope over H and direction)")
     axes[0, 0].set_title("peak loads against gust length (solid max, dashed min)", fontsize=9)
     axes[0, 1].set_title("envelope against airspeed", fontsize=9)
+    if title:
+        _suptitle(fig, f"{title}: gust envelope ({len(g)} gust cases)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -94,7 +118,7 @@ def _pairs(names, ranges):
     return pairs or ([tuple(names[:2])] if len(names) >= 2 else [])
 
 
-def plot_correlated(results, env, path) -> None:
+def plot_correlated(results, env, path, title: str = "") -> None:
     """Correlated loads: the simultaneous values of two loads (bending and torsion, see :func:`_pairs`) over every gust case's time
     history (grey), with the cases giving the envelope's extremes of either marked.
 
@@ -105,6 +129,8 @@ def plot_correlated(results, env, path) -> None:
         From :func:`flexbeam.campaign.outputs.envelope`.
     path : path
         PNG file.
+    title : str
+        The campaign: its name and what it flies (and the aircraft).
     """
     plt = _pyplot()
     g = _gusts(results)
@@ -117,8 +143,9 @@ def plot_correlated(results, env, path) -> None:
     fig, axes = plt.subplots(1, len(pairs), figsize=(5.5 * len(pairs), 4.6), squeeze=False)
     ids = {c.id: r for c, r in g}
     for ax, (a, b) in zip(axes[0], pairs):
+        (fa, ua), (fb, ub) = _unit(g[0][1]["loads"][a]["unit"]), _unit(g[0][1]["loads"][b]["unit"])
         for c, r in g:
-            ax.plot(r["series"][a], r["series"][b], color="0.7", lw=0.6)
+            ax.plot(fa * np.asarray(r["series"][a]), fb * np.asarray(r["series"][b]), color="0.7", lw=0.6)
         marks = []
         for load in (a, b):
             e = byname[load]
@@ -127,13 +154,16 @@ def plot_correlated(results, env, path) -> None:
         for k, (cid, t, lab) in enumerate(marks):
             r = ids[cid]
             i = int(np.argmin(np.abs(np.asarray(r["t_s"]) - t)))
-            ax.plot(r["series"][a][i], r["series"][b][i], "os^v"[k], ms=7,
+            ax.plot(fa * r["series"][a][i], fb * r["series"][b][i], "os^v"[k], ms=7,
                     label=f"{lab}: {cid}")
-        ax.set_xlabel(f"{a} [{g[0][1]['loads'][a]['unit']}]")
-        ax.set_ylabel(f"{b} [{g[0][1]['loads'][b]['unit']}]")
+        ax.set_xlabel(f"{a} [{ua}]")
+        ax.set_ylabel(f"{b} [{ub}]")
         ax.grid(True, alpha=0.3)
+        _plain(ax)
         ax.legend(fontsize=6)
         ax.set_title("correlated loads over every gust case", fontsize=9)
+    if title:
+        _suptitle(fig, f"{title}: correlated loads")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

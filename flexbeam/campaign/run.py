@@ -5,36 +5,14 @@ from __future__ import annotations
 import concurrent.futures as cf
 import json
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..io.progress import Progress
 from .cases import FORMAT, Case, expected_cost, run_case
 from .executor import is_dask_client
 from .spec import CampaignSpec, load_campaign
-
-
-def progress_bar(total: int, desc: str, enabled: bool = True):
-    """The campaign's progress bar: tqdm on stderr, shown only when stderr is a terminal (none
-    without tqdm)."""
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        class _NoBar:
-            def update(self, n=1):
-                pass
-
-            def set_postfix_str(self, s, refresh=True):
-                pass
-
-            def close(self):
-                pass
-
-        return _NoBar()
-
-    return tqdm(total=total, desc=desc, unit="case", file=sys.stderr,
-                disable=not enabled or not sys.stderr.isatty())
 
 
 @dataclass
@@ -54,6 +32,9 @@ class CampaignResult:
     computed : list of str
         Cases computed in this run (the others were resumed from their files).
     wall_time_s : float
+    warnings : list of dict
+        ``{"case": id, "warning": text}`` of every completed case (as in ``summary.json``; filled
+        when the outputs are written).
     """
 
     out_dir: Path
@@ -62,6 +43,24 @@ class CampaignResult:
     failed: list = field(default_factory=list)
     computed: list = field(default_factory=list)
     wall_time_s: float = 0.0
+    warnings: list = field(default_factory=list)
+
+    def warning_counts(self) -> list[tuple[str, int, int]]:
+        """The warnings by kind: (text without the load's name, count, number of cases), most
+        frequent first.
+
+        Returns
+        -------
+        list of (str, int, int)
+        """
+        kinds: dict = {}
+        for w in self.warnings:
+            text = w["warning"]
+            head, sep, tail = text.partition(": ")
+            kind = tail if sep and " " not in head else text  # "root_M2_wing_Nm: extreme ..." -> "extreme ..."
+            n, cases = kinds.get(kind, (0, set()))
+            kinds[kind] = (n + 1, cases | {w["case"]})
+        return sorted(((k, n, len(c)) for k, (n, c) in kinds.items()), key=lambda x: -x[1])
 
     def summary(self) -> dict:
         """The contents of ``summary.json``."""
@@ -118,7 +117,8 @@ def run_campaign(spec: CampaignSpec | str | os.PathLike, out_dir, *, executor=No
         submitted to its cluster (a worker that dies has its cases rerun elsewhere by the
         scheduler).  Any ``concurrent.futures.Executor``: submitted to it.
     progress : bool
-        A progress bar on stderr (only on a terminal).
+        Progress on stderr (:class:`flexbeam.io.progress.Progress`: a bar on a terminal, a line
+        per tenth of the cases in a log).
     resume : bool
         Skip the cases whose result file exists with the same fingerprint.
     timeout_s : float, optional
@@ -150,8 +150,8 @@ def run_campaign(spec: CampaignSpec | str | os.PathLike, out_dir, *, executor=No
             res.completed.append(c.id)
             if r.get("status") != "ok":
                 res.failed.append({"case": c.id, "reason": r.get("reason", "")})
-    bar = progress_bar(len(cases), spec.name, progress)
-    bar.update(len(cases) - len(todo))
+    bar = Progress(len(cases), spec.name, unit="case", enabled=progress)
+    bar.advance(len(cases) - len(todo), "resumed")
 
     def done(result: dict) -> None:
         _store(out_dir, result)
@@ -159,8 +159,7 @@ def run_campaign(spec: CampaignSpec | str | os.PathLike, out_dir, *, executor=No
         res.computed.append(result["case"])
         if result["status"] != "ok":
             res.failed.append({"case": result["case"], "reason": result["reason"]})
-        bar.update(1)
-        bar.set_postfix_str(f"{result['case']}: {result['status']}", refresh=False)
+        bar.advance(1, f"{result['case']}: {result['status']}")
         if on_result is not None:
             on_result(result)
 
