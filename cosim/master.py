@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from flexbeam.fmu import FMUSlave, report_from_outputs
-from flexbeam.io import Progress
+from flexbeam.io import Progress, grid_times
 
 from .atmosphere import JSBSimAtmosphere
 from .checks import Ports, check_scenario
@@ -39,7 +39,8 @@ from .scenario import Scenario, load_scenario
 __all__ = ["RECORDED", "Recording", "cost_ratio", "fmu_for", "replay", "run", "trim_jsbsim_throttle"]
 
 
-def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density_kg_m3: float | None = None) -> Path:
+def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density_kg_m3: float | None = None,
+            progress: bool = False) -> Path:
     """Build (or reuse from a cache) the native FMU of an aircraft file.
 
     One FMU per aircraft serves every scenario: the FMU trims at initialisation at its
@@ -53,6 +54,8 @@ def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density
         Default: ``<tempdir>/flexbeam-cosim``.
     airspeed_m_s, density_kg_m3 : float, optional
         Condition of the build-time trim (default: the aircraft file's); part of the cache key.
+    progress : bool
+        Say the stages of a build on stderr (:func:`flexbeam.fmu.build_fmu`).
 
     Returns
     -------
@@ -77,7 +80,7 @@ def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density
     cache.mkdir(parents=True, exist_ok=True)
     out = cache / f"{aircraft.stem}-{digest}.fmu"
     if not out.is_file():
-        build_fmu(aircraft, out, airspeed_m_s=airspeed_m_s, density_kg_m3=density_kg_m3)
+        build_fmu(aircraft, out, airspeed_m_s=airspeed_m_s, density_kg_m3=density_kg_m3, progress=progress)
     return out
 
 
@@ -130,7 +133,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
                            airspeed_m_s=sc.airspeed_m_s if sc.turbulence is not None else 0.0)
     rho0 = sc.density_kg_m3 if sc.density_kg_m3 is not None else atm.density(sc.altitude_m)
     fmu_file = Path(fmu_path) if fmu_path else (sc.fmu if sc.fmu else
-                                                fmu_for(sc.aircraft))  # trimmed at initialisation
+                                                fmu_for(sc.aircraft, progress=progress))  # trimmed at initialisation
     slave = _open_slave(fmu_file, sc, rho0)
     try:
         ports = Ports.of(slave.outputs, slave.inputs)
@@ -154,6 +157,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
         saved = [None]
         retries: list = []
         status, message = "ok", ""
+        recorded_t = grid_times(np.arange(n_steps + 1), H)  # exact decimals k H in the recording
         t_loop, c_loop = time.perf_counter(), time.thread_time()
         try:
             with Progress(n_steps, "cosim", unit="step", enabled=progress) as bar:
@@ -162,7 +166,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
                     y = out_port.read()
                     u, throttle, thrust, sps = coupler.inputs(t, dict(zip(out_names, y.tolist())),
                                                               final=k == n_steps)
-                    recorder.add(t, y, u, throttle, thrust, sps)
+                    recorder.add(float(recorded_t[k]), y, u, throttle, thrust, sps)
                     if k == n_steps:
                         break
                     if in_port is None:
@@ -182,6 +186,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
     finally:
         slave.close()
     rec = recorder.recording(status, message, retries, sc.record, stepping, stepping_cpu)
+    rec.title = case_title(sc, fmu_file)
     if limits:  # the validity monitoring of the recorded outputs (flexbeam.timedomain.validity)
         rec.validity = report_from_outputs(rec.time_s, rec.outputs, limits)
         rec.validity_log = validity_log
@@ -190,6 +195,42 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
     if plot is not None:
         rec.plot(plot)
     return rec
+
+
+def case_title(sc: Scenario, fmu_file=None) -> str:
+    """The aircraft and the case of a scenario, for a plot's title and a recording's summary:
+    the aircraft's name, the scenario file, the condition, the gust or turbulence, the controllers.
+
+    Parameters
+    ----------
+    sc : Scenario
+    fmu_file : path-like, optional
+        The FMU run (named when the scenario gives no aircraft file).
+
+    Returns
+    -------
+    str
+    """
+    name = None
+    if sc.aircraft is not None:
+        try:
+            from flexbeam.model.config import load_aircraft
+
+            name = load_aircraft(sc.aircraft).name
+        except Exception:  # (a title is no reason to fail a finished run)
+            name = None
+    name = name or Path(fmu_file or sc.fmu or "aircraft").stem
+    case = [f"{sc.duration_s:g} s at {sc.airspeed_m_s:g} m/s, {sc.altitude_m:g} m"]
+    if sc.gust is not None:
+        g = sc.gust
+        case.append(f"1-cos gust {abs(g.amplitude_m_s):g} m/s {'up' if g.amplitude_m_s >= 0 else 'down'}, "
+                    f"{g.length_m:g} m, at {g.start_s:g} s")
+    if sc.turbulence is not None and sc.turbulence.severity:
+        case.append(f"turbulence ({sc.turbulence.type}, severity {sc.turbulence.severity})")
+    if sc.controllers:
+        case.append(f"{len(sc.controllers)} controller(s) in the loop")
+    source = Path(sc.source).stem if sc.source and sc.source != "<python>" else "scenario"
+    return f"{name}: {source}, " + ", ".join(case)
 
 
 def _macro_step(slave, t: float, H: float, rollback: bool, retries: list, saved: list | None = None) -> str:

@@ -1,7 +1,9 @@
 """What a co-simulation run records: :class:`Recording`, one row per macro-step boundary.
 
 Signal names are the FMU's (:mod:`flexbeam.timedomain.signals`: SI units in the names, NED axes); the
-time is ``time_s``.  CSV through :mod:`flexbeam.io.csvio`, the one writer of the project.
+time is ``time_s`` (exact decimals k H).  CSV through :mod:`flexbeam.io.csvio`, the one writer of
+the project: the outputs, then every input the run set (an input it never set, such as the
+throttle of a run without JSBSim propulsion, has no column).
 """
 from __future__ import annotations
 
@@ -52,6 +54,9 @@ class Recording:
     validity_log : list of str
         The FMU's own validity warnings (each event once, seen at its internal steps' outputs
         at the end of every communication step).
+    title : str
+        The aircraft and the case (scenario, condition, gust or turbulence), for plots and the
+        summary.
     """
 
     time_s: np.ndarray
@@ -72,6 +77,34 @@ class Recording:
     stepping_cpu_time_s: float = 0.0
     validity: object = None
     validity_log: list = field(default_factory=list)
+    title: str = ""
+
+    def summary(self) -> str:
+        """A few lines: the case, the run and the main signals' ranges (also the ``repr``; the
+        arrays stay in the attributes).
+
+        Returns
+        -------
+        str
+        """
+        t = np.asarray(self.time_s)
+        head = f"Recording ({self.title or 'co-simulation'}): {len(t)} samples"
+        if len(t):
+            head += f", {t[0]:g} .. {t[-1]:g} s"
+        head += f", {self.status}" + (f" ({self.message[:160]})" if self.message else "")
+        lines = [head]
+        if len(t):
+            lines.append("  " + ", ".join(f"{k} {np.nanmin(getattr(self, k)):.5g} .. {np.nanmax(getattr(self, k)):.5g}"
+                                          for k in ("altitude_m", "airspeed_m_s", "alpha_rad", "pitch_rad",
+                                                    "tip_dz_wing_m") if np.any(np.isfinite(getattr(self, k)))))
+        lines.append(f"  {len(self.outputs)} outputs, {len(self.inputs)} inputs recorded"
+                     + (f"; {len(self.retries)} macro step(s) redone" if self.retries else "")
+                     + ("; outside the aerodynamic model's range" if self.validity is not None and not self.validity.ok
+                        else ""))
+        lines.append("  arrays in .time_s, .outputs[name], .inputs[name]; .plot(), .to_csv()")
+        return "\n".join(lines)
+
+    __repr__ = summary
 
     @property
     def time(self):
@@ -91,13 +124,15 @@ class Recording:
             cols[k] = getattr(self, k)
         for d in (self.outputs, self.inputs):
             for k, v in d.items():
+                if d is self.inputs and not np.any(np.isfinite(np.asarray(v, float))):
+                    continue  # an input the run never set (the throttle without JSBSim's motors)
                 if self.record is None or k in self.record or k.startswith("max_alpha_"):
                     cols.setdefault(k, v)  # (the validity outputs always)
         return cols
 
     def to_csv(self, path) -> Path:
-        """Write the recording as CSV (:mod:`flexbeam.io.csvio`; a missing value, e.g. the throttle
-        without a throttle, as an empty cell).
+        """Write the recording as CSV (:mod:`flexbeam.io.csvio`; :meth:`columns`: an input the run
+        never set has no column, a missing value elsewhere is an empty cell).
 
         Parameters
         ----------
@@ -109,52 +144,57 @@ class Recording:
         """
         return write_columns(path, self.columns())
 
-    def plot(self, path) -> Path:
-        """Plot altitude, airspeed, angle of attack, pitch, tip deflection, thrust and density.
+    def plot(self, path=None, title: str | None = None):
+        """Plot the run: the inputs that vary (JSBSim's wind as updraft and horizontal
+        components, thrust or throttle, controls, density), then altitude, airspeed, angle of
+        attack, pitch, tip deflection and each surface's largest angle of attack (with the
+        model's range), angles in degrees, no offset on any axis; a signal that stays constant
+        gets no panel but its value under the plot.
 
         Drawn on a stand-alone matplotlib figure: the pyplot backend (a notebook's) is left alone.
 
         Parameters
         ----------
-        path : path-like
-            Image file (PNG).
+        path : path-like, optional
+            Image file (PNG) to write.
+        title : str, optional
+            Default :attr:`title` (the aircraft and the case).
 
         Returns
         -------
-        Path
+        matplotlib.figure.Figure
         """
         from matplotlib.figure import Figure
 
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        from flexbeam.io.plot import time_history_figure
+        from flexbeam.timedomain.simulate import plotted_inputs
+
+        outputs = [(k, getattr(self, k)) for k in ("altitude_m", "airspeed_m_s", "alpha_rad", "pitch_rad",
+                                                   "tip_dz_wing_m")]
         alphas = [k for k in self.outputs if k.startswith("max_alpha_")]
-        fig = Figure(figsize=(7, 12 + 1.5 * bool(alphas)))
-        axes = fig.subplots(len(RECORDED) + bool(alphas), 1, sharex=True)
-        for ax, k in zip(axes, RECORDED):
-            ax.plot(self.time_s, getattr(self, k))
-            ax.set_ylabel(k, fontsize=8)
-            ax.grid(True, alpha=0.3)
-        if alphas:  # the validity monitoring: each surface's largest angle of attack, and its range
-            ax = axes[len(RECORDED)]
-            for k in alphas:
-                ax.plot(self.time_s, self.outputs[k], label=k, lw=0.8)
-            lims = self.validity.surfaces.values() if self.validity is not None else []
-            for v in lims:
+        outputs += [(k, self.outputs[k]) for k in alphas]
+        inputs = plotted_inputs({k: v for k, v in self.inputs.items() if not k.startswith("setpoint:")})
+        fig = Figure()
+        axes = time_history_figure(fig, self.time_s, inputs, outputs, title or self.title or "co-simulation")
+        lims = self.validity.surfaces if self.validity is not None else {}
+        for k in alphas:  # the validity monitoring: the range of the surface's model
+            v = lims.get(k[len("max_alpha_"):-len("_rad")])
+            ax = axes.get(k)
+            if v is not None and ax is not None:
                 for b in (v.low_rad, v.high_rad):
                     if np.isfinite(b):
-                        ax.axhline(b, color="r", lw=0.6, ls="--")
-            ax.set_ylabel("max alpha (rad)", fontsize=8)
-            ax.legend(fontsize=6)
-            ax.grid(True, alpha=0.3)
-        axes[-1].set_xlabel("time_s")
+                        ax.axhline(np.degrees(b), color="r", lw=0.6, ls="--")
+        first = next(iter(axes.values()))
         if self.status != "ok":
-            axes[0].set_title(f"stopped: {self.message}", fontsize=8)
+            first.set_title(f"stopped: {self.message}", fontsize=8, loc="right", color="r")
         elif self.validity is not None and not self.validity.ok:
-            axes[0].set_title("outside the aerodynamic model's range: " + "; ".join(
-                m.split(" (max")[0] for m in self.validity.messages()), fontsize=6)
-        fig.tight_layout()
-        fig.savefig(path, dpi=100)
-        return path
+            first.set_title("outside the aerodynamic model's range: " + "; ".join(
+                m.split(" (max")[0] for m in self.validity.messages()), fontsize=6, loc="right", color="r")
+        if path is not None:
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(path, dpi=100, bbox_inches="tight")
+        return fig
 
 
 class Recorder:
@@ -234,7 +274,7 @@ class Recorder:
         Y, U, S = self.Y[:n].copy(), self.U[:n].copy(), self.S[:n].copy()
         outputs = {name: Y[:, j] for j, name in enumerate(self.out_names)}
         inputs = {name: U[:, j] for j, name in enumerate(self.in_names)}
-        inputs["throttle"] = U[:, -2]
+        inputs["throttle"] = U[:, -2]  # (NaN without one: Recording.columns leaves it out)
         for j, name in enumerate(self.sp_names):
             inputs[f"setpoint:{name}"] = S[:, j]
         missing = np.full(n, np.nan)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+from decimal import Decimal
 from pathlib import Path
 from typing import Iterable
 
@@ -38,6 +39,34 @@ def cell(value) -> str:
         v = float(value)
         return "" if math.isnan(v) else repr(v)
     return str(value)
+
+
+def grid_times(steps, dt: float) -> np.ndarray:
+    """The times ``k dt`` of step counts ``k``, as exact decimals: rounded to the decimals of ``dt``.
+
+    A time accumulated step by step (``t += dt``) drifts by round-off (``9.999999999999831`` after
+    1000 steps of 0.01 s) and even ``k * dt`` is not the decimal number (``3 * 0.1`` is
+    ``0.30000000000000004``); rounding ``k * dt`` to the decimal places of ``dt`` gives the double
+    nearest the decimal time, which :func:`cell` writes as that decimal (``0.3``, ``10.0``).
+
+    Parameters
+    ----------
+    steps : array_like of int
+        Step counts k.
+    dt : float
+        Step, s.  With more than 12 decimal places (e.g. 1/3) the times are ``k * dt`` unrounded.
+
+    Returns
+    -------
+    ndarray
+        s.
+    """
+    k = np.asarray(steps, dtype=float)
+    places = -Decimal(repr(float(dt))).normalize().as_tuple().exponent
+    t = k * float(dt)
+    if not 0 <= places <= 12:  # (a whole dt: k dt is exact; a dt of many places: no decimal to round to)
+        return t
+    return np.array([round(float(v), places) for v in t.ravel()]).reshape(t.shape)
 
 
 def write_rows(path: str | os.PathLike, header: list[str], rows: Iterable[Iterable]) -> Path:

@@ -79,6 +79,146 @@ def set_noise_floor(ax, values, floor: float | None = None, *, name: str | None 
     return limits
 
 
+#: Plotted unit by the unit suffix of a signal's name: (suffix, factor from the data's unit, unit
+#: shown).  Angles are drawn in degrees (the data stay in radians).
+PLOT_UNITS = (("_rad_s", 180.0 / np.pi, "deg/s"), ("_rad", 180.0 / np.pi, "deg"), ("_m_s2", 1.0, "m/s^2"),
+              ("_m_s", 1.0, "m/s"), ("_kg_m3", 1.0, "kg/m^3"), ("_Nm", 1.0, "N m"), ("_N", 1.0, "N"),
+              ("_m", 1.0, "m"), ("_s", 1.0, "s"))
+
+
+def plot_unit(name: str) -> tuple[str, float, str]:
+    """How a signal is drawn: (name without its unit suffix, factor to the drawn unit, drawn unit).
+
+    Parameters
+    ----------
+    name : str
+        A signal name with its unit suffix (``pitch_rad``, ``airspeed_m_s``, ``load_factor``).
+
+    Returns
+    -------
+    (str, float, str)
+        E.g. ``("pitch", 57.29..., "deg")``; ``(name, 1.0, "-")`` without a unit suffix.
+    """
+    for suffix, factor, unit in PLOT_UNITS:
+        if name.endswith(suffix):
+            return name[: -len(suffix)], factor, unit
+    return name, 1.0, "-"
+
+
+_WORDS = {"airspeed": "airspeed", "alpha": "angle of attack", "beta": "sideslip", "pitch": "pitch", "roll": "roll",
+          "yaw": "heading", "load_factor": "load factor", "altitude": "altitude", "density": "density",
+          "q": "pitch rate", "p": "roll rate", "r": "yaw rate", "u": "forward speed u", "v": "side speed v",
+          "w": "vertical speed w"}
+_MEMBER_WORDS = (("tip_dz_", "tip deflection (up), "), ("root_M1_", "root torsion M1, "),
+                 ("root_M2_", "root bending M2, "), ("root_M3_", "root chordwise bending M3, "),
+                 ("max_alpha_", "largest angle of attack, "), ("thrust_", "thrust, "))
+
+
+def signal_words(name: str) -> str:
+    """The words of a plot's axis for a signal (its name without the unit suffix, in words where
+    it has a common one: ``tip_dz_wing_m`` -> "tip deflection (up), wing").
+
+    Parameters
+    ----------
+    name : str
+        Signal name with its unit suffix.
+
+    Returns
+    -------
+    str
+    """
+    base = plot_unit(name)[0]
+    if base in _WORDS:
+        return _WORDS[base]
+    for prefix, words in _MEMBER_WORDS:
+        if base.startswith(prefix) and len(base) > len(prefix):
+            return words + base[len(prefix):]
+    return base
+
+
+def plain_axis(ax, axis: str = "y") -> None:
+    """Tick labels as the numbers themselves: no offset (``+2e4``) added to the axis.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    axis : {"y", "x", "both"}
+    """
+    from matplotlib.ticker import ScalarFormatter
+
+    for which in (("x", "y") if axis == "both" else (axis,)):
+        fmt = ScalarFormatter(useOffset=False)
+        fmt.set_powerlimits((-4, 6))  # a power of ten as a multiplier only for very small or large numbers
+        (ax.xaxis if which == "x" else ax.yaxis).set_major_formatter(fmt)
+
+
+def time_history_figure(fig, time_s, inputs, outputs, title: str, flat_note: bool = True):
+    """Panels of signals against time on ``fig``: the inputs that vary first (in red: what drove
+    the run), then the outputs that vary; signals that stay flat (within :func:`noise_floor`)
+    get no panel but a line under the plot with their value.
+
+    Angles are drawn in degrees, every other signal in its unit (:func:`plot_unit`); no axis
+    carries an offset (:func:`plain_axis`).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        An empty figure (its height is set from the number of panels).
+    time_s : array_like
+    inputs, outputs : list of (str, array_like)
+        Signal name (with its unit suffix) and values in the data's unit; a name may carry a
+        label after a ``"|"`` (``"gust_up_m_s|gust, up"``), drawn instead of the name.
+    title : str
+        The figure's title (name the aircraft and the case).
+    flat_note : bool
+        Write the flat signals under the plot.
+
+    Returns
+    -------
+    dict of str -> matplotlib.axes.Axes
+        The panels by signal name, top to bottom.
+    """
+    t = np.asarray(time_s, float)
+    drawn, flat = [], []
+    for kind, series in (("input", inputs), ("output", outputs)):
+        for key, v in series:
+            name, _, label = key.partition("|")
+            v = np.asarray(v, float)
+            if not np.all(np.isfinite(v)) and not np.any(np.isfinite(v)):
+                continue
+            _, factor, unit = plot_unit(name)
+            label = label or signal_words(name)
+            finite = v[np.isfinite(v)]
+            floor = noise_floor(name)
+            if np.ptp(finite) < floor:
+                mean = float(np.mean(finite))
+                value = 0.0 if abs(mean) < floor else factor * mean  # (round-off about zero: 0)
+                flat.append(f"{label} {value:.4g}" + (f" {unit}" if unit != "-" else ""))
+                continue
+            drawn.append((kind, name, label, factor * v, unit))
+    note = 0.35 if flat and flat_note else 0.0  # inches for the line of flat signals
+    height = 1.25 + 1.7 * max(len(drawn), 1) + note
+    fig.set_size_inches(9.0, height)
+    axes = fig.subplots(max(len(drawn), 1), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (kind, _, label, v, unit) in zip(axes, drawn):
+        ax.plot(t, v, color="tab:red" if kind == "input" else "tab:blue", lw=1.4)
+        ax.set_ylabel(f"{label}\n[{unit}]" if unit != "-" else label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+        plain_axis(ax)
+        if kind == "input":
+            ax.set_title("input", fontsize=8, loc="left", color="tab:red")
+    axes[-1].set_xlabel("time [s]")
+    plain_axis(axes[-1], "x")
+    fig.suptitle(title, fontsize=11)
+    if flat and flat_note:
+        fig.text(0.01, 0.005, "constant over the run: " + ", ".join(flat), fontsize=7, ha="left", va="bottom",
+                 wrap=True)
+    if not drawn:
+        axes[0].set_title("no signal varies over the run", fontsize=9)
+    fig.tight_layout(rect=(0, note / height, 1, 1))
+    return {d[1]: ax for d, ax in zip(drawn, axes)} if drawn else {"": axes[0]}
+
+
 def label_colours(labels) -> dict:
     """One distinct colour per label, in order of first appearance.
 
@@ -307,19 +447,96 @@ def plot_flutter(result, path: str | None = None):
     return fig
 
 
-def plot_stability_modes(result, path: str | None = None, count: int = 4, amplitude: float | None = None):
-    """Shapes of the lowest non-inflow modes about trim, over the trimmed shape (body axes).
+FLIGHT_MODES = ("phugoid", "short period", "Dutch roll", "roll", "spiral")
 
-    The drawn displacement is Re(C V / lambda) at every node (the motion of the mode at one
-    instant, rigid-body part included), scaled to ``amplitude`` (default 5 % of the span).
+
+def mode_motion(result, mode) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The motion of a mode about trim at one instant: node displacements and their rigid-body
+    part, body axes (the file frame: x forward, y left, z up).
+
+    Displacement Re(c C V / lambda) at every node (V the nodes' velocity in the eigenvector, C
+    their frames at trim) and rotation Re(c C W / lambda); the rigid-body part is the
+    translation of the centre of mass and the rotation about it that fit both best in the mass-
+    weighted least-squares sense (rotations weighted by half the aircraft's size L, so that a
+    flying wing's pitch, which moves no node of its span, is still found), and the elastic share
+    is what that fit leaves, relative to the whole motion.  One complex factor c makes the
+    largest of the displacements and of the mean rotation times L equal to 1.
+
+    Parameters
+    ----------
+    result : StabilityResult
+    mode : StabilityMode
+
+    Returns
+    -------
+    displacement : ndarray (n_nodes, 3)
+        m per unit amplitude.
+    translation : ndarray (3,)
+        The centre of mass's displacement.
+    rotation : ndarray (3,)
+        The small rotation vector of the fit, rad per unit amplitude.
+    centre : ndarray (3,)
+        The centre of mass at trim (node masses and element masses shared by their end nodes), m.
+    elastic : float
+        The part of the motion the rigid-body fit leaves (0: rigid, 1: no rigid-body content).
+    """
+    tr = result.trim
+    s, m = tr.system, tr.system.mesh
+    pos, frames = tr.shape.node_pos, tr.shape.node_frame
+    *_, V, W, _D = s.layout.split(mode.vector)
+    lam = mode.eigenvalue if abs(mode.eigenvalue) > 1e-12 else 1.0
+    z = np.einsum("nij,nj->ni", frames, V) / lam
+    rot = np.einsum("nij,nj->ni", frames, W) / lam
+    w = np.array(m.node_mass[:, 0, 0], float)
+    np.add.at(w, m.elem_nodes[:, 0], 0.5 * m.mass[:, 0, 0] * m.dl)
+    np.add.at(w, m.elem_nodes[:, 1], 0.5 * m.mass[:, 0, 0] * m.dl)
+    w = w / w.sum() if w.sum() > 0 else np.full(len(w), 1.0 / len(w))
+    centre = w @ pos
+    half = 0.5 * (float(np.ptp(pos, axis=0).max()) or 1.0)
+    # weighted least squares for p = [d, theta]: z_n = d + theta x (r_n - c), L rot_n = L theta
+    n = len(pos)
+    M = np.zeros((6 * n, 6))
+    r = pos - centre
+    for i in range(n):
+        M[6 * i:6 * i + 3, :3] = np.eye(3)
+        M[6 * i:6 * i + 3, 3:] = -np.array([[0, -r[i, 2], r[i, 1]], [r[i, 2], 0, -r[i, 0]], [-r[i, 1], r[i, 0], 0]])
+        M[6 * i + 3:6 * i + 6, 3:] = half * np.eye(3)
+    b = np.concatenate([z, half * rot], axis=1).ravel()
+    sw = np.repeat(np.sqrt(w), 6)
+    p, *_ = np.linalg.lstsq(M * sw[:, None], b * sw, rcond=None)
+    res = (M @ p - b) * sw
+    elastic = float(np.linalg.norm(res) / max(np.linalg.norm(b * sw), 1e-300))
+    d, th = p[:3], p[3:]
+    both = np.concatenate([z.ravel(), th * half])
+    c = 1.0 / both[int(np.argmax(np.abs(both)))]
+    return np.real(z * c), np.real(d * c), np.real(th * c), centre, elastic
+
+
+def _rigid_mode(mode) -> bool:
+    return not (mode.label.startswith("elastic") or mode.label == "inflow")
+
+
+def plot_stability_modes(result, path: str | None = None, count: int = 6, amplitude: float | None = None):
+    """The motion of the flight-dynamic modes and the lowest elastic ones about trim, one 3-D
+    panel each (body axes: x forward, y left, z up).
+
+    Every panel draws the trimmed aircraft (grey, dashed) and the aircraft moved by the mode at
+    one instant (:func:`mode_motion`, largest displacement ``amplitude``).  A rigid-body mode
+    (phugoid, short period, Dutch roll, roll, spiral, other rigid-body roots) is drawn as the
+    motion it is: the moved aircraft, body axes through the reference node (forward and up)
+    before and after the motion, which show its pitch, roll and yaw even on a flying wing whose
+    nodes lie on the pitch axis, and an arrow for the translation of the reference node; the
+    panel's title gives the rotation in degrees and the translation at the drawn amplitude.
 
     Parameters
     ----------
     result : StabilityResult
     path : str, optional
     count : int
+        Panels: the flight-dynamic modes found first (in the order of :data:`FLIGHT_MODES`),
+        then the slowest other non-inflow roots.
     amplitude : float, optional
-        Largest drawn displacement, m.
+        Largest drawn displacement, m (default 5 % of the aircraft's size).
 
     Returns
     -------
@@ -329,23 +546,44 @@ def plot_stability_modes(result, path: str | None = None, count: int = 4, amplit
     tr = result.trim
     s = tr.system
     mesh = s.mesh
-    pos, frames = tr.shape.node_pos, tr.shape.node_frame
+    pos = tr.shape.node_pos
     size = float(np.ptp(pos, axis=0).max()) or 1.0
     amp = 0.05 * size if amplitude is None else amplitude
-    chosen = [m for m in result.modes if m.label != "inflow"][:count]
-    fig = plt.figure(figsize=(4.8 * len(chosen), 4.2))
+    named = [m for name in FLIGHT_MODES for m in result.modes if m.label == name][:count]
+    rest = [m for m in result.modes if m.label != "inflow" and m not in named and m.eigenvalue.imag >= 0]
+    chosen = (named + rest)[:count]
+    cols = min(3, max(len(chosen), 1))
+    rows = max(1, int(np.ceil(len(chosen) / cols)))
+    fig = plt.figure(figsize=(5.2 * cols, 4.6 * rows))
     for k, mode in enumerate(chosen):
-        *_, V, _W, _D = s.layout.split(mode.vector)
-        lam = mode.eigenvalue if abs(mode.eigenvalue) > 1e-12 else 1.0
-        disp = np.einsum("nij,nj->ni", frames, V) / lam
-        disp = np.real(disp / disp.flat[np.argmax(np.abs(disp))])
-        ax = fig.add_subplot(1, len(chosen), k + 1, projection="3d")
+        disp, d, th, centre, share = mode_motion(result, mode)
+        moved = pos + amp * disp
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
         for name, nodes in mesh.member_nodes.items():
             ax.plot(*pos[nodes].T, color="0.6", ls="--", lw=1)
-            ax.plot(*(pos[nodes] + amp * disp[nodes]).T, lw=2)
-        _equal_axes(ax, np.concatenate([pos, pos + amp * disp]))
-        ax.set_title(f"{mode.label}\n{mode.eigenvalue.real:+.4f} {mode.eigenvalue.imag:+.4f}i", fontsize=9)
-    fig.suptitle(f"{s.aircraft.name}: mode shapes about trim")
+            ax.plot(*moved[nodes].T, lw=2, color="tab:blue")
+        pts = [pos, moved]
+        lam = mode.eigenvalue
+        head = f"{mode.label}: {lam.real:+.4f} {lam.imag:+.4f}i 1/s"
+        if _rigid_mode(mode):
+            # body axes through the centre of mass, rotated and moved by the rigid-body motion
+            R = np.eye(3) + amp * np.array([[0, -th[2], th[1]], [th[2], 0, -th[0]], [-th[1], th[0], 0]])
+            for axis, length in ((np.array([1.0, 0, 0]), 0.3 * size), (np.array([0, 0, 1.0]), 0.15 * size)):
+                ax.plot(*np.stack([centre, centre + length * axis]).T, color="0.6", lw=1.5, ls="--")
+                tip = centre + amp * d + length * (R @ axis)
+                ax.plot(*np.stack([centre + amp * d, tip]).T, color="k", lw=2.0, label="body axes, moved")
+                pts.append(tip[None])
+            if np.linalg.norm(d) > 1e-9:
+                ax.quiver(*centre, *(amp * d), color="tab:red", lw=2, arrow_length_ratio=0.25, label="translation")
+            deg = np.degrees(amp * th)
+            # aerospace signs: roll right wing down, pitch nose up, yaw nose right (file frame: y left, z up)
+            head += (f"\nrigid body: roll {deg[0]:+.2f}, pitch {-deg[1]:+.2f}, yaw {-deg[2]:+.2f} deg\n"
+                     f"forward {amp * d[0]:+.2f}, right {-amp * d[1]:+.2f}, up {amp * d[2]:+.2f} m; "
+                     f"elastic part {share:.0%}")
+        _equal_axes(ax, np.concatenate(pts))
+        ax.set_title(head, fontsize=8)
+    fig.suptitle(f"{s.aircraft.name}: mode shapes about the trim at {tr.airspeed_m_s:g} m/s (largest displacement "
+                 f"{amp:.3g} m; grey: trimmed; black: body axes moved by the mode; red: translation)", fontsize=10)
     fig.tight_layout()
     if path:
         fig.savefig(path, dpi=110, bbox_inches="tight")

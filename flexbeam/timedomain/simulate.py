@@ -20,7 +20,8 @@ over g, signed by its body-up component: 1 in steady level flight), per member
 surface ``max_alpha_<surface>_rad`` (validity monitoring, :mod:`flexbeam.timedomain.validity`: a
 :class:`~flexbeam.timedomain.validity.ValidityWarning` once when a surface leaves its model's range
 of angle of attack or the sideslip its strip theory describes).  :class:`TimeHistory`
-writes them as CSV (``time_s`` first) and plots them.
+writes them as CSV (``time_s`` first, as exact decimals k dt for fixed steps; then the outputs,
+then the inputs the run had at each saved time) and plots them.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ from ..analysis.shape import element_strains, recover_shape
 from ..analysis.static import StaticResult
 from ..analysis.trim import TrimResult, trim
 from ..errors import ConfigError
-from ..io.csvio import read_columns, write_columns
+from ..io.csvio import grid_times, read_columns, write_columns
 from ..io.progress import Progress
 from ..model.aircraft import Aircraft
 from ..structure.rotations import rotvec_exp
@@ -142,6 +143,12 @@ class TimeHistory:
         Where the run left the range of its aerodynamic model (:mod:`flexbeam.timedomain.validity`);
         the outputs carry ``max_alpha_<surface>_rad`` per saved time (the signed angle of
         attack of largest magnitude on each surface's strips).
+    inputs : dict of str -> ndarray
+        The inputs the run had at each saved time, under the names of :func:`input_names`
+        (every control, engine thrust, the density and the three uniform winds, NED, as added
+        to the start's wind; a load only when it was an input), and with a gust field
+        ``gust_north_m_s``, ``gust_east_m_s``, ``gust_down_m_s``: its wind at the reference
+        node (each station meets it at its own time).
     """
 
     time_s: np.ndarray
@@ -151,6 +158,43 @@ class TimeHistory:
     wall_time_s: float = 0.0
     stats: dict = field(default_factory=dict)
     validity: ValidityReport | None = None
+    inputs: dict = field(default_factory=dict)
+
+    def summary(self) -> str:
+        """A few lines: the run, the signals and their ranges (also the ``repr``; the arrays stay
+        in the attributes).
+
+        Returns
+        -------
+        str
+        """
+        t = np.asarray(self.time_s)
+        st = self.stats or {}
+        steps = st.get("steps", 0)
+        head = (f"TimeHistory ({self.system.aircraft.name}): {len(t)} saved times, {t[0]:g} .. {t[-1]:g} s"
+                if len(t) else f"TimeHistory ({self.system.aircraft.name}): no saved time")
+        lines = [head + (f", {steps} steps" if steps else "") + f", {len(self.outputs)} outputs, "
+                 f"{len(self.inputs)} inputs; wall time {self.wall_time_s:.3g} s"
+                 + (f" (real-time factor {self.real_time_factor:.3g})" if len(t) > 1 and self.wall_time_s > 0 else "")
+                 + (f", {st['engine']} engine" if "engine" in st else "")]
+
+        def ranges(d, names):
+            return ", ".join(f"{k} {np.min(d[k]):.4g} .. {np.max(d[k]):.4g}" for k in names if k in d)
+
+        main = [k for k in ("airspeed_m_s", "alpha_rad", "pitch_rad", "load_factor") if k in self.outputs]
+        main += [k for k in self.outputs if k.startswith("tip_dz")][:2]
+        if main:
+            lines.append("  " + ranges(self.outputs, main))
+        moving = [k for k, v in self.inputs.items() if np.ptp(v) > 0][:4]
+        if moving:
+            lines.append("  inputs that vary: " + ranges(self.inputs, moving))
+        if self.validity is not None and not self.validity.ok:
+            lines.append(f"  outside the aerodynamic model's range: {len(self.validity.messages())} event(s) "
+                         "in .validity")
+        lines.append("  arrays in .time_s, .outputs[name], .inputs[name], .states; .plot(), .to_csv(), .shape(i)")
+        return "\n".join(lines)
+
+    __repr__ = summary
 
     @property
     def t(self):
@@ -179,7 +223,8 @@ class TimeHistory:
         pos = origin + (sh.node_pos - sh.node_pos[s.root]) @ Q.T
         return {name: pos[nodes] for name, nodes in m.member_nodes.items()}
 
-    def animate(self, path, every: int = 1, fps: int = 20, follow: bool = True) -> None:
+    def animate(self, path, every: int = 1, fps: int = 20, follow: bool = True, progress: bool = False,
+                title: str | None = None) -> None:
         """Write a GIF of the deformed aircraft flying through the run.
 
         Parameters
@@ -193,6 +238,10 @@ class TimeHistory:
         follow : bool
             Keep the view centred on the reference node (the flight path is drawn in the
             inertial frame behind it).
+        progress : bool
+            Progress of the frames on stderr (:class:`flexbeam.io.progress.Progress`).
+        title : str, optional
+            The case, after the aircraft's name and the time in each frame's title.
         """
         from matplotlib import animation
 
@@ -220,11 +269,14 @@ class TimeHistory:
             ax.set_xlim(centre[0] - h, centre[0] + h)
             ax.set_ylim(centre[1] - h, centre[1] + h)
             ax.set_zlim(centre[2] - h, centre[2] + h)
-            title.set_text(f"{self.system.aircraft.name}   t = {self.time_s[i]:.2f} s")
+            title.set_text(f"{self.system.aircraft.name}" + (f": {case}" if case else "")
+                           + f"\nt = {self.time_s[i]:.2f} s")
             return list(lines.values()) + [trail, title]
 
+        case = title
         anim = animation.FuncAnimation(fig, draw, frames=len(frames), blit=False)
-        anim.save(path, writer=animation.PillowWriter(fps=fps))
+        with Progress(len(frames), "animate", unit="frame", enabled=progress) as bar:
+            anim.save(path, writer=animation.PillowWriter(fps=fps), progress_callback=lambda i, n: bar.to(i + 1))
         plt.close(fig)
 
     def momentum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
@@ -259,29 +311,80 @@ class TimeHistory:
         return float((t[-1] - t[0]) / self.wall_time_s) if self.wall_time_s > 0 else float("inf")
 
     def to_csv(self, path) -> None:
-        """Write the outputs, one row per saved time: ``time_s`` then every output
-        (:mod:`flexbeam.io.csvio`)."""
-        write_columns(path, {"time_s": self.time_s, **self.outputs})
+        """Write the run, one row per saved time: ``time_s``, every output, then every input
+        (:attr:`inputs`: what the run ran with) (:mod:`flexbeam.io.csvio`).
 
-    def plot(self, path=None, names=None):
-        """Plot chosen outputs (default: attitude, airspeed, angle of attack, load factor, tips)."""
-        from ..io.plot import _pyplot, set_noise_floor
+        Parameters
+        ----------
+        path : path-like
+        """
+        write_columns(path, {"time_s": self.time_s, **self.outputs,
+                             **{k: v for k, v in self.inputs.items() if k not in self.outputs}})
+
+    def plot(self, path=None, names=None, title: str | None = None):
+        """Plot the run: the inputs that vary (a gust or wind at the reference node, controls,
+        thrust), then the outputs that vary, one panel each, angles in degrees.
+
+        Default outputs: airspeed, angle of attack, pitch, roll, load factor, each member's tip
+        deflection and root bending (``root_M2``) and torsion (``root_M1``) moments; a signal
+        that stays flat gets no panel but its value under the plot.
+
+        Parameters
+        ----------
+        path : path-like, optional
+            Image file to write.
+        names : list of str, optional
+            Outputs to draw instead of the default ones.
+        title : str, optional
+            Default: the aircraft's name and "time history"; name the case (``flexbeam simulate``
+            gives the start, the gust or the input file).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from ..io.plot import _pyplot, time_history_figure
 
         plt = _pyplot()
-        names = names or [n for n in ("pitch_rad", "roll_rad", "airspeed_m_s", "alpha_rad", "load_factor")
-                          if n in self.outputs] + [n for n in self.outputs if n.startswith("tip_dz")]
-        fig, axes = plt.subplots(len(names), 1, figsize=(9, 1.9 * len(names)), sharex=True)
-        for ax, n in zip(np.atleast_1d(axes), names):
-            ax.plot(self.time_s, self.outputs[n])
-            set_noise_floor(ax, self.outputs[n], name=n)  # no panel autoscaled onto round-off
-            ax.set_ylabel(n, fontsize=8)
-            ax.grid(True, alpha=0.3)
-        np.atleast_1d(axes)[-1].set_xlabel("time_s")
-        fig.suptitle(f"{self.system.aircraft.name}: time history")
-        fig.tight_layout()
+        o = self.outputs
+        names = names or ([n for n in ("airspeed_m_s", "alpha_rad", "pitch_rad", "roll_rad", "load_factor") if n in o]
+                          + [n for n in o if n.startswith("tip_dz")]
+                          + [n for n in o if n.startswith("root_M2_")] + [n for n in o if n.startswith("root_M1_")])
+        fig = plt.figure()
+        time_history_figure(fig, self.time_s, plotted_inputs(self.inputs), [(n, o[n]) for n in names],
+                            title or f"{self.system.aircraft.name}: time history")
         if path:
             fig.savefig(path, dpi=110, bbox_inches="tight")
         return fig
+
+
+def plotted_inputs(inputs: dict) -> list[tuple[str, np.ndarray]]:
+    """The inputs of a run as :func:`flexbeam.io.plot.time_history_figure` draws them: a gust
+    field's and the uniform wind's vertical components as updrafts (up positive), the horizontal
+    ones as they are, then the other inputs; winds that stay zero are left out.
+
+    Parameters
+    ----------
+    inputs : dict of str -> ndarray
+        Under the signal names (:attr:`TimeHistory.inputs`, a co-simulation's recorded inputs).
+
+    Returns
+    -------
+    list of (str, ndarray)
+    """
+    out = []
+    for field_, what in (("gust", "gust at the reference node"), ("wind", "uniform wind")):
+        for comp in ("down", "north", "east"):
+            v = inputs.get(f"{field_}_{comp}_m_s")
+            if v is None or not np.any(np.asarray(v, float)):
+                continue
+            if comp == "down":
+                out.append((f"{field_}_up_m_s|{what}, up", -np.asarray(v, float)))
+            else:
+                out.append((f"{field_}_{comp}_m_s|{what}, {comp}", np.asarray(v, float)))
+    out += [(k, np.asarray(v, float)) for k, v in inputs.items()
+            if not (k.startswith("gust_") or k.startswith("wind_") or k.startswith("setpoint:"))]
+    return out
 
 
 def input_names(system: System) -> list[str]:
@@ -509,6 +612,16 @@ def simulate(aircraft: Aircraft | System, initial: TrimResult | StaticResult | n
     if perturbation is not None:
         x0 = x0 + np.asarray(perturbation, float)
     u_at = _input_schedule(system, u0, {k: _as_function(v) for k, v in inputs.items()})
+
+    def finish(hist: TimeHistory) -> TimeHistory:
+        # the saved times as exact decimals k dt (fixed steps), the inputs the run had at them
+        if not adaptive:
+            n = int(round(t_end / dt))
+            k = [0] + [i for i in range(1, n + 1) if i % save_every == 0 or i == n]
+            if len(k) == len(hist.time_s):
+                hist = replace(hist, time_s=grid_times(k, dt))
+        return replace(hist, inputs=_recorded_inputs(system, u0, inputs, gust, tunnel, hist))
+
     stations = _station_positions(system, x0) if gust is not None else None
     tunnel = u0[L.u_wind].copy()  # the wind that carries a gust field past a clamped wing
 
@@ -533,7 +646,7 @@ def simulate(aircraft: Aircraft | System, initial: TrimResult | StaticResult | n
         if hist is not None:
             if system.aero is not None:  # validity monitoring over the saved states
                 hist = _monitor_saved(hist, AlphaMonitor(system), u_at, with_gust, dt)
-            return hist
+            return finish(hist)
     # ---- the Python path
     stepper = stepper if stepper is not None and stepper.s is system else Stepper(system, method=method,
                                                                                    engine="python")
@@ -594,8 +707,34 @@ def simulate(aircraft: Aircraft | System, initial: TrimResult | StaticResult | n
     outputs = Signals({k: np.array([r[k] for r in rows]) for k in rows[0]})
     stats = {"steps": stepper.stats.steps, "iterations": stepper.stats.iterations,
              "factorizations": stepper.stats.factorizations, "rejected": stepper.stats.rejected}
-    return TimeHistory(time_s=np.array(times), outputs=outputs, states=states, system=system, wall_time_s=wall,
-                       stats=stats, validity=None if monitor is None else monitor.report)
+    return finish(TimeHistory(time_s=np.array(times), outputs=outputs, states=states, system=system,
+                              wall_time_s=wall, stats=stats, validity=None if monitor is None else monitor.report))
+
+
+def _recorded_inputs(system: System, u0: np.ndarray, given: dict, gust, tunnel: np.ndarray,
+                     hist: TimeHistory) -> dict:
+    """The inputs of a run at its saved times (:attr:`TimeHistory.inputs`): every named input of
+    :func:`flexbeam.timedomain.signals.input_signals` (a wind as added to the start's wind), the
+    loads given as inputs (``load_<name>_F1_N`` .. ``_M3_Nm``) and a gust field's wind at the
+    reference node (NED), carried by the start's wind as :func:`simulate` carries it."""
+    L = system.layout
+    plain = _input_schedule(system, u0, {k: _as_function(v) for k, v in given.items()}, route=False)
+    t = np.asarray(hist.time_s, float)
+    U = np.array([plain(float(tk)) for tk in t]) if len(t) else np.zeros((0, len(u0)))
+    out = {}
+    for d in input_signals(system, u0):
+        i, sign = input_slot(d, L)
+        out[d["name"]] = sign * (U[:, i] - (u0[i] if d["kind"] == "wind" else 0.0)) + 0.0  # (+0.0: no -0.0)
+    for j, name in enumerate(_load_names(system.aircraft)):
+        if name in given:
+            for c, label in enumerate(("F1_N", "F2_N", "F3_N", "M1_Nm", "M2_Nm", "M3_Nm")):
+                out[f"{name}_{label}"] = U[:, 1 + 6 * j + c]
+    if gust is not None and len(t):
+        X = inertial_position(hist.outputs) - t[:, None] * tunnel[None, :]
+        w = np.array([np.asarray(gust(X[k:k + 1]), float).reshape(-1, 3)[0] for k in range(len(t))])
+        # flexbeam's inertial frame (x forward, y left, z up) -> NED
+        out.update({"gust_north_m_s": w[:, 0] + 0.0, "gust_east_m_s": -w[:, 1] + 0.0, "gust_down_m_s": -w[:, 2] + 0.0})
+    return out
 
 
 class _Pose:

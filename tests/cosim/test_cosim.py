@@ -119,10 +119,40 @@ def test_gust_scenario_writes_csv_and_plot(fmu, tmp_path, monkeypatch):
                  "--no-progress"]) == 0
     with out.open() as fh:
         rows = list(csv.DictReader(fh))
-    for col in ("time_s", "altitude_m", "airspeed_m_s", "alpha_rad", "tip_dz_wing_m", "thrust_N"):
+    for col in ("time_s", "altitude_m", "airspeed_m_s", "alpha_rad", "tip_dz_wing_m", "thrust_N", "wind_down_m_s",
+                "flap_rad", "thrust_motor_N", "density_kg_m3"):
         assert col in rows[0]
-    assert float(rows[-1]["time_s"]) == pytest.approx(6.0)
+    assert "throttle" not in rows[0]  # no JSBSim motors: the run never set a throttle
+    # the times as exact decimals k H, not accumulated (no 0.30000000000000004)
+    assert [r["time_s"] for r in rows] == [repr(round(0.1 * k, 1)) for k in range(61)]
+    assert rows[-1]["time_s"] == "6.0"
     assert png.stat().st_size > 1000
+
+
+def test_quick_start_plot_reads_without_a_legend(fmu):
+    """The README's first command's plot: the title names the aircraft, the scenario and the
+    gust; the first panel is the wind JSBSim gave (updraft, in red); the constant thrust and flap
+    have no panel but are listed under it; angles are in degrees from the radians of the data;
+    no axis carries an offset (+2e4 on altitude before).  The recording prints a short summary."""
+    sc = load_scenario(SCENARIOS / "flying_wing_gust.toml")
+    rec = run(dataclasses.replace(sc, duration_s=3.0), fmu_path=fmu, progress=False)
+    fig = rec.plot()
+    title = fig._suptitle.get_text()
+    assert title.startswith("Seed flying wing") and "flying_wing_gust" in title and "1-cos gust 1 m/s up" in title
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels[0] == "uniform wind, up\n[m/s]"
+    np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_ydata(), -rec.inputs["wind_down_m_s"])
+    assert fig.axes[0].get_lines()[0].get_color() == "tab:red" and fig.axes[0].get_lines()[0].get_ydata().max() > 0.9
+    assert not any("thrust" in lab or "throttle" in lab for lab in labels)
+    assert "thrust, motor" in fig.texts[-1].get_text() and "flap" in fig.texts[-1].get_text()
+    pitch = fig.axes[labels.index("pitch\n[deg]")].get_lines()[0]
+    np.testing.assert_allclose(pitch.get_ydata(), np.degrees(rec.pitch_rad))
+    altitude = fig.axes[labels.index("altitude\n[m]")]
+    fig.canvas.draw()
+    assert all(ax.yaxis.get_major_formatter().get_offset() == "" for ax in fig.axes)
+    assert all("e" not in t.get_text() for t in altitude.get_yticklabels())  # 20000.5, not 0.5 +2e4
+    text = repr(rec)
+    assert len(text) < 1000 and "array(" not in text and text.startswith(f"Recording ({rec.title})")
 
 
 def test_discarded_step_stops_and_keeps_the_recording(fmu, tmp_path):
@@ -354,7 +384,8 @@ def test_recorded_signals_chosen_by_the_scenario(fmu, tmp_path):
 
 def test_recording_plot_leaves_the_pyplot_backend_alone(tmp_path):
     """Recording.plot draws on a stand-alone figure: a notebook's (here: the svg) pyplot backend
-    stays; the renamed time attribute names its new name; the CSV leaves a missing throttle empty."""
+    stays; the renamed time attribute names its new name; an input the run never set (the
+    throttle without JSBSim's motors) has no column in the CSV."""
     import matplotlib
 
     from cosim.recording import Recording
@@ -376,7 +407,7 @@ def test_recording_plot_leaves_the_pyplot_backend_alone(tmp_path):
         rec.time
     rec.to_csv(tmp_path / "r.csv")
     rows = list(csv.DictReader((tmp_path / "r.csv").open()))
-    assert rows[0]["time_s"] == "0.0" and rows[0]["throttle"] == ""
+    assert rows[0]["time_s"] == "0.0" and "throttle" not in rows[0]
 
 
 def test_recording_carries_the_validity_of_the_fmu(fmu, tmp_path, capsys, monkeypatch):

@@ -112,3 +112,107 @@ def test_noise_floor_leaves_real_motion_alone():
                                          ("tip_dz_wing_m", 1e-4), ("load_factor", 1e-4), ("alpha_rad", 1e-5)])
 def test_noise_floor_by_unit(name, floor):
     assert noise_floor(name) == floor
+
+
+# --------------------------------------------------------------------------- time histories and mode shapes
+
+def _offsets(fig):
+    """The offset text of every axis (e.g. '+2e4'), after drawing."""
+    fig.canvas.draw()
+    return [a.get_offset() for ax in fig.axes for a in (ax.xaxis.get_major_formatter(),
+                                                        ax.yaxis.get_major_formatter())
+            if hasattr(a, "get_offset")]
+
+
+def test_time_history_plot_reads_without_a_legend(roots):
+    """`simulate --plot`: the title names the aircraft and the case, the first panel is the gust
+    the aircraft flew through (up positive, in red), angles are drawn in degrees from the radians
+    of the data, a root bending moment has a panel, flat signals (roll at round-off, the constant
+    thrust and flap) get none but are listed under the plot, and no axis has an offset."""
+    from flexbeam.timedomain.simulate import DiscreteGust, simulate
+
+    ac, tr, _ = roots
+    h = simulate(ac, tr, t_end=2.0, dt=0.01, inputs={"gust": DiscreteGust(1.0, 20.0, front=10.0)})
+    fig = h.plot(title=f"{ac.name}: a 1-cos gust")
+    try:
+        assert fig._suptitle.get_text() == f"{ac.name}: a 1-cos gust"
+        axes = fig.axes
+        labels = [ax.get_ylabel() for ax in axes]
+        assert labels[0].startswith("gust at the reference node, up") and "[m/s]" in labels[0]
+        gust = axes[0].get_lines()[0]
+        np.testing.assert_allclose(gust.get_ydata(), -h.inputs["gust_down_m_s"])
+        assert gust.get_ydata().max() == pytest.approx(1.0, abs=1e-3) and gust.get_color() == "tab:red"
+        alpha = axes[labels.index("angle of attack\n[deg]")].get_lines()[0]
+        np.testing.assert_allclose(alpha.get_ydata(), np.degrees(h.outputs["alpha_rad"]))
+        assert "pitch\n[deg]" in labels and "root bending M2, wing\n[N m]" in labels
+        assert not any(lab.startswith("roll") or lab.startswith("thrust") for lab in labels)
+        note = fig.texts[-1].get_text()
+        assert note.startswith("constant over the run:") and "roll 0 deg" in note and "thrust, motor" in note
+        assert set(_offsets(fig)) == {""}
+    finally:
+        _pyplot().close(fig)
+
+
+def _rigid_mode_vector(system, tr, v0, omega, centre):
+    """An eigenvector of pure rigid-body motion: every node moves with v0 + omega x (r - centre)
+    and turns with omega (body axes), in the nodes' own frames."""
+    x = np.zeros(system.layout.n_x, complex)
+    *_, V, W, _D = system.layout.split(x)
+    C = tr.shape.node_frame
+    r = tr.shape.node_pos - centre
+    V[:] = np.einsum("nji,nj->ni", C, v0[None, :] + np.cross(omega[None, :], r))
+    W[:] = np.einsum("nji,nj->ni", C, np.broadcast_to(omega, r.shape))
+    return x
+
+
+def test_mode_motion_recovers_a_rigid_body_motion(roots):
+    """mode_motion's rigid-body fit on a synthetic eigenvector of pure rigid-body motion (a
+    translation and a rotation about the centre of mass, pitch included, which moves no node of
+    the flying wing's span): translation and rotation come back in the ratio they were built
+    with, the elastic share is zero, and a mode that is not rigid has an elastic share."""
+    from types import SimpleNamespace
+
+    from flexbeam.io.plot import mode_motion
+
+    ac, tr, st = roots
+    s = tr.system
+    m = s.mesh
+    w = np.array(m.node_mass[:, 0, 0], float)
+    np.add.at(w, m.elem_nodes[:, 0], 0.5 * m.mass[:, 0, 0] * m.dl)
+    np.add.at(w, m.elem_nodes[:, 1], 0.5 * m.mass[:, 0, 0] * m.dl)
+    centre = (w / w.sum()) @ tr.shape.node_pos
+    v0, omega, lam = np.array([0.3, 0.0, -0.1]), np.array([0.0, 0.02, 0.0]), -0.01 + 0.6j
+    mode = SimpleNamespace(vector=_rigid_mode_vector(s, tr, v0, omega, centre) * (0.3 - 0.7j), eigenvalue=lam)
+    disp, d, th, c, elastic = mode_motion(st, mode)
+    np.testing.assert_allclose(c, centre, atol=1e-12)
+    assert elastic < 1e-10
+    scale = d[0] / v0[0]
+    np.testing.assert_allclose(d, scale * v0, atol=1e-10 * abs(scale))
+    np.testing.assert_allclose(th, scale * omega, atol=1e-10 * abs(scale))
+    np.testing.assert_allclose(disp, d + np.cross(th, tr.shape.node_pos - centre), atol=1e-9)
+    bending = [md for md in st.modes if md.label.startswith("elastic: 1st flatwise")][0]
+    assert mode_motion(st, bending)[4] > 0.5
+
+
+def test_rigid_body_modes_are_drawn_as_the_motion_they_are(roots):
+    """`stability --mode-shapes`: the flight-dynamic modes come first; each rigid-body panel has
+    the body axes moved by the mode (the phugoid's pitch turns them although no node of the
+    wing moves by it) and says its rotation and translation; elastic panels have no body axes."""
+    from flexbeam.io.plot import plot_stability_modes
+
+    ac, tr, st = roots
+    fig = plot_stability_modes(st, count=6)
+    try:
+        titles = [ax.get_title() for ax in fig.axes]
+        assert titles[0].startswith("phugoid") and any(t.startswith("Dutch roll") for t in titles)
+        assert ac.name in fig._suptitle.get_text()
+        for ax, title in zip(fig.axes, titles):
+            body = [ln for ln in ax.get_lines() if ln.get_label() == "body axes, moved"]
+            rigid = not title.startswith("elastic")
+            assert bool(body) == rigid and ("rigid body: roll" in title) == rigid, title
+        moved = [ln for ln in fig.axes[0].get_lines() if ln.get_label() == "body axes, moved"][0]  # body x
+        x_axis = np.array(moved.get_data_3d())[:, 1] - np.array(moved.get_data_3d())[:, 0]
+        pitch = np.degrees(np.arctan2(x_axis[2], x_axis[0]))
+        assert abs(pitch) > 1.0  # the phugoid's pitch, drawn (its nodes alone would not show it)
+    finally:
+        _pyplot().close(fig)
