@@ -247,12 +247,18 @@ def bench(repeat: int, t_end: float = 60.0) -> dict:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--repeat", type=int, default=10)
+    p = argparse.ArgumentParser(description="Wall-time benchmarks of flexbeam: statics, modes, trim, stability, "
+                                "time marching (Python and compiled engine), the FMU, co-simulation, linear "
+                                "models, flutter and campaigns, as times, ratios and real-time factors (with the "
+                                "machine's load average). Results on stdout.")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--repeat", type=int, default=10, help="repetitions of each short timing, median taken "
+                                                          "(default 10)")
     p.add_argument("--t-end", type=float, default=60.0, help="simulated time per aircraft, s")
-    p.add_argument("--campaign-only", action="store_true", help="only the campaign throughput (issue 13)")
-    p.add_argument("--cosim-only", action="store_true", help="only the co-simulation cost (issue 12)")
+    p.add_argument("--campaign-only", action="store_true", help="only the campaign throughput: a 40-case gust "
+                                                                 "campaign on one and on two Dask workers")
+    p.add_argument("--cosim-only", action="store_true", help="only the co-simulation's cost over the FMU alone "
+                                                              "fed the same inputs")
     args = p.parse_args()
     if args.cosim_only:
         from cosim.master import cost_ratio

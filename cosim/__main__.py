@@ -1,4 +1,9 @@
-"""Command line: ``python -m cosim run SCENARIO [--out CSV] [--plot PNG]``."""
+"""Command line: ``cosim run SCENARIO [--out CSV] [--plot PNG] [--quiet]`` (also ``python -m cosim``).
+
+``cosim --version`` prints the version; ``--quiet`` (``-q``) silences the progress on stderr (a
+bar on a terminal, one line per stage in a log: the FMU build when the aircraft's FMU is not
+cached yet, then the run); ``--no-progress`` is its older spelling, kept as an alias.
+"""
 from __future__ import annotations
 
 import argparse
@@ -26,19 +31,29 @@ def main(argv=None) -> int:
         0 on success, 1 when the run stopped early, 2 for a bad scenario, 4 for a missing
         optional dependency.
     """
-    p = argparse.ArgumentParser(prog="cosim", description="JSBSim atmosphere + flexbeam FMU co-simulation",
+    from flexbeam.cli import add_quiet, version_text
+
+    p = argparse.ArgumentParser(prog="cosim", description="Co-simulation of a flexbeam aircraft FMU with JSBSim's "
+                                "atmosphere, turbulence and propulsion, controllers in the loop. Progress goes to "
+                                "stderr, the summary to stdout.",
                                 epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = p.add_subparsers(dest="command", required=True)
+    p.add_argument("--version", action="version", version=version_text("cosim"))
+    add_quiet(p, top=True)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     r = sub.add_parser("run", help="run a scenario file")
-    r.add_argument("scenario")
-    r.add_argument("--out", help="CSV file for the recording")
-    r.add_argument("--plot", help="PNG file for a plot of the recording")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    r.add_argument("scenario", metavar="SCENARIO",
+                   help="the scenario file (TOML), e.g. examples/scenarios/flying_wing_gust.toml")
+    r.add_argument("--out", metavar="CSV", help="CSV file for the recording (outputs and inputs, one row per "
+                                                "macro step)")
+    r.add_argument("--plot", metavar="PNG", help="PNG file for a plot of the recording")
+    add_quiet(r)
+    r.add_argument("--no-progress", dest="quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="the same as --quiet (its older name)")
     args = p.parse_args(argv)
     try:
         from .master import run
 
-        rec = run(args.scenario, out=args.out, plot=args.plot, progress=not args.no_progress)
+        rec = run(args.scenario, out=args.out, plot=args.plot, progress=not args.quiet)
     except MissingDependency as exc:
         print(f"cosim: error: {exc}", file=sys.stderr)
         return EXIT_MISSING_DEPENDENCY

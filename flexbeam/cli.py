@@ -4,8 +4,8 @@ Sub-commands::
 
     flexbeam static    FILE [--json] [--plot PNG] [--load-factor F]
     flexbeam modes     FILE [--n N] [--json] [--plot PNG] [--about-static] [--dense]
-    flexbeam trim      FILE [--airspeed V] [--density RHO] [--gamma DEG] [--json] [--plot PNG]
-    flexbeam stability FILE [--airspeed V] [--density RHO] [--gamma DEG] [--json] [--plot PNG] [--dense]
+    flexbeam trim      FILE [--airspeed V] [--density RHO] [--gamma-rad GAMMA] [--json] [--plot PNG]
+    flexbeam stability FILE [--airspeed V] [--density RHO] [--gamma-rad GAMMA] [--json] [--plot PNG] [--dense]
                        [--mode-shapes PNG]
     flexbeam flutter   FILE --speeds START:STOP:N [--density RHO] [--about undeformed|static]
                        [--extend] [--max-frequency W] [--json] [--plot PNG]   (exit code 5: unstable
@@ -15,8 +15,15 @@ Sub-commands::
     flexbeam sweep     SWEEP_FILE [--jobs N | --local N | --scheduler ADDRESS] [--plot PNG] [--out FILE] [--json]
     flexbeam campaign  CAMPAIGN_FILE --out DIR [--local N | --scheduler ADDRESS]
     flexbeam fmu build FILE [-o OUT.fmu] [--fmi-version 2|3] [--internal-step DT] [--no-validate]
-    flexbeam linearize FILE [--airspeed V] [--density RHO] [--gamma DEG] [--inputs A B] [--outputs A B]
-                       [--reduce modal:K|balanced:N|matchdc:N] [--plot PNG] [--json] -o MODEL.npz|.mat
+    flexbeam linearize FILE [--airspeed V] [--density RHO] [--gamma-rad GAMMA] [--inputs A B] [--outputs A B]
+                       [--reduce modal:K|balanced:N|matchdc:N] [--band [LO:]HI] [--plot PNG] [--json]
+                       -o MODEL.npz|.mat
+
+Every command takes ``--quiet`` (no progress on stderr) and ``flexbeam --version`` prints the
+version.  Angles are radians everywhere, as in the aircraft file, the FMU and the signals: a flag
+that takes an angle says so in its name (``--gamma-rad``), JSON keys end in ``_rad``; the text
+printed for a person adds degrees in parentheses.  Progress goes to stderr (a bar on a terminal,
+one line per stage in a log), results to stdout.
 
 Exit codes (also in ``flexbeam --help``): 0 success, 2 bad input (ConfigError and usage errors,
 printed without a traceback), 3 a solver that did not converge or a failed time march, 4 a
@@ -27,16 +34,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
+import platform
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .errors import (EXIT_BAD_INPUT, EXIT_MISSING_DEPENDENCY, EXIT_NOT_CONVERGED, EXIT_UNSTABLE_AT_START, EXTRAS,
                      ConfigError, ConvergenceError, FlexbeamError, MissingDependency)
+from .io.progress import Progress
+from .io.text import angle_text
 from .model.config import load_aircraft
 from .timedomain.integrate import IntegrationError
+
+AIRCRAFT_FILE = "the aircraft file (TOML), e.g. examples/flying_wing.toml"
 
 EXIT_CODES = f"""exit codes:
   0  success
@@ -47,18 +60,59 @@ EXIT_CODES = f"""exit codes:
   {EXIT_UNSTABLE_AT_START}  flutter: the wing is already unstable at the lowest speed of the sweep"""
 
 
+def version_text(prog: str = "flexbeam") -> str:
+    """What ``--version`` prints: the program, its version, where it is installed, the Python.
+
+    Parameters
+    ----------
+    prog : str
+        ``"flexbeam"`` or ``"cosim"``.
+
+    Returns
+    -------
+    str
+    """
+    return f"{prog} {__version__} (flexbeam at {Path(__file__).resolve().parent}, Python {platform.python_version()})"
+
+
+def add_quiet(parser: argparse.ArgumentParser, top: bool = False) -> None:
+    """Add ``-q/--quiet`` (no progress on stderr) to a parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    top : bool
+        The top-level parser (default False); a sub-command's leaves the top-level value alone
+        when not given.
+    """
+    parser.add_argument("-q", "--quiet", action="store_true", default=False if top else argparse.SUPPRESS,
+                        help="no progress on stderr (results, warnings and errors are still printed)")
+
+
+def _gamma_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--gamma-rad", type=float, metavar="GAMMA",
+                        help="flight-path angle, rad, climb positive (default: the file's flight_path_angle_rad; "
+                             "solved, not given, for an aircraft without engines: a glide)")
+    # the old flag took degrees: refused by name (else argparse would take it as --gamma-rad)
+    parser.add_argument("--gamma", help=argparse.SUPPRESS)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flexbeam", description="Flight dynamics of highly flexible aircraft "
-                                "(intrinsic beams): statics, modes, trim, stability, flutter, sweeps.",
+                                "(intrinsic beams): statics, modes, trim, stability, flutter, time histories, "
+                                "FMUs, linear models, sweeps and loads campaigns. Angles are radians everywhere "
+                                "(flags and JSON keys say _rad); progress goes to stderr, results to stdout.",
                                 epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = p.add_subparsers(dest="command", required=True)
+    p.add_argument("--version", action="version", version=version_text())
+    add_quiet(p, top=True)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     s = sub.add_parser("static", help="nonlinear static equilibrium under gravity and applied loads")
-    s.add_argument("file", help="aircraft description (TOML)")
+    s.add_argument("file", metavar="FILE", help=AIRCRAFT_FILE)
     s.add_argument("--json", action="store_true", help="print the result as JSON")
     s.add_argument("--plot", metavar="PNG", help="write a 3-D plot of the deformed shape")
     s.add_argument("--load-factor", type=float, default=1.0, help="multiply gravity and loads (default 1)")
     m = sub.add_parser("modes", help="natural frequencies and mode shapes")
-    m.add_argument("file", help="aircraft description (TOML)")
+    m.add_argument("file", metavar="FILE", help=AIRCRAFT_FILE)
     m.add_argument("--n", type=int, default=10, help="number of modes, rigid-body ones included (default 10)")
     m.add_argument("--json", action="store_true", help="print the result as JSON")
     m.add_argument("--plot", metavar="PNG", help="write a figure of the elastic mode shapes")
@@ -69,10 +123,10 @@ def _parser() -> argparse.ArgumentParser:
     for name, text in (("trim", "steady level (or climbing) flight: attitude, thrust, trim control"),
                        ("stability", "trim, then the labelled eigenvalues of the linearised aircraft")):
         t = sub.add_parser(name, help=text)
-        t.add_argument("file", help="aircraft description (TOML)")
+        t.add_argument("file", metavar="FILE", help=AIRCRAFT_FILE + ", free, with a [flight] table")
         t.add_argument("--airspeed", type=float, help="m/s (default: the file's [flight])")
         t.add_argument("--density", type=float, help="kg/m^3 (default: the file's [flight])")
-        t.add_argument("--gamma", type=float, help="flight-path angle, deg, climb positive")
+        _gamma_options(t)
         t.add_argument("--json", action="store_true", help="print the result as JSON")
         t.add_argument("--plot", metavar="PNG", help="write a plot (trimmed shape / roots)")
         if name == "stability":
@@ -85,7 +139,7 @@ def _parser() -> argparse.ArgumentParser:
                        epilog="Exit codes: 0 success, 2 bad input, 3 a solver that did not converge, 4 a missing "
                               "dependency, 5 the wing is already unstable at the lowest speed (the flutter or "
                               "divergence speed is below the range: lower START or pass --extend).")
-    f.add_argument("file", help="aircraft description (TOML), clamped, with lifting surfaces")
+    f.add_argument("file", metavar="FILE", help="the aircraft file (TOML): a clamped wing with lifting surfaces")
     f.add_argument("--speeds", required=True, metavar="START:STOP:N",
                    help="airspeed grid, m/s, e.g. 20:45:26 (roots are tracked on it; crossings are refined "
                         "between its points)")
@@ -101,8 +155,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--plot", metavar="PNG", help="write the V-g and V-f diagrams of the tracked branches")
     sm = sub.add_parser("simulate", help="nonlinear time history from trim (free aircraft) or from the static "
                                          "aeroelastic equilibrium in the wind tunnel (clamped wing)")
-    sm.add_argument("file", help="aircraft description (TOML): free, with trim data, or clamped (a wind-tunnel "
-                                 "model: the air blows along -x at the file's airspeed)")
+    sm.add_argument("file", metavar="FILE", help="the aircraft file (TOML): a free aircraft with a [flight] table "
+                                                 "(the run starts from its trim) or a clamped wing (a wind-tunnel "
+                                                 "model: the air blows along -x at the file's airspeed, the run "
+                                                 "starts from the static aeroelastic equilibrium)")
     sm.add_argument("--t-end", type=float, required=True, help="simulated time, s")
     sm.add_argument("--dt", type=float, default=0.01, help="time step, s (default 0.01)")
     sm.add_argument("--airspeed", type=float, help="trim airspeed or tunnel speed, m/s (default: the file's)")
@@ -112,27 +168,30 @@ def _parser() -> argparse.ArgumentParser:
                     help="1-cos vertical gust the aircraft flies through (or the tunnel flow carries past a clamped "
                          "wing): peak m/s, gust length m, time the front meets the reference node, s (default 1 s); "
                          "each strip meets it in turn")
-    sm.add_argument("--out", metavar="CSV", help="write the outputs")
-    sm.add_argument("--plot", metavar="PNG", help="plot the main outputs")
+    sm.add_argument("--out", metavar="CSV", help="write the outputs and the inputs, one row per saved time")
+    sm.add_argument("--plot", metavar="PNG", help="plot the gust or wind, the main outputs and the root moments")
     sm.add_argument("--gif", metavar="GIF", help="write an animation of the deformed aircraft")
     sm.add_argument("--save-every", type=int, default=1, help="save every N steps (default 1)")
     sm.add_argument("--rtol", type=float, help="error-controlled steps with this local tolerance "
                                                "(relative to typical magnitudes); --dt is then the first step")
     fm = sub.add_parser("fmu", help="self-contained FMI 2.0 / 3.0 co-simulation FMU of an aircraft (needs a C "
                         "compiler and the fmu extra)")
-    fsub = fm.add_subparsers(dest="fmu_command", required=True)
+    fsub = fm.add_subparsers(dest="fmu_command", required=True, metavar="SUBCOMMAND")
     fbld = fsub.add_parser("build", help="build the FMU of an aircraft file")
-    fbld.add_argument("file", help="aircraft description (TOML), free, with trim data")
+    fbld.add_argument("file", metavar="FILE", help="the aircraft file (TOML): a free aircraft with a [flight] table "
+                                                   "(the FMU starts from its trim) or a clamped wing with "
+                                                   "aerodynamics (a wind-tunnel FMU: it starts from the static "
+                                                   "aeroelastic equilibrium in the tunnel flow)")
     fbld.add_argument("-o", "--out", metavar="FMU", help="FMU to write (default: <file stem>.fmu)")
     fbld.add_argument("--fmi-version", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     fbld.add_argument("--internal-step", type=float, default=0.01, help="default internal step, s (default 0.01)")
     fbld.add_argument("--no-validate", action="store_true", help="skip the fmpy validation")
     lz = sub.add_parser("linearize", help="trim, then a linear state-space model with named signals "
                         "(needs the control extra for --reduce)")
-    lz.add_argument("file", help="aircraft description (TOML)")
+    lz.add_argument("file", metavar="FILE", help=AIRCRAFT_FILE + ", free, with a [flight] table")
     lz.add_argument("--airspeed", type=float, help="m/s (default: the file's [flight])")
     lz.add_argument("--density", type=float, help="kg/m^3 (default: the file's [flight])")
-    lz.add_argument("--gamma", type=float, help="flight-path angle, deg, climb positive")
+    _gamma_options(lz)
     lz.add_argument("--inputs", nargs="+", metavar="NAME",
                     help="input names, space- or comma-separated (default: controls and thrust per engine)")
     lz.add_argument("--outputs", nargs="+", metavar="NAME",
@@ -140,13 +199,20 @@ def _parser() -> argparse.ArgumentParser:
                          "load factor, tip deflections)")
     lz.add_argument("--reduce", metavar="METHOD:N", help="also reduce: modal:K (rigid body + K elastic modes, "
                                                          "residualised), balanced:N or matchdc:N (N states)")
+    lz.add_argument("--band", metavar="[LO:]HI", help="frequency band of the reported reduction error, rad/s "
+                                                      "(default 0 up to a decade above the highest retained mode)")
     lz.add_argument("-o", "--out", metavar="MODEL", required=True, help="model file to write (.npz or .mat)")
     lz.add_argument("--plot", metavar="PNG", help="write the pole map (full and reduced)")
     lz.add_argument("--json", action="store_true", help="print a summary as JSON")
-    w = sub.add_parser("sweep", help="trim and stability over a parameter (root loci)", add_help=False)
+    w = sub.add_parser("sweep", help="trim and stability over a parameter (root loci); flexbeam sweep --help",
+                       add_help=False)
     w.add_argument("rest", nargs=argparse.REMAINDER)
-    cp = sub.add_parser("campaign", help="gust and turbulence loads, linear models (Dask)", add_help=False)
+    cp = sub.add_parser("campaign", help="gust and turbulence loads, linear models (Dask); flexbeam campaign --help",
+                        add_help=False)
     cp.add_argument("rest", nargs=argparse.REMAINDER)
+    for name, parser in list(sub.choices.items()) + list(fsub.choices.items()):
+        if name not in ("sweep", "campaign", "fmu"):
+            add_quiet(parser)
     return p
 
 
@@ -167,7 +233,7 @@ def _static(args) -> int:
 
     ac = load_aircraft(args.file)
     t0 = time.perf_counter()
-    res = solve_static(ac, load_factor=args.load_factor, verbose=not args.json)
+    res = solve_static(ac, load_factor=args.load_factor, verbose=not args.quiet)
     wall = time.perf_counter() - t0
     if _plot_and_json(args, res, "plot_static"):
         return 0
@@ -228,26 +294,74 @@ def _speeds(text: str) -> np.ndarray:
     return speeds
 
 
-def _trim_args(args):
-    gamma = None if args.gamma is None else np.radians(args.gamma)
-    return {"airspeed": args.airspeed, "density": args.density, "flight_path_angle": gamma}
+def _trim_args(args, ac) -> dict:
+    """The trim condition of the command line; refuses the old ``--gamma`` (degrees) and a
+    flight-path angle for an aircraft that glides (without engines it is solved)."""
+    if args.gamma is not None:
+        try:
+            hint = f"--gamma {args.gamma} was degrees: --gamma-rad {np.radians(float(args.gamma)):.6g}"
+        except ValueError:
+            hint = "give the angle in radians"
+        raise ConfigError("--gamma is now --gamma-rad: the flight-path angle in radians, as the file's "
+                          "flight_path_angle_rad, the FMU and the signals", source="command line", key="--gamma",
+                          hint=hint)
+    if args.gamma_rad is not None and not ac.engines:
+        raise ConfigError(f"{ac.name} has no engines: its flight-path angle is the glide angle, solved by the trim, "
+                          "not given", source="command line", key="--gamma-rad", hint="leave --gamma-rad out")
+    return {"airspeed": args.airspeed, "density": args.density, "flight_path_angle": args.gamma_rad}
+
+
+def glide_note(ac, tr) -> str | None:
+    """The line that says the flight-path angle was solved (an aircraft without engines glides),
+    and that the file's ``flight_path_angle_rad`` is then not used; None with engines.
+
+    Parameters
+    ----------
+    ac : Aircraft
+    tr : TrimResult
+
+    Returns
+    -------
+    str or None
+    """
+    if ac.engines:
+        return None
+    text = f"glide: no engines, so the flight-path angle is solved: {angle_text(tr.flight_path_angle_rad)}"
+    if ac.flight.flight_path_angle:
+        text += f"; the file's flight_path_angle_rad = {ac.flight.flight_path_angle:g} is not used"
+    return text
+
+
+def _stages(args, total: int) -> Progress:
+    """The progress of a command in ``total`` stages (stderr; silent with --quiet)."""
+    name = args.command + (f" {args.fmu_command}" if args.command == "fmu" else "")
+    return Progress(total, f"flexbeam {name}", unit="stage", enabled=not args.quiet)
 
 
 def _trim(args) -> int:
     from .analysis.trim import trim
 
-    ac = load_aircraft(args.file)
-    t0 = time.perf_counter()
-    res = trim(ac, **_trim_args(args), verbose=not args.json)
-    wall = time.perf_counter() - t0
+    with _stages(args, 2) as bar:
+        bar.stage(f"loading {args.file}")
+        ac = load_aircraft(args.file)
+        cond = _trim_args(args, ac)
+        bar.stage("trimming")
+        t0 = time.perf_counter()
+        res = trim(ac, **cond, verbose=not args.quiet)
+        wall = time.perf_counter() - t0
     if _plot_and_json(args, res, "plot_static"):
         return 0
-    print(f"{ac.name}: trimmed at {res.airspeed_m_s:g} m/s, density {res.density_kg_m3:g} kg/m^3, "
-          f"flight-path angle {np.degrees(res.flight_path_angle_rad):.3f} deg ({wall * 1e3:.0f} ms)")
-    print(f"  angle of attack {res.angle_of_attack_deg:.4f} deg, pitch {np.degrees(res.pitch_angle_rad):.4f} deg, "
+    gamma = "in level flight" if res.flight_path_angle_rad == 0 else \
+        f"flight-path angle {angle_text(res.flight_path_angle_rad)}"
+    print(f"{ac.name}: trimmed at {res.airspeed_m_s:g} m/s, density {res.density_kg_m3:g} kg/m^3, {gamma} "
+          f"({wall * 1e3:.0f} ms)")
+    note = glide_note(ac, res)
+    if note:
+        print(f"  {note}")
+    print(f"  angle of attack {angle_text(res.angle_of_attack_rad)}, pitch {angle_text(res.pitch_angle_rad)}, "
           f"thrust {res.thrust_N:.3f} N")
     for k, v in res.controls_rad.items():
-        print(f"  {k}: {np.degrees(v):.4f} deg")
+        print(f"  {k}: {angle_text(v)}")
     lat = res.lateral_residual
     print(f"  lateral imbalance: side force {lat[0]:.2e} N, roll {lat[1]:.2e} N m, yaw {lat[2]:.2e} N m")
     for name, ms in res.members.items():
@@ -260,21 +374,31 @@ def _stability(args) -> int:
     from .analysis.stability import stability
     from .analysis.trim import trim
 
-    ac = load_aircraft(args.file)
-    t0 = time.perf_counter()
-    tr = trim(ac, **_trim_args(args))
-    res = stability(ac, tr, method="dense" if args.dense else "sparse")
-    wall = time.perf_counter() - t0
-    if args.mode_shapes:
-        from .io.plot import plot_stability_modes
+    with _stages(args, 3 + bool(args.mode_shapes or args.plot)) as bar:
+        bar.stage(f"loading {args.file}")
+        ac = load_aircraft(args.file)
+        cond = _trim_args(args, ac)
+        bar.stage("trimming")
+        t0 = time.perf_counter()
+        tr = trim(ac, **cond)
+        bar.stage("eigenvalues of the linearised aircraft")
+        res = stability(ac, tr, method="dense" if args.dense else "sparse")
+        wall = time.perf_counter() - t0
+        if args.mode_shapes or args.plot:
+            bar.stage("plotting")
+        if args.mode_shapes:
+            from .io.plot import plot_stability_modes
 
-        plot_stability_modes(res, args.mode_shapes)
-    if _plot_and_json(args, res, "plot_stability"):
-        return 0
+            plot_stability_modes(res, args.mode_shapes)
+        if _plot_and_json(args, res, "plot_stability"):
+            return 0
     from .analysis.stability import listing
 
     print(f"{ac.name}: {len(res.modes)} roots about the trim at {tr.airspeed_m_s:g} m/s "
-          f"(alpha {tr.angle_of_attack_deg:.3f} deg; {wall * 1e3:.0f} ms)")
+          f"(alpha {angle_text(tr.angle_of_attack_rad)}; {wall * 1e3:.0f} ms)")
+    note = glide_note(ac, tr)
+    if note:
+        print(f"  {note}")
     for line in listing(res.modes):
         print("  " + line)
     return 0
@@ -289,8 +413,8 @@ def _flutter(args) -> int:
         raise ConfigError(f"--max-frequency must be a positive number of 1/s, got {args.max_frequency}",
                           source="command line", key="--max-frequency")
     t0 = time.perf_counter()
-    res = flutter(ac, speeds, density=args.density, about=args.about, progress=not args.json, extend=args.extend,
-                  max_frequency=args.max_frequency)
+    res = flutter(ac, speeds, density=args.density, about=args.about, progress=not (args.json or args.quiet),
+                  extend=args.extend, max_frequency=args.max_frequency)
     wall = time.perf_counter() - t0
     code = 0
     low = res.unstable_at_lowest_speed
@@ -331,41 +455,60 @@ def _flutter(args) -> int:
     return code
 
 
-def _simulate(args) -> int:
+def _simulate_start(args, bar):
+    """The aircraft and the state a ``simulate`` run starts from: (aircraft, trim or static
+    result, airspeed m/s, the case's description)."""
     from .analysis.trim import trim
-    from .timedomain.simulate import DiscreteGust, inputs_from_csv, simulate
 
     ac = load_aircraft(args.file)
+    if ac.boundary.kind != "clamped":
+        bar.stage("trimming")
+        tr = trim(ac, airspeed=args.airspeed)
+        return ac, tr, tr.airspeed_m_s, f"from trim at {tr.airspeed_m_s:g} m/s"
+    # a wind-tunnel run: start from the static aeroelastic equilibrium in the tunnel flow
+    from .analysis.static import solve_static
+    from .system.system import System
+
+    bar.stage("static aeroelastic equilibrium in the tunnel flow")
+    system = System(ac)
+    u = system.default_inputs()
+    if args.airspeed is not None:
+        if system.aero is None:
+            raise ConfigError("--airspeed needs aerodynamics on the clamped structure", source=args.file,
+                              key="--airspeed")
+        u[system.layout.u_wind] = [-args.airspeed, 0.0, 0.0]
+    tr = solve_static(system, u=u)
+    airspeed = float(np.linalg.norm(u[system.layout.u_wind]))
+    return ac, tr, airspeed, f"in the wind tunnel at {airspeed:g} m/s"
+
+
+def _simulate(args) -> int:
+    from .timedomain.simulate import DiscreteGust, inputs_from_csv, simulate
+
     if not (args.t_end > 0 and args.dt > 0):
         raise ConfigError(f"--t-end and --dt must be positive, got {args.t_end}, {args.dt}", source="command line",
                           key="--t-end")
-    clamped = ac.boundary.kind == "clamped"
-    if clamped:
-        # a wind-tunnel run: start from the static aeroelastic equilibrium in the tunnel flow
-        from .analysis.static import solve_static
-        from .system.system import System
-
-        system = System(ac)
-        u = system.default_inputs()
-        if args.airspeed is not None:
-            if system.aero is None:
-                raise ConfigError("--airspeed needs aerodynamics on the clamped structure", source=args.file,
-                                  key="--airspeed")
-            u[system.layout.u_wind] = [-args.airspeed, 0.0, 0.0]
-        tr = solve_static(system, u=u)
-        airspeed = float(np.linalg.norm(u[system.layout.u_wind]))
-    else:
-        tr = trim(ac, airspeed=args.airspeed)
-        airspeed = tr.airspeed_m_s
-    inputs = inputs_from_csv(args.inputs) if args.inputs else {}
+    gust = None
     if args.gust:
         try:
             parts = [float(p) for p in args.gust.split(":")]
             amp, length = parts[0], parts[1]
             start = parts[2] if len(parts) > 2 else 1.0
+            if len(parts) > 3:
+                raise ValueError
         except (ValueError, IndexError):
             raise ConfigError(f"--gust must be AMP:LENGTH[:START] (m/s, m, s), got {args.gust!r}",
                               source="command line", key="--gust") from None
+        gust = (amp, length, start)
+    with _stages(args, 2) as bar:
+        bar.stage(f"loading {args.file}")
+        ac, tr, airspeed, case = _simulate_start(args, bar)
+    clamped = ac.boundary.kind == "clamped"
+    inputs = inputs_from_csv(args.inputs) if args.inputs else {}
+    if args.inputs:
+        case += f", inputs from {Path(args.inputs).name}"
+    if gust is not None:
+        amp, length, start = gust
         # the gust front meets the reference node at the start time; each station meets it in turn
         if clamped:  # the tunnel flow carries the field past the wing (along -x at the airspeed)
             if airspeed <= 0:
@@ -374,26 +517,38 @@ def _simulate(args) -> int:
             inputs["gust"] = DiscreteGust(amp, length, front=airspeed * start)  # (x relative to the root)
         else:
             inputs["gust"] = DiscreteGust(amp, length, front=tr.airspeed_m_s * start * np.cos(tr.flight_path_angle_rad))
-    h = simulate(ac, initial=tr, t_end=args.t_end, dt=args.dt, inputs=inputs, progress=True,
+        case += f", 1-cos gust {amp:g} m/s {'up' if amp >= 0 else 'down'}, {length:g} m long, at {start:g} s"
+    elif not args.inputs:
+        case += ", no input"
+    h = simulate(ac, initial=tr, t_end=args.t_end, dt=args.dt, inputs=inputs, progress=not args.quiet,
                  save_every=args.save_every, adaptive=args.rtol is not None,
                  rtol=args.rtol if args.rtol is not None else 1e-4)
-    if args.out:
-        h.to_csv(args.out)
-    if args.plot:
-        h.plot(args.plot)
-    if args.gif:
-        h.animate(args.gif, every=max(1, int(round(0.1 / (args.dt * args.save_every)))))
+    with _stages(args, bool(args.out) + bool(args.plot) + bool(args.gif)) as bar:
+        if args.out:
+            bar.stage(f"writing {args.out}")
+            h.to_csv(args.out)
+        if args.plot:
+            bar.stage(f"plotting {args.plot}")
+            h.plot(args.plot, title=f"{ac.name}: {case}")
+        if args.gif:
+            bar.stage(f"animating {args.gif}")
+            h.animate(args.gif, every=max(1, int(round(0.1 / (args.dt * args.save_every)))), progress=not args.quiet,
+                      title=case)
     o = h.outputs
-    print(f"{ac.name}: {args.t_end:g} s simulated in {h.wall_time_s:.2f} s (real-time factor "
+    print(f"{ac.name}: {args.t_end:g} s simulated {case} in {h.wall_time_s:.2f} s (real-time factor "
           f"{h.real_time_factor:.1f}; {h.stats['iterations'] / max(h.stats['steps'], 1):.2f} Newton iterations "
           f"per step, {h.stats['factorizations']} factorisations, {h.stats['rejected']} rejected steps)")
+    if not clamped:
+        note = glide_note(ac, tr)
+        if note:
+            print(f"  {note}")
     for k in ("airspeed_m_s", "alpha_rad", "pitch_rad", "load_factor") if not clamped else \
             [k for k in o if k.startswith("root_M")]:
         print(f"  {k:>14}: min {o[k].min():9.4f}  max {o[k].max():9.4f}  final {o[k][-1]:9.4f}")
     for k in (k for k in o if k.startswith("tip_dz")):
         print(f"  {k:>14}: min {o[k].min():9.4f}  max {o[k].max():9.4f}")
     if args.out:
-        print(f"  outputs written to {args.out}")
+        print(f"  outputs and inputs written to {args.out}")
     if args.plot:
         print(f"  plot written to {args.plot}")
     if args.gif:
@@ -412,51 +567,83 @@ def _fmu(args) -> int:
     from .fmu import build_fmu
 
     path = build_fmu(args.file, args.out, fmi_version=args.fmi_version, internal_step_s=args.internal_step,
-                     validate=not args.no_validate)
+                     validate=not args.no_validate, progress=not args.quiet)
     print(f"FMU written to {path}" + ("" if args.no_validate else " (fmpy validation: no problems)"))
     return 0
+
+
+def _band(text: str | None):
+    """``--band [LO:]HI`` as None, HI or (LO, HI), rad/s."""
+    if text is None:
+        return None
+    try:
+        parts = [float(p) for p in text.split(":")]
+        if len(parts) not in (1, 2) or not all(np.isfinite(parts)) or (len(parts) == 2 and not 0 <= parts[0]) \
+                or not parts[-1] > (parts[0] if len(parts) == 2 else 0):
+            raise ValueError
+    except ValueError:
+        raise ConfigError(f"--band must be HI or LO:HI, rad/s, with 0 <= LO < HI, got {text!r}",
+                          source="command line", key="--band", hint="e.g. --band 30 or --band 0.1:30") from None
+    return parts[0] if len(parts) == 1 else tuple(parts)
 
 
 def _linearize(args) -> int:
     from .analysis.trim import trim
     from .linear.linearize import linearize
 
-    ac = load_aircraft(args.file)
-    t0 = time.perf_counter()
-    tr = trim(ac, airspeed=args.airspeed, density=args.density,
-              flight_path_angle=None if args.gamma is None else np.radians(args.gamma))
-    split = (lambda v: [x.strip() for item in v for x in item.split(",") if x.strip()] if v else None)
-    lm = linearize(ac, tr, inputs=split(args.inputs), outputs=split(args.outputs))
-    wall = time.perf_counter() - t0
-    red = None
+    band = _band(args.band)
+    if band is not None and not args.reduce:
+        raise ConfigError("--band sets the band of the reduction error: it needs --reduce", source="command line",
+                          key="--band")
     if args.reduce:
         method, _, num = args.reduce.partition(":")
         if method not in ("modal", "balanced", "matchdc") or not num.isdigit():
             raise ConfigError(f"--reduce expects modal:K, balanced:N or matchdc:N, got {args.reduce!r}",
                               source="command line", key="--reduce")
-        red = lm.reduce(method=method, elastic_modes=int(num)) if method == "modal" else \
-            lm.reduce(method=method, order=int(num))
-    path = lm.save(args.out)
-    red_path = None
-    if red is not None:
-        red_path = lm.with_statespace(red.system, note=red.summary().splitlines()[0]).save(
-            path.with_name(path.stem + "_reduced" + path.suffix))
-    if args.plot:
-        from .io.plot import plot_poles
+    with _stages(args, 4 + bool(args.reduce) + bool(args.plot)) as bar:
+        bar.stage(f"loading {args.file}")
+        ac = load_aircraft(args.file)
+        cond = _trim_args(args, ac)
+        bar.stage("trimming")
+        t0 = time.perf_counter()
+        tr = trim(ac, **cond)
+        bar.stage("linearising")
+        split = (lambda v: [x.strip() for item in v for x in item.split(",") if x.strip()] if v else None)
+        lm = linearize(ac, tr, inputs=split(args.inputs), outputs=split(args.outputs))
+        wall = time.perf_counter() - t0
+        red = None
+        if args.reduce:
+            bar.stage(f"reducing ({args.reduce})")
+            red = lm.reduce(method=method, elastic_modes=int(num), band=band) if method == "modal" else \
+                lm.reduce(method=method, order=int(num), band=band)
+        bar.stage(f"writing {args.out}")
+        path = lm.save(args.out)
+        red_path = None
+        if red is not None:
+            red_path = lm.with_statespace(red.system, note=red.summary().splitlines()[0]).save(
+                path.with_name(path.stem + "_reduced" + path.suffix))
+        if args.plot:
+            bar.stage(f"plotting {args.plot}")
+            from .io.plot import plot_poles
 
-        plot_poles(lm, args.plot, reduced=None if red is None else red.system)
+            plot_poles(lm, args.plot, reduced=None if red is None else red.system)
     summary = {"states": lm.n_states, "inputs": lm.input_names, "outputs": lm.output_names,
                "poles": [{"real": float(l.real), "imag": float(l.imag), "label": lab}
                          for l, lab in lm.describe_poles(20.0)],
+               "flight_path_angle_rad": tr.flight_path_angle_rad, "flight_path_angle_solved": not ac.engines,
                "file": str(path)}
     if red is not None:
         summary["reduced"] = {"states": red.order, "method": red.method, "error_hinf": red.error_hinf,
-                              "error_bound": red.error_bound, "file": str(red_path)}
+                              "error_hinf_frequency_rad_s": red.error_peak_frequency_rad_s,
+                              "error_bound": red.error_bound, "band": red.band.to_json(), "file": str(red_path)}
     if args.json:
         print(json.dumps(summary))
         return 0
     print(f"{ac.name}: linear model about the trim at {tr.airspeed_m_s:g} m/s in {wall:.2f} s: "
           f"{lm.n_states} states, inputs {', '.join(lm.input_names)}")
+    note = glide_note(ac, tr)
+    if note:
+        print(f"  {note}")
     print(f"  outputs {', '.join(lm.output_names)}")
     from .analysis.stability import listing
 
@@ -465,43 +652,62 @@ def _linearize(args) -> int:
         print("    " + line)
     print(f"  model written to {path}")
     if red is not None:
-        print("  " + red.summary().replace("\n", "\n  "))
-        print("  " + _relative_error(lm, red))
+        for line in _reduction_report(red, band is None):
+            print("  " + line)
         print(f"  reduced model written to {red_path}")
     if args.plot:
         print(f"  pole map written to {args.plot}")
     return 0
 
 
-def _relative_error(lm, red) -> str:
-    """The reduction error relative to the full model's gain at the error's peak frequency."""
-    from .linear.reduce import frequency_response
-
-    w = red.error_peak_frequency_rad_s
-    gain = float(np.linalg.norm(frequency_response(lm.to_statespace(), [w])[0], 2))
-    if not np.isfinite(gain) or gain <= 0:
-        return f"(the full model's gain at {w:.4g} rad/s is not finite: no relative error)"
-    return (f"relative to the full model's largest gain at {w:.4g} rad/s, {gain:.3e}, the error is "
-            f"{red.error_hinf / gain:.2%}")
+def _reduction_report(red, default_band: bool) -> list[str]:
+    """What ``linearize --reduce`` says of a reduction: orders, the error over the band (overall,
+    the worst channel and the table of channels), then the H-infinity error over all frequencies."""
+    b = red.band
+    lo, hi = b.band_rad_s
+    top = float(np.max(np.abs(red.kept_eigenvalues))) if len(red.kept_eigenvalues) else 0.0
+    why = f" (a decade above the highest retained mode, {top:.4g} rad/s; --band to change)" if default_band else ""
+    own = red.summary().splitlines()
+    own = own[:len(own) - len(b.summary().splitlines())]  # (the band's lines are said in full below)
+    lines = own[:2]
+    lines.append(f"error over the band {lo:.4g} .. {hi:.4g} rad/s{why}:")
+    lines.append(f"  largest singular value {b.error:.3e} at {b.peak_frequency_rad_s:.4g} rad/s (absolute, output "
+                 "unit per input unit)")
+    w = b.worst()
+    if w is not None:
+        lines.append(f"  worst channel: {w[0]} from {w[1]}, {w[2]:.2%} of the channel's largest gain in the band "
+                     f"(error peak at {w[3]:.4g} rad/s)")
+    lines.append("  per channel, the peak error relative to the channel's largest gain in the band "
+                 "(-: not coupled, gain at round-off):")
+    lines += ["    " + row for row in b.table().splitlines()]
+    lines.append("over all frequencies:" + (f" the peak at {red.error_peak_frequency_rad_s:.4g} rad/s is above the "
+                                             "band" if red.error_peak_frequency_rad_s > hi else ""))
+    lines += ["  " + line for line in own[2:]]
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``flexbeam`` command; returns the exit code."""
     rest = sys.argv[1:] if argv is None else [str(a) for a in argv]
-    # sweep and campaign are delegated whole (argparse's REMAINDER drops a leading --help)
-    if rest[:1] == ["campaign"]:
-        from .campaign.cli import main as campaign_main
-
-        return campaign_main(rest[1:])
-    if rest[:1] == ["sweep"]:
-        from .sweep import main as sweep_main
-
-        return sweep_main(rest[1:])
-    args = _parser().parse_args(argv)
+    # sweep and campaign are delegated whole (argparse's REMAINDER drops a leading --help), with a
+    # --quiet given before them
+    lead = 0
+    while rest[lead:lead + 1] in (["-q"], ["--quiet"]):
+        lead += 1
+    if rest[lead:lead + 1] in (["campaign"], ["sweep"]):
+        if rest[lead] == "campaign":
+            from .campaign.cli import main as delegate
+        else:
+            from .sweep import main as delegate
+        return delegate(rest[lead + 1:] + (["--quiet"] if lead else []))
+    args = _parser().parse_args(rest)
     try:
         return {"static": _static, "modes": _modes, "trim": _trim, "stability": _stability,
                 "flutter": _flutter, "simulate": _simulate, "fmu": _fmu,
                 "linearize": _linearize}[args.command](args)
+    except BrokenPipeError:  # stdout closed early (`flexbeam trim FILE --json | head`): not an error
+        _silence_stdout()
+        return 0
     except ConvergenceError as err:
         print(f"flexbeam: the solver did not converge: {err}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
@@ -527,6 +733,17 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"flexbeam: error: {err}", file=sys.stderr)
         return EXIT_MISSING_DEPENDENCY
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device, so that the interpreter's final flush of a closed pipe
+    raises nothing more."""
+    import os
+
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 def _missing_optional(err: ImportError) -> str | None:

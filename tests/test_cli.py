@@ -86,9 +86,19 @@ def test_simulate_command(tmp_path):
     out = run("simulate", EX / "flying_wing.toml", "--t-end", "1.0", "--gust", "1.0:20:0.2",
               "--out", tmp_path / "h.csv", "--plot", tmp_path / "h.png")
     assert out.returncode == 0, out.stderr
-    assert "real-time factor" in out.stdout
-    header = (tmp_path / "h.csv").read_text().splitlines()[0].split(",")
+    assert "real-time factor" in out.stdout and "1-cos gust 1 m/s up, 20 m long, at 0.2 s" in out.stdout
+    assert "flexbeam simulate: trimming" in out.stderr and "simulate: done in" in out.stderr  # progress: stderr
+    import csv as _csv
+    rows = list(_csv.DictReader((tmp_path / "h.csv").open()))
+    header = list(rows[0])
     assert header[0] == "time_s" and {"north_m", "pitch_rad", "alpha_rad", "tip_dz_wing_m"} <= set(header)
+    # the times as exact decimals k dt (1000 steps of 0.01 s end at 1.0, not 0.9999999999999...)
+    assert [r["time_s"] for r in rows] == [repr(round(0.01 * k, 2)) for k in range(101)]
+    # the inputs it ran with: every input signal, and the gust at the reference node (up: negative down)
+    assert {"flap_rad", "thrust_motor_N", "density_kg_m3", "wind_down_m_s", "gust_down_m_s"} <= set(header)
+    gust = np.array([float(r["gust_down_m_s"]) for r in rows])
+    assert gust.min() == pytest.approx(-1.0, abs=1e-3) and not np.any(gust[:21])  # (the front meets it at 0.2 s)
+    assert len({r["flap_rad"] for r in rows}) == 1  # the trim's flap, held
     assert "pitch_rad" in out.stdout
     bad = run("simulate", EX / "flying_wing.toml", "--t-end", "1.0", "--gust", "oops")
     assert bad.returncode == 2 and "--gust" in bad.stderr and "Traceback" not in bad.stderr
@@ -98,10 +108,13 @@ def test_simulate_command(tmp_path):
               "--out", tmp_path / "in_h.csv")
     assert out.returncode == 0, out.stderr
     # more negative flap (trailing edge up on this flying wing) pitches the nose up
-    import csv as _csv
     rows = list(_csv.DictReader((tmp_path / "in_h.csv").open()))
     pitch = np.array([float(r["pitch_rad"]) for r in rows])
     assert pitch.max() - pitch[0] > np.radians(0.5)
+    # the CSV records the input schedule it ran with, at its (adaptive) saved times
+    t = np.array([float(r["time_s"]) for r in rows])
+    np.testing.assert_allclose([float(r["flap_rad"]) for r in rows], np.interp(t, [0, 0.5, 1], [-0.019, -0.03, -0.019]),
+                               rtol=0, atol=1e-15)
     # the old names are refused with the new ones
     csv_in.write_text("time_s,flap\n0,-0.019\n1,-0.019\n")
     bad = run("simulate", EX / "flying_wing.toml", "--t-end", "0.1", "--inputs", csv_in)
@@ -121,6 +134,11 @@ def test_linearize_writes_models_and_pole_map(tmp_path):
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["inputs"] == ["flap_rad", "thrust_motor_N"]
+    band = data["reduced"]["band"]  # the reduction error over a decade above the highest kept mode, per channel
+    kept = np.abs(np.linalg.eigvals(LinearModel.load(data["reduced"]["file"]).ss_A)).max()
+    assert band["band_rad_s"][0] == 0 and band["band_rad_s"][1] == pytest.approx(10 * kept, rel=1e-9)
+    assert set(band["channel_relative_error"]) == {"pitch_rad", "airspeed_m_s", "tip_dz_wing_m"}
+    assert 0 < band["worst_channel"]["relative_error"] < 1
     assert any(p["label"] == "phugoid" for p in data["poles"])
     assert (tmp_path / "poles.png").stat().st_size > 10_000
     full = LinearModel.load(tmp_path / "fw.npz")

@@ -132,6 +132,12 @@ class TrimResult:
         return trim_attitude(self.system, self.pitch_angle_rad)
 
     @property
+    def glide(self) -> bool:
+        """True when the flight-path angle was solved for (an aircraft without engines glides),
+        not given."""
+        return self.system.layout.n_engines == 0
+
+    @property
     def angle_of_attack_deg(self) -> float:
         """Angle of attack at the reference node, deg."""
         return float(np.degrees(self.angle_of_attack_rad))
@@ -143,14 +149,16 @@ class TrimResult:
         -------
         str
         """
+        from ..io.text import angle_text as angle
+
         lat = self.lateral_residual
-        ctl = ", ".join(f"{k} {np.degrees(v):.4f} deg" for k, v in self.controls_rad.items()) or "none"
+        ctl = ", ".join(f"{k} {angle(v)}" for k, v in self.controls_rad.items()) or "none"
         return "\n".join([
             f"TrimResult ({self.system.aircraft.name}): {'converged' if self.converged else 'NOT converged'} "
             f"in {self.iterations} iterations, residual {self.residual_norm:.2e}",
             f"  airspeed {self.airspeed_m_s:g} m/s, density {self.density_kg_m3:g} kg/m^3, flight-path angle "
-            f"{np.degrees(self.flight_path_angle_rad):.3f} deg",
-            f"  angle of attack {self.angle_of_attack_deg:.4f} deg, pitch {np.degrees(self.pitch_angle_rad):.4f} deg, "
+            f"{angle(self.flight_path_angle_rad)}" + (" (solved: a glide, no engines)" if self.glide else ""),
+            f"  angle of attack {angle(self.angle_of_attack_rad)}, pitch {angle(self.pitch_angle_rad)}, "
             f"thrust {self.thrust_N:.4g} N; controls: {ctl}",
             f"  lateral imbalance: side force {lat[0]:.1e} N, roll {lat[1]:.1e} N m, yaw {lat[2]:.1e} N m",
             f"  members {', '.join(self.members)}; full data in .x, .u, .shape, .members"])
@@ -158,16 +166,17 @@ class TrimResult:
     __repr__ = summary
 
     def to_json(self) -> dict:
-        """The JSON contract of ``flexbeam trim --json``."""
+        """The JSON contract of ``flexbeam trim --json`` (angles in radians, as everywhere)."""
         return {
             "converged": bool(self.converged),
             "airspeed_m_s": self.airspeed_m_s,
             "density_kg_m3": self.density_kg_m3,
-            "flight_path_angle_deg": float(np.degrees(self.flight_path_angle_rad)),
-            "angle_of_attack_deg": self.angle_of_attack_deg,
-            "pitch_angle_deg": float(np.degrees(self.pitch_angle_rad)),
+            "flight_path_angle_rad": float(self.flight_path_angle_rad),
+            "flight_path_angle_solved": self.glide,
+            "angle_of_attack_rad": float(self.angle_of_attack_rad),
+            "pitch_angle_rad": float(self.pitch_angle_rad),
             "thrust_N": self.thrust_N,
-            "controls_deg": {k: float(np.degrees(v)) for k, v in self.controls_rad.items()},
+            "controls_rad": {k: float(v) for k, v in self.controls_rad.items()},
             "lateral_residual": {"side_force_N": float(self.lateral_residual[0]),
                                  "roll_moment_Nm": float(self.lateral_residual[1]),
                                  "yaw_moment_Nm": float(self.lateral_residual[2])},

@@ -402,7 +402,8 @@ def _version() -> str:
 
 def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_identifier: str | None = None,
               internal_step_s: float = 0.01, validate: bool = True, airspeed_m_s: float | None = None,
-              density_kg_m3: float | None = None, flight_path_angle_rad: float | None = None) -> Path:
+              density_kg_m3: float | None = None, flight_path_angle_rad: float | None = None,
+              progress: bool = False) -> Path:
     """Build the co-simulation FMU of an aircraft file.
 
     Parameters
@@ -425,6 +426,9 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
         Flight condition of the trim the FMU starts from (default: the file's ``[flight]``);
         the FMU's ``trim_*`` parameters report it and refuse other values.  A clamped wing:
         the tunnel airspeed and density of its static equilibrium (no flight-path angle).
+    progress : bool
+        Say each stage (trim, compilation, packing, validation) on stderr
+        (:class:`flexbeam.io.progress.Progress`: a bar on a terminal, a line each in a log).
 
     Returns
     -------
@@ -441,6 +445,18 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     RuntimeError
         If the binary does not compile or the FMU fails validation.
     """
+    from ..io.progress import Progress
+
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    with Progress(4 + bool(validate), "flexbeam fmu build", unit="stage", enabled=progress) as bar:
+        return _build(aircraft_path, out_path, fmi_version, model_identifier, internal_step_s, validate,
+                      airspeed_m_s, density_kg_m3, flight_path_angle_rad, bar)
+
+
+def _build(aircraft_path, out_path, fmi_version, model_identifier, internal_step_s, validate, airspeed_m_s,
+           density_kg_m3, flight_path_angle_rad, bar) -> Path:
+    """:func:`build_fmu`'s work, saying each stage on ``bar``."""
     from ..analysis.trim import trim
     from ..engine import datafile
     from ..engine.data import engine_arrays
@@ -449,8 +465,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     from ..system.system import System
     from ..timedomain.signals import identifier
 
-    if fmi_version not in (2, 3):
-        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    bar.stage(f"loading {aircraft_path}")
     aircraft_path = Path(aircraft_path)
     ac = load_aircraft(aircraft_path)
     stem = aircraft_path.stem
@@ -460,6 +475,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     out.parent.mkdir(parents=True, exist_ok=True)
     ident = model_identifier or identifier(f"flexbeam_{stem}")
     system = System(ac, inertial_axes=True)
+    bar.stage("static aeroelastic equilibrium in the tunnel flow" if ac.boundary.kind == "clamped" else "trimming")
     if ac.boundary.kind == "clamped":
         # a wind-tunnel model: it starts from the static aeroelastic equilibrium in the tunnel
         # flow (as flexbeam.simulate does), its wind inputs are gusts added to that flow
@@ -487,7 +503,9 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
         tmp = Path(tmp)
         src = tmp / "sources"
         _stage_sources(src)
+        bar.stage(f"compiling the {folder} binary")
         binary = compile_binary(src, fmi_version, tmp / f"{ident}{suffix}")
+        bar.stage(f"writing {out}")
         part = out.with_name(out.name + ".part")
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml", md)
@@ -501,6 +519,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
                 z.writestr("sources/buildDescription.xml", build_description(ident))
         part.replace(out)
     if validate:
+        bar.stage("validating with fmpy")
         problems = validate_fmu(out)
         if problems:
             raise RuntimeError(f"{out}: the FMU fails validation: {problems}")

@@ -155,6 +155,27 @@ class FMULinearModel:
     drift: dict = field(default_factory=dict)
     fit_error: float = float("nan")
 
+    def summary(self) -> str:
+        """A few lines: order, signals, fit and the slowest poles (also the ``repr``; the matrices
+        and responses stay in the attributes).
+
+        Returns
+        -------
+        str
+        """
+        lam = self.poles_continuous
+        slow = ", ".join(f"{l.real:.4g}{l.imag:+.4g}j" for l in lam[lam.imag >= 0][:4]) or "none"
+        names = (lambda v: ", ".join(v[:8]) + (f", ... ({len(v)})" if len(v) > 8 else ""))
+        return "\n".join([
+            f"FMULinearModel: {self.order} states (ERA from {self.excitation} responses), sample time "
+            f"{self.step_s:g} s, {len(self.markov) - 1 if len(self.markov) else 0} samples, fit error {self.fit_error:.2e}",
+            f"  inputs  {names(self.inputs)}",
+            f"  outputs {names(self.outputs)}",
+            f"  slowest continuous poles (upper half plane) {slow} 1/s",
+            "  model in .discrete (control.StateSpace), .to_continuous(); responses in .markov"])
+
+    __repr__ = summary
+
     @property
     def order(self) -> int:
         """Number of states."""

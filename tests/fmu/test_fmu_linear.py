@@ -223,3 +223,14 @@ def test_fmu_model_matches_the_analytic_linearisation(model, reference):
             peak = np.max(np.abs(a))
             tol = 0.10 if name == "q_rad_s" else 0.01
             assert np.max(np.abs(f - a)) <= tol * peak, (INPUTS[j], name, np.max(np.abs(f - a)) / peak)
+
+
+def test_repr_is_a_short_summary(model):
+    """A notebook cell showing the model prints a few lines (23 kB of arrays before): the order,
+    the signals, the fit and the slowest poles; the arrays stay in the attributes."""
+    text = repr(model)
+    assert len(text) < 1000 and "array(" not in text and "[[" not in text, text
+    assert text == str(model) and text.startswith(f"FMULinearModel: {model.order} states")
+    assert all(name in text for name in INPUTS + OUTPUTS)
+    slow = model.poles_continuous[model.poles_continuous.imag >= 0][0]
+    assert f"{slow.real:.4g}{slow.imag:+.4g}j" in text

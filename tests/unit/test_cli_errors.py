@@ -78,13 +78,32 @@ def test_stability_output_groups_real_roots(capsys):
 
 
 def test_linearize_output_explains_the_error(tmp_path, capsys):
+    """The reduction error is reported over the band a user sets (--band LO:HI, rad/s), overall,
+    for the worst channel and per channel (relative to the channel's largest gain in the band;
+    '-' for a channel at round-off, here the lateral outputs of the symmetric wing), then over
+    all frequencies with the a priori bound; the JSON carries the same."""
     pytest.importorskip("control")
-    assert main(["linearize", str(EX / "flying_wing.toml"), "--reduce", "balanced:30",
-                 "-o", str(tmp_path / "m.npz")]) == 0
+    args = ["linearize", str(EX / "flying_wing.toml"), "--reduce", "balanced:30", "--band", "0.1:30",
+            "-o", str(tmp_path / "m.npz")]
+    assert main(["-q"] + args) == 0
     out = capsys.readouterr().out
+    assert "error over the band 0.1 .. 30 rad/s:" in out and "(a decade above" not in out
+    assert "worst channel: " in out and "of the channel's largest gain in the band" in out
+    header = [ln for ln in out.splitlines() if "flap_rad" in ln and "thrust_motor_N" in ln and "inputs" not in ln]
+    assert len(header) == 1
+    rows = {ln.split()[0]: ln.split()[1:] for ln in out.splitlines() if ln.strip().split()[:1] in
+            (["beta_rad"], ["pitch_rad"])}
+    assert rows["beta_rad"] == ["-", "-"] and rows["pitch_rad"][0].endswith("") and "%" in rows["pitch_rad"]
     assert "||G_full - G_reduced||_inf" in out and "absolute" in out
-    assert "relative to the full model's largest gain at" in out and "the error is" in out
     assert "a priori bound 2 sum(discarded Hankel singular values)" in out
+    assert main(["-q"] + args + ["--json"]) == 0
+    import json
+
+    band = json.loads(capsys.readouterr().out)["reduced"]["band"]
+    assert band["band_rad_s"] == [0.1, 30.0] and band["worst_channel"]["relative_error"] > 0
+    assert band["channel_relative_error"]["beta_rad"]["flap_rad"] is None
+    assert main(["linearize", str(EX / "flying_wing.toml"), "--band", "30", "-o", str(tmp_path / "x.npz")]) == 2
+    assert "needs --reduce" in capsys.readouterr().err
 
 
 def test_cosim_errors_start_with_the_program_name(tmp_path, capsys):

@@ -34,9 +34,10 @@ def test_trim_result(wing):
     _, tr, _ = wing
     text = _short(repr(tr))
     assert str(tr) == text and text.startswith("TrimResult (Seed flying wing")
-    assert f"angle of attack {tr.angle_of_attack_deg:.4f} deg" in text
+    assert f"angle of attack {tr.angle_of_attack_rad:.6g} rad ({tr.angle_of_attack_deg:.4f} deg)" in text
     assert f"thrust {tr.thrust_N:.4g} N" in text
-    assert f"flap {np.degrees(tr.controls_rad['flap']):.4f} deg" in text
+    flap = tr.controls_rad['flap']
+    assert f"flap {flap:.6g} rad ({np.degrees(flap):.4f} deg)" in text  # radians, as the data; degrees for the reader
     assert "converged in" in text
 
 
@@ -114,3 +115,38 @@ def test_linear_model_and_reduction(wing):
     assert f"{red.error_hinf:.3e}" in text and "absolute" in text and "output unit per input unit" in text
     ratio = red.error_hinf / red.hankel_singular_values[0]
     assert f"the error is {ratio:.2%}" in text
+
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_time_history(wing, engine):
+    """A TimeHistory prints a few lines (2.3 MB of arrays before): the run, the main ranges and
+    the inputs that vary; its times are exact decimals k dt on both engines, and its inputs are
+    those it ran with (the gust at the reference node, the trim's flap and thrust held)."""
+    from flexbeam.io import grid_times
+    from flexbeam.timedomain.simulate import DiscreteGust, simulate
+
+    ac, tr, _ = wing
+    h = simulate(ac, tr, t_end=0.5, dt=0.02, save_every=2, inputs={"gust": DiscreteGust(1.0, 10.0, front=2.0)},
+                 engine=engine)
+    text = _short(repr(h))
+    assert len(text) < 1000 and text.startswith(f"TimeHistory ({ac.name}): 14 saved times, 0 .. 0.5 s")
+    assert "inputs that vary: gust_down_m_s -0.99" in text and "alpha_rad" in text
+    np.testing.assert_array_equal(h.time_s, grid_times([0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 25], 0.02))
+    assert h.time_s[-1] == 0.5 and h.time_s[5] == 0.2
+    # (the gust needs the inertial axes: simulate trims again on them, to the trim's tolerance)
+    assert np.ptp(h.inputs["flap_rad"]) == 0 and h.inputs["flap_rad"][0] == pytest.approx(tr.controls_rad["flap"], rel=1e-8)
+    assert np.ptp(h.inputs["thrust_motor_N"]) == 0 and h.inputs["thrust_motor_N"][0] == pytest.approx(tr.thrust_N, rel=1e-8)
+    assert h.inputs["gust_down_m_s"].min() == pytest.approx(-1.0, abs=0.05) and h.inputs["gust_down_m_s"][0] == 0.0
+
+
+def test_recording_and_reductions_print_short_summaries():
+    """cosim's Recording and a model reduction print a few lines, under 1 kB, with their arrays
+    behind attributes."""
+    from cosim.recording import Recording
+
+    n = 20001
+    z = np.linspace(0.0, 1.0, n)
+    rec = Recording(time_s=z, altitude_m=z, airspeed_m_s=z, alpha_rad=z, pitch_rad=z, tip_dz_wing_m=z, thrust_N=z,
+                    density_kg_m3=z, outputs={f"y{i}": z for i in range(30)}, inputs={"u": z}, title="a run")
+    text = repr(rec)
+    assert len(text) < 1000 and "array(" not in text and text.startswith("Recording (a run): 20001 samples")

@@ -152,3 +152,22 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_in_a_log(monkeypatch):
             bar.stage("one")
             raise RuntimeError("the error says what happened")
     assert len(failed.getvalue().splitlines()) == 1  # no "done"/"stopped" line after an error
+
+def test_grid_times_are_exact_decimals():
+    """k dt rounded to the decimals of dt: the double nearest the decimal time, written as that
+    decimal (accumulating t += dt gives 9.999999999999831 after 1000 steps of 0.01 s, and even
+    3 * 0.1 is 0.30000000000000004)."""
+    from decimal import Decimal
+
+    from flexbeam.io import grid_times
+
+    acc = 0.0
+    for _ in range(1000):
+        acc += 0.01
+    assert acc != 10.0 and 3 * 0.1 != 0.3  # what is avoided
+    for dt, n in ((0.01, 1001), (0.02, 400), (0.1, 100), (0.005, 300), (1e-5, 50), (0.25, 9)):
+        t = grid_times(np.arange(n), dt)
+        assert all(Decimal(repr(float(v))) == k * Decimal(repr(dt)) for k, v in enumerate(t)), dt
+    assert repr(float(grid_times([1000], 0.01)[0])) == "10.0" and repr(float(grid_times([26], 0.02)[0])) == "0.52"
+    third = grid_times(np.arange(4), 1 / 3)  # no decimal to round to: k dt as it is
+    np.testing.assert_array_equal(third, np.arange(4) * (1 / 3))
