@@ -251,10 +251,13 @@ def test_outputs(payload_runs, tmp_path):
     rows = list(csv.DictReader(path.open()))
     assert len(rows) == 4 * 4
     assert {"value", "mode", "real_1_s", "imag_rad_s", "frequency_rad_s", "damping_ratio", "label",
-            "angle_of_attack_deg", "thrust_N", "flap_deg", "tip_deflection_m"} <= set(rows[0])
+            "angle_of_attack_rad", "thrust_N", "flap_rad", "tip_deflection_m"} <= set(rows[0])  # radians
     assert float(rows[0]["real_1_s"]) == pytest.approx(serial.points[0].eigenvalues[0].real)
     data = json.loads(json.dumps(serial.to_json()))
     assert data["parameter"] == "payload_spread" and len(data["points"]) == 4
+    point = data["points"][1]
+    assert point["angle_of_attack_rad"] == pytest.approx(serial.points[1].angle_of_attack_rad)
+    assert "flap" in point["controls_rad"] and not [k for k in point if k.endswith("_deg")]  # radians everywhere
     assert len(data["points"][2]["eigenvalues"]) == 4
     png = tmp_path / "locus.png"
     fig = serial.plot_root_locus(png)

@@ -83,9 +83,11 @@ class StabilityResult:
         -------
         str
         """
+        from ..io.text import angle_text
+
         t = self.trim
         lines = [f"StabilityResult ({t.system.aircraft.name}): {len(self.modes)} roots about the trim at "
-                 f"{t.airspeed_m_s:g} m/s (alpha {t.angle_of_attack_deg:.3f} deg)"]
+                 f"{t.airspeed_m_s:g} m/s (alpha {angle_text(t.angle_of_attack_rad)})"]
         lines += ["  " + line for line in listing(self.modes, max_lines)]
         return "\n".join(lines)
 

@@ -9,5 +9,5 @@ from .csvio import grid_times, read_columns, write_columns, write_rows
 from .progress import Progress
 from .tomlcheck import REQUIRED, Table, read_toml, show, suggest
 
-__all__ = ["Progress", "REQUIRED", "Table", "grid_times", "read_columns", "read_toml", "show", "suggest", "write_columns",
-           "write_rows"]
+__all__ = ["Progress", "REQUIRED", "Table", "grid_times", "read_columns", "read_toml", "show", "suggest",
+           "write_columns", "write_rows"]

@@ -308,7 +308,15 @@ def plot_static(result, path: str | None = None, title: str | None = None):
     front.set_title("front view (y-z, axes not to scale)")
     front.grid(True, alpha=0.3)
     front.legend(fontsize=8)
-    fig.suptitle(title or f"{system.aircraft.name}: {'trimmed shape' if hasattr(result, 'thrust_N') else 'static deformation'}")
+    plain_axis(front, "both")
+    if hasattr(result, "thrust_N"):  # a trim: its condition
+        from .text import angle_text
+
+        what = (f"trimmed shape at {result.airspeed_m_s:g} m/s, density {result.density_kg_m3:g} kg/m^3, "
+                f"flight-path angle {angle_text(result.flight_path_angle_rad)}")
+    else:
+        what = "static deformation"
+    fig.suptitle(title or f"{system.aircraft.name}: {what}")
     if path:
         fig.savefig(path, dpi=120, bbox_inches="tight")
     return fig

@@ -168,7 +168,7 @@ class FMULinearModel:
         names = (lambda v: ", ".join(v[:8]) + (f", ... ({len(v)})" if len(v) > 8 else ""))
         return "\n".join([
             f"FMULinearModel: {self.order} states (ERA from {self.excitation} responses), sample time "
-            f"{self.step_s:g} s, {len(self.markov) - 1 if len(self.markov) else 0} samples, fit error {self.fit_error:.2e}",
+            f"{self.step_s:g} s, {max(len(self.markov) - 1, 0)} samples, fit error {self.fit_error:.2e}",
             f"  inputs  {names(self.inputs)}",
             f"  outputs {names(self.outputs)}",
             f"  slowest continuous poles (upper half plane) {slow} 1/s",

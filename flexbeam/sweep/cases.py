@@ -69,9 +69,9 @@ def _solve_case(spec: SweepSpec, value: float, system, prev):
                 tr = trim(system, initial=replace(prev, system=system), **kw)
         st = stability(system, tr, method="sparse", n=max(40, 2 * spec.n_modes + 10))
         modes = st.modes[:spec.n_modes]
-        point = SweepPoint(value=float(value), converged=True, angle_of_attack_deg=tr.angle_of_attack_deg,
+        point = SweepPoint(value=float(value), converged=True, angle_of_attack_rad=float(tr.angle_of_attack_rad),
                            thrust_N=float(tr.thrust_N),
-                           controls_deg={k: float(np.degrees(v)) for k, v in tr.controls_rad.items()},
+                           controls_rad={k: float(v) for k, v in tr.controls_rad.items()},
                            tip_deflection_m=_tip_deflection(tr),
                            eigenvalues=np.array([m.eigenvalue for m in modes], dtype=complex),
                            labels=tuple(m.label for m in modes), seconds=time.perf_counter() - t0)

@@ -26,9 +26,10 @@ class SweepPoint:
         Trim and stability succeeded.
     message : str
         Why the case failed ("" if it did not).
-    angle_of_attack_deg, thrust_N : float
-        Trim (NaN if failed).
-    controls_deg : dict of str -> float
+    angle_of_attack_rad, thrust_N : float
+        Trim (NaN if failed); radians, as every angle of flexbeam's outputs
+        (:attr:`angle_of_attack_deg` for a reader).
+    controls_rad : dict of str -> float
     tip_deflection_m : float
         Largest vertical deflection of a tip of member "wing" (else the first member)
         relative to its reference node (the aircraft's reference node if on that member,
@@ -44,22 +45,27 @@ class SweepPoint:
     value: float
     converged: bool
     message: str = ""
-    angle_of_attack_deg: float = float("nan")
+    angle_of_attack_rad: float = float("nan")
     thrust_N: float = float("nan")
-    controls_deg: dict = field(default_factory=dict)
+    controls_rad: dict = field(default_factory=dict)
     tip_deflection_m: float = float("nan")
     eigenvalues: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     labels: tuple = ()
     seconds: float = 0.0
 
+    @property
+    def angle_of_attack_deg(self) -> float:
+        """The trim angle of attack in degrees (for a reader; the data are radians)."""
+        return float(np.degrees(self.angle_of_attack_rad))
+
     def to_json(self) -> dict:
-        """This case as JSON-ready data (NaN as null)."""
+        """This case as JSON-ready data (NaN as null; angles in radians)."""
         def num(x):
             return None if x is None or not np.isfinite(x) else float(x)
 
         return {"value": float(self.value), "converged": bool(self.converged), "message": self.message,
-                "angle_of_attack_deg": num(self.angle_of_attack_deg), "thrust_N": num(self.thrust_N),
-                "controls_deg": {k: num(v) for k, v in self.controls_deg.items()},
+                "angle_of_attack_rad": num(self.angle_of_attack_rad), "thrust_N": num(self.thrust_N),
+                "controls_rad": {k: num(v) for k, v in self.controls_rad.items()},
                 "tip_deflection_m": num(self.tip_deflection_m), "seconds": float(self.seconds),
                 "eigenvalues": [{"real": float(lam.real), "imag": float(lam.imag),
                                  "frequency_rad_s": float(abs(lam)),
@@ -95,7 +101,7 @@ class SweepResult:
     def _controls(self) -> list[str]:
         names: list[str] = []
         for p in self.points:
-            for k in p.controls_deg:
+            for k in p.controls_rad:
                 if k not in names:
                     names.append(k)
         return names
@@ -104,8 +110,8 @@ class SweepResult:
         """Write one row per case and root (a failed case: one row without a root).
 
         Columns: value, mode (1-based), real_1_s, imag_rad_s, frequency_rad_s,
-        damping_ratio, label, converged, angle_of_attack_deg, thrust_N, one
-        ``<control>_deg`` per control, tip_deflection_m, message (:mod:`flexbeam.io.csvio`: a
+        damping_ratio, label, converged, angle_of_attack_rad, thrust_N, one
+        ``<control>_rad`` per control, tip_deflection_m, message (:mod:`flexbeam.io.csvio`: a
         missing value is an empty cell).
 
         Parameters
@@ -114,13 +120,13 @@ class SweepResult:
         """
         controls = self._controls()
         head = ["value", "mode", "real_1_s", "imag_rad_s", "frequency_rad_s", "damping_ratio", "label",
-                "converged", "angle_of_attack_deg", "thrust_N", *[f"{c}_deg" for c in controls],
+                "converged", "angle_of_attack_rad", "thrust_N", *[f"{c}_rad" for c in controls],
                 "tip_deflection_m", "message"]
 
         def rows():
             for p in self.points:
-                trim_cols = [bool(p.converged), p.angle_of_attack_deg, p.thrust_N,
-                             *[p.controls_deg.get(c) for c in controls], p.tip_deflection_m, p.message]
+                trim_cols = [bool(p.converged), p.angle_of_attack_rad, p.thrust_N,
+                             *[p.controls_rad.get(c) for c in controls], p.tip_deflection_m, p.message]
                 roots = list(zip(p.eigenvalues, p.labels)) or [(None, "")]
                 for i, (lam, lab) in enumerate(roots, 1):
                     if lam is None:

@@ -134,8 +134,9 @@ def test_time_history(wing, engine):
     np.testing.assert_array_equal(h.time_s, grid_times([0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 25], 0.02))
     assert h.time_s[-1] == 0.5 and h.time_s[5] == 0.2
     # (the gust needs the inertial axes: simulate trims again on them, to the trim's tolerance)
-    assert np.ptp(h.inputs["flap_rad"]) == 0 and h.inputs["flap_rad"][0] == pytest.approx(tr.controls_rad["flap"], rel=1e-8)
-    assert np.ptp(h.inputs["thrust_motor_N"]) == 0 and h.inputs["thrust_motor_N"][0] == pytest.approx(tr.thrust_N, rel=1e-8)
+    flap, thrust = h.inputs["flap_rad"], h.inputs["thrust_motor_N"]
+    assert np.ptp(flap) == 0 and flap[0] == pytest.approx(tr.controls_rad["flap"], rel=1e-8)
+    assert np.ptp(thrust) == 0 and thrust[0] == pytest.approx(tr.thrust_N, rel=1e-8)
     assert h.inputs["gust_down_m_s"].min() == pytest.approx(-1.0, abs=0.05) and h.inputs["gust_down_m_s"][0] == 0.0
 
 
