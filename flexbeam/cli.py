@@ -338,16 +338,21 @@ def _stages(args, total: int) -> Progress:
     return Progress(total, f"flexbeam {name}", unit="stage", enabled=not args.quiet)
 
 
-def _trim(args) -> int:
+def _load_and_trim(args, bar, verbose: bool = False):
+    """The stages every trimmed command starts with: (aircraft, trim, start time of the work)."""
     from .analysis.trim import trim
 
+    bar.stage(f"loading {args.file}")
+    ac = load_aircraft(args.file)
+    cond = _trim_args(args, ac)
+    bar.stage("trimming")
+    t0 = time.perf_counter()
+    return ac, trim(ac, **cond, verbose=verbose), t0
+
+
+def _trim(args) -> int:
     with _stages(args, 2) as bar:
-        bar.stage(f"loading {args.file}")
-        ac = load_aircraft(args.file)
-        cond = _trim_args(args, ac)
-        bar.stage("trimming")
-        t0 = time.perf_counter()
-        res = trim(ac, **cond, verbose=not args.quiet)
+        ac, res, t0 = _load_and_trim(args, bar, verbose=not args.quiet)
         wall = time.perf_counter() - t0
     if _plot_and_json(args, res, "plot_static"):
         return 0
@@ -372,15 +377,9 @@ def _trim(args) -> int:
 
 def _stability(args) -> int:
     from .analysis.stability import stability
-    from .analysis.trim import trim
 
     with _stages(args, 3 + bool(args.mode_shapes or args.plot)) as bar:
-        bar.stage(f"loading {args.file}")
-        ac = load_aircraft(args.file)
-        cond = _trim_args(args, ac)
-        bar.stage("trimming")
-        t0 = time.perf_counter()
-        tr = trim(ac, **cond)
+        ac, tr, t0 = _load_and_trim(args, bar)
         bar.stage("eigenvalues of the linearised aircraft")
         res = stability(ac, tr, method="dense" if args.dense else "sparse")
         wall = time.perf_counter() - t0
@@ -588,7 +587,6 @@ def _band(text: str | None):
 
 
 def _linearize(args) -> int:
-    from .analysis.trim import trim
     from .linear.linearize import linearize
 
     band = _band(args.band)
@@ -601,12 +599,7 @@ def _linearize(args) -> int:
             raise ConfigError(f"--reduce expects modal:K, balanced:N or matchdc:N, got {args.reduce!r}",
                               source="command line", key="--reduce")
     with _stages(args, 4 + bool(args.reduce) + bool(args.plot)) as bar:
-        bar.stage(f"loading {args.file}")
-        ac = load_aircraft(args.file)
-        cond = _trim_args(args, ac)
-        bar.stage("trimming")
-        t0 = time.perf_counter()
-        tr = trim(ac, **cond)
+        ac, tr, t0 = _load_and_trim(args, bar)
         bar.stage("linearising")
         split = (lambda v: [x.strip() for item in v for x in item.split(",") if x.strip()] if v else None)
         lm = linearize(ac, tr, inputs=split(args.inputs), outputs=split(args.outputs))

@@ -331,12 +331,7 @@ def hinf_error(full, reduced, frequencies=None) -> tuple[float, float]:
     frequency : float
         Where it occurs, rad/s.
     """
-    Af, Bf, Cf, Df = _matrices(full, "hinf_error")
-    Ar, Br, Cr, Dr = _matrices(reduced, "hinf_error")
-    if Df.shape != Dr.shape:
-        raise ReductionError(f"hinf_error: the full model has {Df.shape[0]} outputs and {Df.shape[1]} "
-                             f"inputs, the reduced one {Dr.shape[0]} and {Dr.shape[1]}: they must match")
-    rf, rr = _Response(Af, Bf, Cf, Df), _Response(Ar, Br, Cr, Dr)
+    rf, rr = _responses(full, reduced, "hinf_error")
     w = _grid(rf.eigenvalues, rr.eigenvalues) if frequencies is None else _check_grid(frequencies)
     peak, w_peak = _peak([rf, rr], [1.0, -1.0], w, np.concatenate([rf.eigenvalues, rr.eigenvalues]),
                          rf.atol + rr.atol)
@@ -361,15 +356,9 @@ def band_error(full, reduced, band=None) -> BandError:
     -------
     BandError
     """
-    Af, Bf, Cf, Df = _matrices(full, "band_error")
-    Ar, Br, Cr, Dr = _matrices(reduced, "band_error")
-    if Df.shape != Dr.shape:
-        raise ReductionError(f"band_error: the full model has {Df.shape[0]} outputs and {Df.shape[1]} "
-                             f"inputs, the reduced one {Dr.shape[0]} and {Dr.shape[1]}: they must match")
-    rf, rr = _Response(Af, Bf, Cf, Df), _Response(Ar, Br, Cr, Dr)
+    rf, rr = _responses(full, reduced, "band_error")
     poles = np.concatenate([rf.eigenvalues, rr.eigenvalues])
-    return _band_error([rf, rr], [1.0, -1.0], poles, rf.atol + rr.atol, rr,
-                       _check_band(band, np.linalg.eigvals(Ar) if Ar.size else np.zeros(0)), reduced)
+    return _band_error([rf, rr], [1.0, -1.0], poles, rf.atol + rr.atol, rr, _check_band(band, rr.eigenvalues), reduced)
 
 
 def modal_truncation(sys, keep, residualize: bool = True, band=None) -> Reduction:
@@ -580,6 +569,16 @@ def _matrices(sys, who: str):
             raise ReductionError(f"{who}: the model's {name} matrix has non-finite entries")
         mats.append(M)
     return tuple(mats)
+
+
+def _responses(full, reduced, who: str):
+    """The _Response of two models with the same numbers of inputs and outputs."""
+    Af, Bf, Cf, Df = _matrices(full, who)
+    Ar, Br, Cr, Dr = _matrices(reduced, who)
+    if Df.shape != Dr.shape:
+        raise ReductionError(f"{who}: the full model has {Df.shape[0]} outputs and {Df.shape[1]} "
+                             f"inputs, the reduced one {Dr.shape[0]} and {Dr.shape[1]}: they must match")
+    return _Response(Af, Bf, Cf, Df), _Response(Ar, Br, Cr, Dr)
 
 
 def _check_int(v, name: str, who: str) -> int:
