@@ -584,9 +584,13 @@ def plot_stability_modes(result, path: str | None = None, count: int = 6, amplit
             if np.linalg.norm(d) > 1e-9:
                 ax.quiver(*centre, *(amp * d), color="tab:red", lw=2, arrow_length_ratio=0.25, label="translation")
             deg = np.degrees(amp * th)
+
+            def f(v):  # (no "-0.00")
+                return f"{v + 0.0:+.2f}" if abs(v) >= 0.005 else "0.00"
+
             # aerospace signs: roll right wing down, pitch nose up, yaw nose right (file frame: y left, z up)
-            head += (f"\nrigid body: roll {deg[0]:+.2f}, pitch {-deg[1]:+.2f}, yaw {-deg[2]:+.2f} deg\n"
-                     f"forward {amp * d[0]:+.2f}, right {-amp * d[1]:+.2f}, up {amp * d[2]:+.2f} m; "
+            head += (f"\nrigid body: roll {f(deg[0])}, pitch {f(-deg[1])}, yaw {f(-deg[2])} deg\n"
+                     f"forward {f(amp * d[0])}, right {f(-amp * d[1])}, up {f(amp * d[2])} m; "
                      f"elastic part {share:.0%}")
         _equal_axes(ax, np.concatenate(pts))
         ax.set_title(head, fontsize=8)

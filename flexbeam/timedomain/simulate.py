@@ -224,7 +224,7 @@ class TimeHistory:
         return {name: pos[nodes] for name, nodes in m.member_nodes.items()}
 
     def animate(self, path, every: int = 1, fps: int = 20, follow: bool = True, progress: bool = False,
-                title: str | None = None) -> None:
+                title: str | None = None):
         """Write a GIF of the deformed aircraft flying through the run.
 
         Parameters
@@ -242,7 +242,14 @@ class TimeHistory:
             Progress of the frames on stderr (:class:`flexbeam.io.progress.Progress`).
         title : str, optional
             The case, after the aircraft's name and the time in each frame's title.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure, closed, as its last frame was drawn.
         """
+        import textwrap
+
         from matplotlib import animation
 
         from ..io.plot import _pyplot
@@ -256,7 +263,7 @@ class TimeHistory:
         ax = fig.add_subplot(projection="3d")
         lines = {name: ax.plot([], [], [], "o-", ms=2, lw=2, label=name)[0] for name in shapes[0]}
         trail, = ax.plot([], [], [], "k:", lw=1)
-        title = ax.set_title("")
+        heading = ax.set_title("", fontsize=9)
         ax.legend(loc="upper left", fontsize=7)
 
         def draw(k):
@@ -269,15 +276,15 @@ class TimeHistory:
             ax.set_xlim(centre[0] - h, centre[0] + h)
             ax.set_ylim(centre[1] - h, centre[1] + h)
             ax.set_zlim(centre[2] - h, centre[2] + h)
-            title.set_text(f"{self.system.aircraft.name}" + (f": {case}" if case else "")
-                           + f"\nt = {self.time_s[i]:.2f} s")
-            return list(lines.values()) + [trail, title]
+            heading.set_text(case + f"\nt = {self.time_s[i]:.2f} s")
+            return list(lines.values()) + [trail, heading]
 
-        case = title
+        case = "\n".join(textwrap.wrap(self.system.aircraft.name + (f": {title}" if title else ""), 64))
         anim = animation.FuncAnimation(fig, draw, frames=len(frames), blit=False)
         with Progress(len(frames), "animate", unit="frame", enabled=progress) as bar:
             anim.save(path, writer=animation.PillowWriter(fps=fps), progress_callback=lambda i, n: bar.to(i + 1))
         plt.close(fig)
+        return fig
 
     def momentum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Linear (kg m/s) and angular (kg m^2/s, about the inertial origin) momentum at saved

@@ -221,12 +221,16 @@ def test_csv_plot_and_animation(wing, tmp_path):
     header = (tmp_path / "h.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "time_s" and {"north_m", "pitch_rad", "alpha_rad", "load_factor", "tip_dz_wing_m",
                                       "root_M2_wing_Nm", "node_quat_w"} <= set(header)
-    assert len(header) == len(set(header)) == 1 + len(h.outputs)
+    # time, every output, then the inputs the run had (the trim's flap and thrust, density, winds)
+    assert len(header) == len(set(header)) == 1 + len(h.outputs) + len(h.inputs)
+    assert header[1 + len(h.outputs):] == list(h.inputs) and {"flap_rad", "thrust_motor_N"} <= set(h.inputs)
     h.plot(tmp_path / "h.png")
-    h.animate(tmp_path / "h.gif", every=2)
+    fig = h.animate(tmp_path / "h.gif", every=2, title="from trim, no input")
     from PIL import Image
 
     assert Image.open(tmp_path / "h.gif").n_frames == 6
+    # each frame's title: the aircraft, the case and that frame's time (set anew, not appended to)
+    assert fig.axes[0].get_title() == f"{ac.name}: from trim, no input\nt = 0.50 s"
     shapes = h.inertial_shape(len(h.time_s) - 1)
     assert np.isclose(shapes["wing"][11, 0], h.outputs["north_m"][-1])  # reference node carried along
     assert np.isclose(shapes["wing"][11, 2], -h.outputs["down_m"][-1])  # inertial z up = -down
