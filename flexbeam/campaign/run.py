@@ -62,6 +62,15 @@ class CampaignResult:
             kinds[kind] = (n + 1, cases | {w["case"]})
         return sorted(((k, n, len(c)) for k, (n, c) in kinds.items()), key=lambda x: -x[1])
 
+    def __repr__(self) -> str:
+        """A few lines: counts, warnings by kind, where the results are (the lists stay in the attributes)."""
+        lines = [f"CampaignResult ({self.out_dir}): {len(self.cases)} cases, {len(self.completed)} completed "
+                 f"({len(self.computed)} computed now), {len(self.failed)} failed, {len(self.warnings)} warnings; "
+                 f"{self.wall_time_s:.1f} s"]
+        lines += [f"  {n} x in {c} case(s): {kind[:120]}" for kind, n, c in self.warning_counts()[:3]]
+        lines.append("  ids in .cases, .completed, .computed; .failed and .warnings (case, text); .summary()")
+        return "\n".join(lines)
+
     def summary(self) -> dict:
         """The contents of ``summary.json``."""
         return {"cases": len(self.cases), "completed": len(self.completed), "failed": self.failed}

@@ -228,3 +228,10 @@ class SweepResult:
             lines.append(f"  {p.value:>10.4g} {p.angle_of_attack_deg:>10.3f} {p.thrust_N:>10.3f} "
                          f"{p.tip_deflection_m:>8.3f}  {root}{f'  [{unstable} unstable]' if unstable else ''}")
         return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        """The head of :meth:`summary` (at most 8 cases): a short text, the arrays stay in .points."""
+        lines = self.summary().splitlines()
+        more = len(lines) - 10
+        lines = lines[:10] + ([f"  ... and {more} more cases"] if more > 0 else [])
+        return "\n".join(lines + ["  cases in .points; .to_csv(), .to_json(), .plot_root_locus()"])

@@ -151,3 +151,22 @@ def test_recording_and_reductions_print_short_summaries():
                     density_kg_m3=z, outputs={f"y{i}": z for i in range(30)}, inputs={"u": z}, title="a run")
     text = repr(rec)
     assert len(text) < 1000 and "array(" not in text and text.startswith("Recording (a run): 20001 samples")
+
+
+def test_campaign_and_sweep_results_print_short_summaries(tmp_path):
+    """A campaign's and a sweep's results print a few lines, not their lists and arrays."""
+    from flexbeam.campaign.run import CampaignResult
+    from flexbeam.sweep.results import SweepPoint, SweepResult
+
+    ids = [f"payload_17.75kg__V{v}_h20000__gust_H{h}_up" for v in range(18, 30) for h in range(10)]
+    res = CampaignResult(tmp_path, ids, completed=ids, computed=ids,
+                         warnings=[{"case": i, "warning": "root_M2_wing_Nm: extreme in the last 5 % of the run"}
+                                   for i in ids[:7]])
+    text = repr(res)
+    assert len(text) < 1000 and text.startswith(f"CampaignResult ({tmp_path}): 120 cases, 120 completed")
+    assert "7 x in 7 case(s): extreme in the last 5 % of the run" in text
+    pts = [SweepPoint(value=float(v), converged=True, angle_of_attack_rad=0.09, thrust_N=11.8, tip_deflection_m=1.3,
+                      eigenvalues=np.full(40, -0.01 + 0.6j), labels=("phugoid",) * 40) for v in range(30)]
+    sweep = SweepResult(name="airspeed", parameter="airspeed_m_s", values=tuple(range(30)), points=pts, unit="m/s")
+    text = repr(sweep)
+    assert len(text) < 1000 and "array(" not in text and "... and 22 more cases" in text
