@@ -12,7 +12,7 @@
 #include <string.h>
 
 #define STATE_MAGIC "FBFMUST"
-#define STATE_VERSION 1u
+#define STATE_VERSION 2u /* 2: the restart rule is the engine's (no input history of the FMU's own) */
 /* a step shorter than this fraction of the internal step only advances time (state held) */
 #define TINY_STEP 1e-9
 
@@ -27,7 +27,7 @@ struct fb_fmu_state {
     int fmi_state;
     double last_h;
     double par[FB_N_PARAMS];
-    double *in_value, *in_change, *in_last;
+    double *in_value;
     unsigned char *engine;
     int sealed;                   /* engine holds its checksum (deserialised), else a copy */
     int n_in;
@@ -236,7 +236,6 @@ static void set_defaults(fb_instance *c)
         if (c->vars[k].kind == FB_VAR_PARAMETER) c->par[c->vars[k].index] = c->vars[k].start;
     for (int i = 0; i < c->n_in; i++) {
         c->in_value[i] = fb_engine_get_input(c->eng, i);
-        c->in_change[i] = 0.0;
         c->in_set[i] = 0;
     }
     c->time = c->start_time = 0.0;
@@ -288,20 +287,19 @@ fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const ch
         rc = load_tables(c, &d, token, msg);
     }
     fb_data_free(&d);
-    if (!rc && fb_engine_set_option(c->eng, "auto_restart", 0.0)) {
+    /* the engine restarts the history where an input jumps (flexbeam.simulate's rule, engine.c) */
+    if (!rc && fb_engine_set_option(c->eng, FB_OPT_AUTO_RESTART_NAME, 1.0)) {
         snprintf(msg, FB_MSG_LEN, "%s", fb_engine_message(c->eng));
         rc = 1;
     }
     if (!rc) {
         c->state_size = fb_engine_state_size(c->eng);
         c->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
-        c->in_change = calloc((size_t)c->n_in + 1, sizeof(double));
-        c->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
         c->in_set = calloc((size_t)c->n_in + 1, sizeof(int));
         c->y = calloc((size_t)c->n_out + 1, sizeof(double));
         c->y_pert = calloc((size_t)c->n_out + (size_t)c->n_in + 1, sizeof(double));
         c->dd_state = malloc(c->state_size + 1);
-        if (!c->in_value || !c->in_change || !c->in_last || !c->in_set || !c->y || !c->y_pert || !c->dd_state) {
+        if (!c->in_value || !c->in_set || !c->y || !c->y_pert || !c->dd_state) {
             snprintf(msg, FB_MSG_LEN, "out of memory");
             rc = 1;
         }
@@ -323,8 +321,6 @@ void fb_free_instance(fb_instance *c)
     free(c->names_buf);
     free(c->vars);
     free(c->in_value);
-    free(c->in_change);
-    free(c->in_last);
     free(c->in_set);
     free(c->y);
     free(c->y_pert);
@@ -434,7 +430,6 @@ int fb_exit_init(fb_instance *c)
     }
     int rc = push_inputs(c);
     if (rc) return rc;
-    for (int i = 0; i < c->n_in; i++) c->in_last[i] = c->in_value[i];
     c->time = c->start_time;
     c->last_h = c->par[FB_PAR_INTERNAL_STEP];
     c->y_valid = 0;
@@ -444,49 +439,13 @@ int fb_exit_init(fb_instance *c)
 int fb_reset(fb_instance *c)
 {
     if (fb_engine_start_reset(c->eng)) return engine_fail(c, "reset");
-    if (fb_engine_set_option(c->eng, "auto_restart", 0.0)) return engine_fail(c, "reset");
+    if (fb_engine_set_option(c->eng, FB_OPT_AUTO_RESTART_NAME, 1.0)) return engine_fail(c, "reset");
     set_defaults(c);
     if (fb_engine_set_option(c->eng, "internal_step_s", c->par[FB_PAR_INTERNAL_STEP]) ||
         fb_engine_set_option(c->eng, "initial_altitude_m", c->par[FB_PAR_INITIAL_ALTITUDE]))
         return engine_fail(c, "reset");
     c->state = FBM_INSTANTIATED;
     return FBS_OK;
-}
-
-/* Restart the integration history where the inputs jump: the rule of flexbeam.simulate
- * (|du| > 10 |du_prev| + 1e-12 (1 + |u|)) on the named inputs, which map one to one onto the
- * engine's input vector, for the step to the values v. */
-static int jump_rule(const fb_instance *c, const double *v)
-{
-    for (int i = 0; i < c->n_in; i++) {
-        double du = v[i] - c->in_last[i];
-        if (fabs(du) > 10.0 * fabs(c->in_change[i]) + 1e-12 * (1.0 + fabs(v[i]))) return 1;
-    }
-    return 0;
-}
-
-/* the changes the step makes, for the next step's rule (after several internal steps the last
- * one saw none) */
-static void record_changes(fb_instance *c, int n_sub)
-{
-    for (int i = 0; i < c->n_in; i++) c->in_change[i] = n_sub > 1 ? 0.0 : c->in_value[i] - c->in_last[i];
-}
-
-/* n_sub engine steps of exactly h / n_sub: equal steps keep the BDF2 coefficients, so the
- * modified-Newton factor is reused (the engine's own split ends on t_end - t, an ulp off, which
- * refactorises twice per communication step); restart at the first */
-static int advance(fb_instance *c, double h, int n_sub, int restart)
-{
-    double sub = h / n_sub;
-    int rc = 0;
-    for (int k = 0; k < n_sub && !rc; k++) rc = fb_engine_step(c->eng, sub, k == 0 ? restart : 0);
-    return rc;
-}
-
-static int substeps(const fb_instance *c, double h)
-{
-    double ratio = h / c->par[FB_PAR_INTERNAL_STEP];
-    return ratio < 1.0 ? 1 : (int)ceil(ratio - 1e-9);
 }
 
 /* Validity monitoring (fb_engine.h): the outputs at the end of every step (cached for getReal)
@@ -527,13 +486,12 @@ int fb_do_step(fb_instance *c, double current, double h)
     }
     int rc = push_inputs(c);
     if (rc) return rc;
-    int n_sub = substeps(c, h);
-    int restart = jump_rule(c, c->in_value);
-    record_changes(c, n_sub);
     double t_engine = fb_engine_time(c->eng);
     c->last_h = h;
     c->y_valid = 0;
-    rc = advance(c, h, n_sub, restart);
+    /* the engine's step: equal internal steps of at most internal_step_s, the history restarted
+     * where an input jumps (the rules of flexbeam.simulate, engine.c) */
+    rc = fb_engine_step(c->eng, h, 0);
     if (rc) {
         /* the engine stays at its last internal step that converged: the step is computed up
          * to there (fmi2LastSuccessfulTime / fmi3 lastSuccessfulTime) */
@@ -544,7 +502,6 @@ int fb_do_step(fb_instance *c, double current, double h)
                fb_engine_message(c->eng));
         return FBS_DISCARD;
     }
-    for (int i = 0; i < c->n_in; i++) c->in_last[i] = c->in_value[i];
     c->time = current + h;
     log_validity(c);
     return FBS_OK;
@@ -678,8 +635,6 @@ void fb_state_free(fb_fmu_state *s)
     if (!s) return;
     s->live = 0;
     free(s->in_value);
-    free(s->in_change);
-    free(s->in_last);
     free(s->engine);
     free(s);
 }
@@ -715,10 +670,8 @@ static fb_fmu_state *state_new(const fb_instance *c)
     s->n_in = c->n_in;
     s->engine_size = c->state_size;
     s->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
-    s->in_change = calloc((size_t)c->n_in + 1, sizeof(double));
-    s->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
     s->engine = malloc(c->state_size + 1);
-    if (!s->in_value || !s->in_change || !s->in_last || !s->engine) {
+    if (!s->in_value || !s->engine) {
         fb_state_free(s);
         return NULL;
     }
@@ -752,8 +705,6 @@ int fb_state_get(fb_instance *c, fb_fmu_state **ps)
     s->last_h = c->last_h;
     memcpy(s->par, c->par, sizeof s->par);
     memcpy(s->in_value, c->in_value, sizeof(double) * (size_t)c->n_in);
-    memcpy(s->in_change, c->in_change, sizeof(double) * (size_t)c->n_in);
-    memcpy(s->in_last, c->in_last, sizeof(double) * (size_t)c->n_in);
     *ps = s;
     return FBS_OK;
 }
@@ -772,8 +723,6 @@ int fb_state_set(fb_instance *c, const fb_fmu_state *s)
     c->last_h = s->last_h;
     memcpy(c->par, s->par, sizeof c->par);
     memcpy(c->in_value, s->in_value, sizeof(double) * (size_t)c->n_in);
-    memcpy(c->in_change, s->in_change, sizeof(double) * (size_t)c->n_in);
-    memcpy(c->in_last, s->in_last, sizeof(double) * (size_t)c->n_in);
     c->y_valid = 0;
     /* the parameters that configure the engine, as exitInitializationMode applies them */
     if (fb_engine_set_option(c->eng, "internal_step_s", c->par[FB_PAR_INTERNAL_STEP]) ||
@@ -788,14 +737,14 @@ int fb_state_set(fb_instance *c, const fb_fmu_state *s)
 }
 
 /* image: magic[8], u32 version, u32 n_in, u64 engine size, u64 total size, doubles (time,
- * start time, fmi state, last valid, last restart, last h, parameters, in_value, in_change,
- * in_last), engine state, u64 FNV-1a of all before */
+ * start time, fmi state, last h, parameters, in_value), engine state (its input history with
+ * it), u64 FNV-1a of all before */
 #define HEADER_BYTES 32u
 #define N_SCALARS (4 + FB_N_PARAMS)
 
 size_t fb_state_image_size(const fb_instance *c)
 {
-    return HEADER_BYTES + 8u * (N_SCALARS + 3u * (size_t)c->n_in) + c->state_size + 8u;
+    return HEADER_BYTES + 8u * (N_SCALARS + (size_t)c->n_in) + c->state_size + 8u;
 }
 
 static void put64(unsigned char *p, uint64_t v) { for (int i = 0; i < 8; i++) p[i] = (unsigned char)(v >> (8 * i)); }
@@ -822,8 +771,6 @@ int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf
     for (int k = 0; k < FB_N_PARAMS; k++) scal[4 + k] = s->par[k];
     for (int k = 0; k < N_SCALARS; k++) putd(&p, scal[k]);
     for (int i = 0; i < s->n_in; i++) putd(&p, s->in_value[i]);
-    for (int i = 0; i < s->n_in; i++) putd(&p, s->in_change[i]);
-    for (int i = 0; i < s->n_in; i++) putd(&p, s->in_last[i]);
     memcpy(p, s->engine, s->engine_size);
     if (!s->sealed) fb_engine_seal_state(p, s->engine_size);
     p += s->engine_size;
@@ -868,8 +815,6 @@ int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, f
     s->last_h = scal[3];
     for (int k = 0; k < FB_N_PARAMS; k++) s->par[k] = scal[4 + k];
     for (int i = 0; i < c->n_in; i++) s->in_value[i] = getd(&p);
-    for (int i = 0; i < c->n_in; i++) s->in_change[i] = getd(&p);
-    for (int i = 0; i < c->n_in; i++) s->in_last[i] = getd(&p);
     memcpy(s->engine, p, c->state_size);
     s->sealed = 1;
     *ps = s;
@@ -928,8 +873,8 @@ int fb_directional(fb_instance *c, const uint32_t *unknown, size_t nu, const uin
     for (int sgn = -1; sgn <= 1 && rc == FBS_OK; sgn += 2) {
         memcpy(c->in_value, saved, sizeof(double) * (size_t)c->n_in);
         for (size_t j = 0; j < nk; j++) c->in_value[c->vars[known[j] - 1].index] += sgn * eps * seed[j];
-        int restart = jump_rule(c, c->in_value);  /* as the step with these inputs would */
-        if (push_inputs(c) || advance(c, c->last_h, substeps(c, c->last_h), restart) || fb_engine_outputs(c->eng, c->y_pert)) {
+        /* (the engine restarts where these inputs jump, as the step with them would) */
+        if (push_inputs(c) || fb_engine_step(c->eng, c->last_h, 0) || fb_engine_outputs(c->eng, c->y_pert)) {
             rc = engine_fail(c, "getDirectionalDerivative: the perturbed step failed");
         } else {
             for (size_t j = 0; j < nu; j++) {

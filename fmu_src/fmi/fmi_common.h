@@ -82,8 +82,6 @@ typedef struct fb_instance {
     fb_var *vars;
     int n_in, n_out;             /* the engine's */
     double *in_value;            /* per engine input: the value set by the importer */
-    double *in_last;             /* the values the last step used */
-    double *in_change;           /* their change at the last internal step (restart rule) */
     int *in_set;                 /* per engine input: set by the importer (to another value than its
                                   * declared start) since instantiation/reset */
     int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
