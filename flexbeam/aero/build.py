@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..model.aircraft import Aircraft, Arc, Member, Polyline
 from ..structure.geometry import Mesh
-from ..structure.rotations import rotvec_exp
+from ..structure.rotations import cross, rotvec_exp
 from .data import Airfoil, ControlEffect
 from .params import StripParams
 from .stall_model import moment_coefficients, separation_table
@@ -67,7 +67,7 @@ def _aero_frame(C_host: np.ndarray, span: np.ndarray, forward: np.ndarray, incid
         raise ConfigError("the forward direction is along the span; the leading edge is undefined",
                           source=source, key=key, hint="give a forward direction across the span")
     a2 = f / np.linalg.norm(f)
-    a3 = np.cross(a1, a2)
+    a3 = cross(a1, a2)
     c, s = np.cos(incidence), np.sin(incidence)
     A = np.column_stack([a1, c * a2 + s * a3, -s * a2 + c * a3])
     return C_host.T @ A

@@ -76,9 +76,9 @@ def frame_from(tangent: np.ndarray, normal_hint: np.ndarray, twist: float = 0.0)
     """
     b1 = np.asarray(tangent, dtype=float)
     b1 = b1 / np.linalg.norm(b1)
-    b2 = np.cross(np.asarray(normal_hint, dtype=float), b1)
+    b2 = cross(np.asarray(normal_hint, dtype=float), b1)
     b2 /= np.linalg.norm(b2)
-    b3 = np.cross(b1, b2)
+    b3 = cross(b1, b2)
     c, s = np.cos(twist), np.sin(twist)
     return np.column_stack([b1, c * b2 + s * b3, -s * b2 + c * b3])
 
