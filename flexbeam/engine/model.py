@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import binding
-from .binding import EngineError, f64  # noqa: F401  (EngineError: part of this API)
+from .binding import EngineError, f64  # noqa: F401  (EngineError: the errors this module raises)
 from .model_data import model_arrays
 
 

@@ -83,7 +83,7 @@ def _c(a):
 class CAero:
     """ctypes binding of fb_aero for one System: the AeroCoupling methods, C-evaluated."""
 
-    def __init__(self, system: System):
+    def __init__(self, system: ReferenceSystem):
         self.lib = lib = _lib()
         L = system.layout
         self.ne, self.nz, self.nd = L.n_elements, L.elem_width, L.n_dir
@@ -260,7 +260,7 @@ def _system(name, axes, qs):
     return s
 
 
-def _random_state(s: System, rng, wind=True):
+def _random_state(s: ReferenceSystem, rng, wind=True):
     """Random element averages z, inputs u (density, winds, controls, station winds) and inflow."""
     L = s.layout
     ne, nd = L.n_elements, L.n_dir

@@ -14,14 +14,12 @@ a C compiler simulate warns once and runs the Python path.
 from __future__ import annotations
 
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import flexbeam as fb
-from flexbeam.engine import build
 from flexbeam.system.signals import identifier
 
 SIM = sys.modules["flexbeam.timedomain.simulate"]  # the module (flexbeam.simulate is also the function)

@@ -65,17 +65,17 @@ CASES = {  # name -> (example, where, gust model, three axes)
     "hale_wing/all": ("hale_wing", "all", "kuessner", False),
     "flying_wing/all/axes": ("flying_wing", "all", "kuessner", True),
 }
-_SYSTEMS: dict[str, System] = {}
+_SYSTEMS: dict[str, ReferenceSystem] = {}
 
 
-def _system(case: str) -> System:
+def _system(case: str) -> ReferenceSystem:
     if case not in _SYSTEMS:
         name, where, gm, axes = CASES[case]
         _SYSTEMS[case] = ReferenceSystem(stall_aircraft(name, where, gm), inertial_axes=axes)
     return _SYSTEMS[case]
 
 
-def _stall_point(s: System, rng):
+def _stall_point(s: ReferenceSystem, rng):
     """test_model's random point with node velocities of O(15) m/s (every angle of attack, also
     in a clamped wing's tunnel flow) and the stall states anywhere: alpha_F in (-4, 4) rad
     (beyond +-pi: the wrap), f in (0, 1)."""
