@@ -17,12 +17,21 @@ replayed: the same FMU work) and reading every output each macro step (at most 1
 12), and over the FMU left at trim with its inputs held, for reference; a gust-loads campaign's throughput on a Dask LocalCluster of 1
 and of 2 workers (issue 13: speed-up at least 1.7 with 2 workers on 2 cores).
 
+The issue-22 targets (:func:`targets`) are timed through the public calls, the wall time the user
+waits for (a simulation's own clock, ``TimeHistory.real_time_factor``, beside it): the flying
+wing's ``simulate()`` with every output every step at least 150 x real time, ``trim()`` at most
+10 ms, ``linearize()`` at most 100 ms, ``trim()`` + ``stability()`` at most 30 ms and the HALE
+wing's ``flutter()`` over 26 speeds at most 0.25 s, on an idle machine (the load average is
+printed with them).
+
 Usage::
 
     python benchmarks/run.py            # table
+    python benchmarks/run.py --targets-only            # the issue-22 targets alone
     python benchmarks/run.py --json     # machine-readable
     python benchmarks/run.py --campaign-only --json    # the campaign entry alone
     python benchmarks/run.py --cosim-only               # the co-simulation's cost alone
+    python benchmarks/run.py --flutter-only             # the flutter sweeps alone
 """
 from __future__ import annotations
 
@@ -39,7 +48,7 @@ from flexbeam.analysis.flutter import flutter
 from flexbeam.analysis.stability import stability
 from flexbeam.analysis.trim import trim
 from flexbeam.timedomain.integrate import Stepper
-from flexbeam.timedomain.signals import identifier
+from flexbeam.system.signals import identifier
 from flexbeam.timedomain.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -204,6 +213,46 @@ def flutter_675() -> dict:
             "flutter_675_speed_m_s": round(res.flutter_speed_m_s, 4)}
 
 
+def targets(repeat: int = 10) -> dict:
+    """The issue-22 targets, each the wall time of the public call (median of ``repeat``, after
+    a warm-up call), with the load average before and after.
+
+    ``simulate_real_time_factor`` is 60 s of the flying wing from its trim at dt = 0.01 s with
+    every output saved at every step, simulated time over the wall time of ``simulate()``
+    (``simulate_own_clock`` is the history's own ``real_time_factor``, the march alone);
+    ``trim_ms`` is ``trim(aircraft)`` (``trim_fresh_aircraft_ms``: of an aircraft object used for
+    the first time, so with its set-up); ``linearize_ms`` ``linearize(aircraft, trim)``;
+    ``trim_stability_ms`` ``stability(aircraft, trim(aircraft))``; ``flutter_hale_26_s`` the HALE
+    wing's ``flutter`` over 26 speeds 20..45 m/s."""
+    import os
+
+    load0 = os.getloadavg()[0]
+    fw = fb.load_aircraft(ROOT / CASES["flying_wing"])
+    hale = fb.load_aircraft(ROOT / CASES["hale_wing"])
+    tr = fb.trim(fw)
+    out = {}
+    simulate(fw, initial=tr, t_end=1.0, dt=0.01)
+    walls, own = [], []
+    for _ in range(max(1, repeat // 5)):
+        t0 = time.perf_counter()
+        h = simulate(fw, initial=tr, t_end=60.0, dt=0.01, save_every=1)
+        walls.append(time.perf_counter() - t0)
+        own.append(h.real_time_factor)
+    out["simulate_real_time_factor"] = round(60.0 / statistics.median(walls), 1)
+    out["simulate_own_clock"] = round(statistics.median(own), 1)
+    out["trim_ms"] = round(median_ms(lambda: fb.trim(fw), repeat), 2)
+    fresh = [fb.load_aircraft(ROOT / CASES["flying_wing"]) for _ in range(repeat + 1)]
+    out["trim_fresh_aircraft_ms"] = round(median_ms(lambda: fb.trim(fresh.pop()), repeat), 2)
+    out["linearize_ms"] = round(median_ms(lambda: fb.linearize(fw, tr), max(3, repeat // 2)), 1)
+    out["trim_stability_ms"] = round(median_ms(lambda: fb.stability(fw, fb.trim(fw)), repeat), 2)
+    speeds = np.linspace(20, 45, 26)
+    out["flutter_hale_26_s"] = round(median_ms(lambda: fb.flutter(hale, speeds), max(3, repeat // 2)) / 1e3, 3)
+    out["load_average_1min"] = [round(load0, 2), round(os.getloadavg()[0], 2)]
+    out["targets"] = {"simulate_real_time_factor": ">= 150", "trim_ms": "<= 10", "linearize_ms": "<= 100",
+                      "trim_stability_ms": "<= 30", "flutter_hale_26_s": "<= 0.25"}
+    return out
+
+
 def bench(repeat: int, t_end: float = 60.0) -> dict:
     out = {}
     for name, rel in CASES.items():
@@ -234,15 +283,30 @@ def bench(repeat: int, t_end: float = 60.0) -> dict:
             out[name]["linear_response_real_time_factor"] = round(60.0 / (time.perf_counter() - t0), 1)
             out[name].update(march(ac, t_end, with_outputs=name == "flying_wing"))
         elif not ac.aero.empty:
-            t0 = time.perf_counter()
-            flutter(ac, np.linspace(20, 45, 26))
-            out[name]["flutter_26_speeds_s"] = round(time.perf_counter() - t0, 2)
-            # tracked roots with located crossings (issue 15: well under a second), median of 3
-            out[name]["flutter_hale_s"] = round(median_ms(lambda: flutter(ac, np.linspace(20, 45, 26)), 3) / 1e3, 3)
-            # the same with every root in the disk at every speed (method="full"), for the ratio
-            out[name]["flutter_hale_full_s"] = round(
-                median_ms(lambda: flutter(ac, np.linspace(20, 45, 26), method="full"), 1) / 1e3, 3)
-            out[name].update(flutter_675())
+            out[name].update(flutter_keys(ac))
+    return out
+
+
+def flutter_keys(hale, repeat: int = 5) -> dict:
+    """The flutter sweeps: the HALE wing's 26 speeds with the default window (issue 15: well
+    under a second; issue 23: within 20 % of 0.40 s), median of ``repeat``, and with every root
+    below the guard radius at every speed (method="full"); the 675-unknown version; the Goland
+    wing's 17 speeds with its default window (R = 975 1/s from its modes) and with the fixed
+    60 1/s of earlier releases (which then missed its flutter), for the window's cost."""
+    out = {}
+    speeds = np.linspace(20, 45, 26)
+    t0 = time.perf_counter()
+    flutter(hale, speeds)
+    out["flutter_26_speeds_s"] = round(time.perf_counter() - t0, 2)
+    out["flutter_hale_s"] = round(median_ms(lambda: flutter(hale, speeds), repeat) / 1e3, 3)
+    out["flutter_hale_full_s"] = round(median_ms(lambda: flutter(hale, speeds, method="full"), 1) / 1e3, 3)
+    out.update(flutter_675())
+    goland = fb.System(fb.load_aircraft(ROOT / "examples" / "goland_wing.toml"))
+    g_speeds = np.linspace(100, 180, 17)
+    out["flutter_goland_s"] = round(median_ms(lambda: flutter(goland, g_speeds), repeat) / 1e3, 3)
+    out["flutter_goland_60_s"] = round(median_ms(lambda: flutter(goland, g_speeds, max_frequency=60.0), repeat)
+                                       / 1e3, 3)
+    out["load_average_1min"] = round(__import__("os").getloadavg()[0], 2)
     return out
 
 
@@ -259,7 +323,20 @@ def main() -> None:
                                                                  "campaign on one and on two Dask workers")
     p.add_argument("--cosim-only", action="store_true", help="only the co-simulation's cost over the FMU alone "
                                                               "fed the same inputs")
+    p.add_argument("--targets-only", action="store_true", help="only the engine's speed targets (set-up, trim, "
+                                                                "stability, marching), through the public calls")
+    p.add_argument("--flutter-only", action="store_true", help="only the flutter sweeps (the speed window, "
+                                                                "tracking cost)")
     args = p.parse_args()
+    if args.targets_only:
+        r = targets(args.repeat)
+        print(json.dumps({"targets": r}) if args.json else "\n".join(f"{k:<28}{v}" for k, v in r.items()))
+        return
+    if args.flutter_only:
+        r = flutter_keys(fb.load_aircraft(ROOT / CASES["hale_wing"]), max(args.repeat, 5))
+        print(json.dumps({"flutter": r}) if args.json else
+              "\n".join(f"{k:<24}{v}" for k, v in r.items()))
+        return
     if args.cosim_only:
         from cosim.master import cost_ratio
 
@@ -281,6 +358,7 @@ def main() -> None:
               f"(x {r['cpu_speedup_2_workers']}); load average {r['load_average_1min']}")
         return
     res = bench(args.repeat, args.t_end)
+    res["targets"] = targets(args.repeat)
     res["hale_cantilever_march"] = cantilever_march()
     res["payload_sweep_23_cases"] = sweep_jobs()
     try:

@@ -38,12 +38,12 @@ def test_version_on_both_commands():
 
 
 def test_progress_goes_to_stderr_and_quiet_silences_it(capsys):
-    """trim's continuation steps and stages are progress: on stderr, not mixed into the result on
-    stdout; --quiet (before or after the command) leaves stderr empty and stdout unchanged."""
+    """trim's stages are progress: on stderr, not mixed into the result on stdout; --quiet (before
+    or after the command) leaves stderr empty and stdout unchanged."""
     assert main(["trim", FW]) == 0
     out, err = capsys.readouterr()
-    assert "flexbeam trim: trimming" in err and "weight fraction" in err
-    assert "weight fraction" not in out and out.startswith("Seed flying wing")
+    assert "flexbeam trim: loading" in err and "flexbeam trim: trimming" in err and "done in" in err
+    assert "flexbeam trim" not in out and out.startswith("Seed flying wing")
     for argv in (["--quiet", "trim", FW], ["trim", FW, "-q"]):
         assert main(argv) == 0
         quiet_out, quiet_err = capsys.readouterr()
@@ -173,7 +173,7 @@ def test_fmu_build_says_its_stages(monkeypatch, tmp_path, capsys):
     by a stub (the compiled FMU is tested in tests/fmu) and validation is off."""
     import flexbeam.fmu.build as build
 
-    def fake_compile(src, fmi_version, out):
+    def fake_compile(src, fmi_version, out, target=None):
         Path(out).write_bytes(b"\0")
         return Path(out)
 

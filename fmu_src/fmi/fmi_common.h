@@ -82,8 +82,6 @@ typedef struct fb_instance {
     fb_var *vars;
     int n_in, n_out;             /* the engine's */
     double *in_value;            /* per engine input: the value set by the importer */
-    double *in_last;             /* the values the last step used */
-    double *in_change;           /* their change at the last internal step (restart rule) */
     int *in_set;                 /* per engine input: set by the importer (to another value than its
                                   * declared start) since instantiation/reset */
     int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
@@ -106,7 +104,9 @@ void fb_free_instance(fb_instance *c);
 
 /* Log: errors and warnings always, the rest only with logging on. */
 void fb_log(fb_instance *c, int status, const char *fmt, ...)
-#if defined(__GNUC__)
+#if defined(__MINGW32__)
+    __attribute__((format(gnu_printf, 3, 4))) /* MinGW's C99 printf (%zu); "printf" means msvcrt's */
+#elif defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
