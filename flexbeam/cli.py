@@ -424,7 +424,7 @@ def _flutter(args) -> int:
         raise ConfigError(f"--max-frequency must be a positive number of 1/s, got {args.max_frequency}",
                           source="command line", key="--max-frequency")
     t0 = time.perf_counter()
-    res = flutter(ac, speeds, density=args.density, about=args.about, progress=not (args.json or args.quiet),
+    res = flutter(ac, speeds, density=args.density, about=args.about, progress=not args.quiet,
                   extend=args.extend, max_frequency=args.max_frequency)
     wall = time.perf_counter() - t0
     code = 0
