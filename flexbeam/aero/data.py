@@ -191,6 +191,39 @@ class Control:
     limits: tuple[float, float] = (-0.5, 0.5)
 
 
+#: The axes a trim balances with controls: pitch (always), roll and yaw (turns, sideslip, engine out).
+TRIM_AXES = ("pitch", "roll", "yaw")
+#: A yaw axis trimmed by the engines' thrust difference instead of a control surface.
+DIFFERENTIAL_THRUST = "differential_thrust"
+
+
+@dataclass(frozen=True)
+class TrimAxis:
+    """How trim moves the controls (or the engines) to balance one axis.
+
+    The axis has one unknown delta; each control ``c`` of ``mix`` is deflected by ``gain * delta``
+    (rad per unit of delta: delta is in rad).  A yaw axis with ``differential_thrust`` instead
+    changes the running engines' thrusts by delta (N m of yawing moment about the reference
+    node, body z down, nose right positive) split with zero total and in proportion to each
+    engine's undeformed yaw arm (the smallest thrust changes that give it).
+
+    Attributes
+    ----------
+    axis : {"pitch", "roll", "yaw"}
+    mix : tuple of (str, float)
+    differential_thrust : bool
+    """
+
+    axis: str
+    mix: tuple[tuple[str, float], ...] = ()
+    differential_thrust: bool = False
+
+    @property
+    def controls(self) -> tuple[str, ...]:
+        """The controls this axis moves."""
+        return tuple(name for name, _ in self.mix)
+
+
 @dataclass(frozen=True)
 class Flight:
     """Default flight condition of the file (used by trim and the CLI when not overridden).
@@ -204,13 +237,29 @@ class Flight:
     flight_path_angle : float
         rad, climb positive.
     trim_controls : tuple of str
-        Controls that trim solves for (flying wing: flap; conventional: elevator).
+        Controls that trim solves for (flying wing: flap; conventional: elevator), the pitch
+        axis's first.
+    trim_axes : tuple of TrimAxis
+        Which controls trim which axis (the file's ``trim_controls`` table); empty: the pitch
+        axis is ``trim_controls[0]`` alone (:meth:`axes`).
     """
 
     airspeed: float = 20.0
     density: float = 1.225
     flight_path_angle: float = 0.0
     trim_controls: tuple[str, ...] = ()
+    trim_axes: tuple[TrimAxis, ...] = ()
+
+    def axes(self) -> dict[str, TrimAxis]:
+        """The trim axes by name ("pitch", and "roll", "yaw" when the file gives them).
+
+        Returns
+        -------
+        dict of str -> TrimAxis
+        """
+        if self.trim_axes:
+            return {a.axis: a for a in self.trim_axes}
+        return {"pitch": TrimAxis("pitch", ((self.trim_controls[0], 1.0),))} if self.trim_controls else {}
 
 
 @dataclass(frozen=True, eq=False)
@@ -248,5 +297,5 @@ class Aerodynamics:
         return not (self.surfaces or self.rigid_surfaces or self.fuselages)
 
 
-__all__ = ["Aerodynamics", "Airfoil", "Control", "ControlEffect", "Engine", "Flight", "Fuselage",
-           "LiftingSurface", "RigidSurface"]
+__all__ = ["Aerodynamics", "Airfoil", "Control", "ControlEffect", "DIFFERENTIAL_THRUST", "Engine", "Flight",
+           "Fuselage", "LiftingSurface", "RigidSurface", "TRIM_AXES", "TrimAxis"]

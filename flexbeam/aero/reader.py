@@ -17,6 +17,8 @@ Schema (SI units, angles in rad; see README for the full description)::
     [[controls]]        name, limits_rad? = [low, high]
     [aerodynamics]      inflow_states? (0 = quasi-steady, at most 10), gust_model? ("kuessner" | "uniform")
     [flight]            airspeed_m_s?, density_kg_m3?, flight_path_angle_rad?, trim_controls?
+                        (["pitch control"], or {pitch = , roll? = , yaw? = } with a control name,
+                        a mix {control = gain, ...} or, for yaw, "differential_thrust")
 """
 from __future__ import annotations
 
@@ -25,8 +27,8 @@ import numpy as np
 from ..io.tomlcheck import Table, frozen, is_number, suggest, to_str
 from ..model.aircraft import NodeRef
 from .airfoils import BUILTIN, AirfoilTable, builtin
-from .data import (DEFAULT_ALPHA_STALL_RAD, Aerodynamics, Airfoil, Control, ControlEffect, Engine, Flight, Fuselage,
-                   LiftingSurface, RigidSurface)
+from .data import (DEFAULT_ALPHA_STALL_RAD, DIFFERENTIAL_THRUST, TRIM_AXES, Aerodynamics, Airfoil, Control,
+                   ControlEffect, Engine, Flight, Fuselage, LiftingSurface, RigidSurface, TrimAxis)
 from .inflow import MAX_STATES
 from .stall import LB89_TF, LB89_TP, DynamicStall
 
@@ -201,6 +203,43 @@ def _fuselage(t: Table, n_nodes: dict[str, int]) -> Fuselage:
                     crossflow_drag=t.number("crossflow_drag", 0.0))
 
 
+_TRIM_HINT = ('write trim_controls = ["elevator"] (the pitch control) or a table of axes, e.g. trim_controls = '
+              '{pitch = "elevator", roll = "aileron", yaw = "rudder"}; an axis may mix controls, {elevon_left = 1.0, '
+              'elevon_right = -1.0}, and yaw may be "differential_thrust"')
+
+
+def _trim_controls(ft: Table) -> tuple[tuple[str, ...], tuple[TrimAxis, ...]]:
+    """[flight] trim_controls: a list of names (the pitch control) or a table of axes."""
+    trim = ft.raw("trim_controls", [])
+    key = ft.sub("trim_controls")
+    if isinstance(trim, list):
+        return tuple(to_str(v, f"{key}[{i}]", ft.source) for i, v in enumerate(trim)), ()
+    if not isinstance(trim, dict):
+        raise ft.error("trim_controls must be an array of control names or a table of axes", "trim_controls",
+                       hint=_TRIM_HINT)
+    t = Table(trim, key, ft.source, TRIM_AXES)
+    if "pitch" not in t:
+        raise t.error("the trim axes need a pitch control", hint=_TRIM_HINT)
+    axes = []
+    for axis in TRIM_AXES:
+        if axis not in t:
+            continue
+        raw = t.raw(axis)
+        if raw == DIFFERENTIAL_THRUST:
+            if axis != "yaw":
+                raise t.error(f"{DIFFERENTIAL_THRUST!r} trims the yaw axis only", axis, hint=_TRIM_HINT)
+            axes.append(TrimAxis(axis, (), differential_thrust=True))
+        elif isinstance(raw, str):
+            axes.append(TrimAxis(axis, ((raw, 1.0),)))
+        elif isinstance(raw, dict) and raw:
+            mt = Table(raw, t.sub(axis), ft.source, None)
+            axes.append(TrimAxis(axis, tuple((name, mt.number(name)) for name in raw)))
+        else:
+            raise t.error(f"the {axis} axis must name a control or mix controls, got {raw!r}", axis, hint=_TRIM_HINT)
+    names = tuple(dict.fromkeys(c for a in axes for c in a.controls))
+    return names, tuple(axes)
+
+
 def read_aero(top: Table, n_nodes: dict[str, int], locate) -> dict:
     """Keyword arguments of :class:`~flexbeam.model.aircraft.Aircraft` for the aerodynamic tables;
     ``locate(table)`` gives the NodeRef an engine table names (:class:`flexbeam.model.config.NodeLocator`)."""
@@ -235,14 +274,10 @@ def read_aero(top: Table, n_nodes: dict[str, int], locate) -> dict:
     flight = Flight()
     if "flight" in top:
         ft = top.table("flight", _FLIGHT_KEYS)
-        trim = ft.raw("trim_controls", [])
-        if not isinstance(trim, list):
-            raise ft.error("trim_controls must be an array of control names", "trim_controls",
-                           hint='write e.g. trim_controls = ["flap"]')
+        names, axes = _trim_controls(ft)
         flight = Flight(airspeed=ft.number("airspeed_m_s", 20.0), density=ft.number("density_kg_m3", 1.225),
-                        flight_path_angle=ft.number("flight_path_angle_rad", 0.0),
-                        trim_controls=tuple(to_str(v, f"{ft.sub('trim_controls')}[{i}]", top.source)
-                                            for i, v in enumerate(trim)))
+                        flight_path_angle=ft.number("flight_path_angle_rad", 0.0), trim_controls=names,
+                        trim_axes=axes)
     return {"aero": Aerodynamics(surfaces=surfaces, rigid_surfaces=rigid, fuselages=fus, inflow_states=inflow,
                                  gust_model=gust_model),
             "engines": engines, "controls": tuple(controls), "flight": flight}

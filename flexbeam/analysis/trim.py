@@ -1,4 +1,4 @@
-"""Trim: steady, wings-level flight at a given airspeed and flight-path angle.
+"""Trim: steady flight at a given airspeed and flight-path angle, wings level or in a maneuver.
 
 The trim problem is the steady residual R(0, x, u) = 0 of the free aircraft, made square as
 follows.  The rigid-body velocity of a free structure is not fixed by R, so the reference
@@ -12,6 +12,11 @@ the thrust and the trim control.  The lateral multipliers are left free and repo
 vanish for a symmetric aircraft and measure the lateral imbalance otherwise.  Without
 engines the flight-path angle is the unknown instead of the thrust (a glide).
 
+Maneuvers (:mod:`flexbeam.analysis.maneuver`) change the targets of the reference node: its
+velocity includes the sideslip, its angular velocity is the turn's or the pull-up's, its
+attitude is banked; lateral maneuvers require the lateral multipliers to vanish too, with the
+sideslip (or the bank) and the roll and yaw axes' controls as three more unknowns.
+
 Body axes are the file frame's: forward +x, up opposite to gravity.
 """
 from __future__ import annotations
@@ -24,6 +29,7 @@ import scipy.sparse as sp
 from ..errors import ConfigError, ConvergenceError
 from ..model.aircraft import Aircraft
 from ..system.system import System
+from .maneuver import STRAIGHT, TURN, Maneuver, coordinated_turn_rate, euler_angles, flight_state, maneuver_for
 from .newton import continuation, newton
 from .shape import Shape, member_view, recover_shape
 from .static import MemberState
@@ -31,7 +37,8 @@ from .static import MemberState
 
 def pitch_axis(system: System) -> np.ndarray:
     """The body pitch axis of ``system`` in the file frame: forward x (projected normal to
-    gravity) crossed with up, i.e. pointing left; a right-hand rotation about it lifts the nose.
+    gravity) crossed with up, i.e. pointing right (starboard); a right-hand rotation about it
+    lifts the nose.
 
     Parameters
     ----------
@@ -75,9 +82,31 @@ def trim_attitude(system: System, pitch_angle_rad: float) -> np.ndarray:
     return _pitch_rotation(pitch_axis(system), pitch_angle_rad) @ system.mesh.node_frame[system.root]
 
 
+def body_axes(system: System) -> np.ndarray:
+    """B: columns forward, right, down (the body FRD axes at zero attitude) in the file frame.
+
+    Forward is the file x axis made normal to gravity, down is along gravity.
+
+    Parameters
+    ----------
+    system : System
+
+    Returns
+    -------
+    ndarray (3, 3)
+    """
+    g = np.asarray(system.aircraft.gravity, float)
+    down = g / np.linalg.norm(g)
+    fwd = np.array([1.0, 0.0, 0.0]) - down[0] * down
+    fwd /= np.linalg.norm(fwd)
+    return np.column_stack([fwd, np.cross(down, fwd), down])
+
+
 @dataclass(frozen=True, eq=False)
 class TrimResult:
     """Outcome of :func:`trim`.
+
+    Angles follow :mod:`flexbeam.analysis.maneuver` (body FRD, NED, wind axes; rad).
 
     Attributes
     ----------
@@ -88,12 +117,15 @@ class TrimResult:
     angle_of_attack_rad : float
         At the reference node, body axes.
     pitch_angle_rad : float
+        Euler pitch theta (alpha + gamma in wings-level flight).
     thrust_N : float
-        Total; each engine carries an equal share.
+        Total; the running engines share it equally (plus a differential-thrust yaw trim).
     controls_rad : dict of str -> float
-        Every control of the file (non-trim controls at zero).
+        Every control of the file (controls no trim axis moves at zero).
     lateral_residual : ndarray (3,)
-        Unbalanced side force (N) and roll, yaw moments (N m) at the reference node.
+        Unbalanced side force (N) and roll, yaw moments (N m) at the reference node: zero to
+        the solver's tolerance when the maneuver trims the lateral axes, the measure of a
+        symmetric trim's lateral imbalance otherwise.
     residual_norm : float
     iterations : int
     x, u : ndarray
@@ -102,6 +134,29 @@ class TrimResult:
     shape : Shape
         Deformed shape in body axes (reference node at its undeformed position).
     members : dict of str -> MemberState
+    maneuver : Maneuver
+        What was trimmed (:func:`flexbeam.analysis.maneuver.maneuver_for`).
+    bank_angle_rad : float
+        Wind-axis bank angle mu (right wing down positive).
+    roll_angle_rad, heading_rad : float
+        Euler roll phi and yaw psi of the body (the flight path heads north at the start).
+    sideslip_rad : float
+        beta at the reference node, wind from the right positive.
+    load_factor : float
+        Specific force normal to the flight path in the plane of symmetry over g, at the
+        reference node (1 in level flight, 1 / cos mu in a level coordinated turn).
+    turn_rate_rad_s, path_rate_rad_s : float
+        Rate of the flight path's heading (turn) and of its angle (pull-up).
+    body_rates_rad_s : ndarray (3,)
+        p, q, r (body FRD).
+    trim_axes : dict of str -> float
+        Each trim axis's value: rad for control mixes, N m of yawing moment for
+        differential thrust.
+    thrust_per_engine_N : ndarray
+        In the order of the file's engines.
+    body_to_inertial : ndarray (3, 3) or None
+        The body's rotation to the inertial frame, file-frame components (None: from the pitch
+        angle alone, a result made by hand).
     """
 
     converged: bool
@@ -120,6 +175,18 @@ class TrimResult:
     system: System
     shape: Shape
     members: dict = field(default_factory=dict)
+    maneuver: Maneuver = field(default_factory=Maneuver)
+    bank_angle_rad: float = 0.0
+    roll_angle_rad: float = 0.0
+    heading_rad: float = 0.0
+    sideslip_rad: float = 0.0
+    load_factor: float = 1.0
+    turn_rate_rad_s: float = 0.0
+    path_rate_rad_s: float = 0.0
+    body_rates_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    trim_axes: dict = field(default_factory=dict)
+    thrust_per_engine_N: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    body_to_inertial: np.ndarray | None = None
 
     def attitude(self) -> np.ndarray:
         """Rotation of the reference node's frame to the inertial frame at this trim: the start
@@ -129,7 +196,9 @@ class TrimResult:
         -------
         ndarray (3, 3)
         """
-        return trim_attitude(self.system, self.pitch_angle_rad)
+        if self.body_to_inertial is None:
+            return trim_attitude(self.system, self.pitch_angle_rad)
+        return self.body_to_inertial @ self.system.mesh.node_frame[self.system.root]
 
     @property
     def angle_of_attack_deg(self) -> float:
@@ -144,16 +213,25 @@ class TrimResult:
         str
         """
         lat = self.lateral_residual
-        ctl = ", ".join(f"{k} {np.degrees(v):.4f} deg" for k, v in self.controls_rad.items()) or "none"
-        return "\n".join([
+        deg = np.degrees
+        ctl = ", ".join(f"{k} {deg(v):.4f} deg" for k, v in self.controls_rad.items()) or "none"
+        lines = [
             f"TrimResult ({self.system.aircraft.name}): {'converged' if self.converged else 'NOT converged'} "
             f"in {self.iterations} iterations, residual {self.residual_norm:.2e}",
             f"  airspeed {self.airspeed_m_s:g} m/s, density {self.density_kg_m3:g} kg/m^3, flight-path angle "
-            f"{np.degrees(self.flight_path_angle_rad):.3f} deg",
-            f"  angle of attack {self.angle_of_attack_deg:.4f} deg, pitch {np.degrees(self.pitch_angle_rad):.4f} deg, "
-            f"thrust {self.thrust_N:.4g} N; controls: {ctl}",
-            f"  lateral imbalance: side force {lat[0]:.1e} N, roll {lat[1]:.1e} N m, yaw {lat[2]:.1e} N m",
-            f"  members {', '.join(self.members)}; full data in .x, .u, .shape, .members"])
+            f"{deg(self.flight_path_angle_rad):.3f} deg",
+            f"  angle of attack {self.angle_of_attack_deg:.4f} deg, pitch {deg(self.pitch_angle_rad):.4f} deg, "
+            f"thrust {self.thrust_N:.4g} N; controls: {ctl}"]
+        if not (self.maneuver.kind == STRAIGHT and not self.maneuver.lateral):
+            p, q, r = self.body_rates_rad_s
+            lines += [f"  {self.maneuver.describe()}: load factor {self.load_factor:.4f}, bank {deg(self.bank_angle_rad):.3f}"
+                      f" deg (roll {deg(self.roll_angle_rad):.3f} deg), sideslip {deg(self.sideslip_rad):.4f} deg",
+                      f"  rates p {p:.4g}, q {q:.4g}, r {r:.4g} rad/s (turn {self.turn_rate_rad_s:.4g}, pull-up "
+                      f"{self.path_rate_rad_s:.4g} rad/s)"]
+        what = "lateral balance" if self.maneuver.lateral else "lateral imbalance"
+        lines += [f"  {what}: side force {lat[0]:.1e} N, roll {lat[1]:.1e} N m, yaw {lat[2]:.1e} N m",
+                  f"  members {', '.join(self.members)}; full data in .x, .u, .shape, .members"]
+        return "\n".join(lines)
 
     __repr__ = summary
 
@@ -171,63 +249,150 @@ class TrimResult:
             "lateral_residual": {"side_force_N": float(self.lateral_residual[0]),
                                  "roll_moment_Nm": float(self.lateral_residual[1]),
                                  "yaw_moment_Nm": float(self.lateral_residual[2])},
+            "maneuver": self.maneuver.kind,
+            "bank_angle_rad": float(self.bank_angle_rad),
+            "roll_angle_rad": float(self.roll_angle_rad),
+            "heading_rad": float(self.heading_rad),
+            "sideslip_rad": float(self.sideslip_rad),
+            "load_factor": float(self.load_factor),
+            "turn_rate_rad_s": float(self.turn_rate_rad_s),
+            "path_rate_rad_s": float(self.path_rate_rad_s),
+            "body_rates_rad_s": {k: float(v) for k, v in zip("pqr", self.body_rates_rad_s)},
+            "trim_axes": {k: float(v) for k, v in self.trim_axes.items()},
+            "thrust_per_engine_N": {e.name: float(t) for e, t in zip(self.system.aircraft.engines,
+                                                                     self.thrust_per_engine_N)},
             "iterations": int(self.iterations),
             "members": {name: {"positions_m": ms.positions.tolist()} for name, ms in self.members.items()},
         }
 
 
-class _TrimProblem:
-    """The square trim system in z = [x, lambda (6), a, thrust or gamma, control]."""
+#: The smallest step of the continuation from wings-level flight to the maneuver.
+MANEUVER_MIN_STEP = 1.0 / 256
+#: The largest |sideslip| a trim may need, rad (beyond it strip theory's spanwise flow is ignored).
+BETA_MAX_RAD = float(np.radians(30))
 
-    def __init__(self, system: System, airspeed: float, density: float, gamma: float, control: str):
+
+class _TrimProblem:
+    """The square trim system in z = [x, lambda (6), border].
+
+    The border unknowns (:attr:`border`) are the angle of attack, the thrust (or the flight-path
+    angle in a glide) and the pitch axis's control; with a maneuver that trims the lateral axes,
+    three more of: the sideslip (``beta``), the wind-axis bank (``mu``: straight flight in
+    sideslip, or a turn held by its rate when only one lateral control exists), the roll axis's
+    and the yaw axis's controls.  The border rows are the longitudinal multipliers, then the
+    lateral ones when trimmed.  ``self.s_man`` (0..1) is the fraction of the maneuver (the
+    continuation from wings-level flight).
+    """
+
+    def __init__(self, system: System, airspeed: float, density: float, gamma: float,
+                 maneuver: Maneuver | None = None, symmetric: bool = False):
         self.s = system
         ac = system.aircraft
         L = system.layout
         self.L = L
         self.U, self.rho, self.gamma = airspeed, density, gamma
+        self.m = maneuver or Maneuver()
         self.glide = L.n_engines == 0
-        self.ctrl = [c.name for c in ac.controls].index(control)
-        g = np.asarray(ac.gravity, float)
-        self.down = g / np.linalg.norm(g)
-        fwd = np.array([1.0, 0.0, 0.0])
-        fwd = fwd - (fwd @ self.down) * self.down
-        self.fwd = fwd / np.linalg.norm(fwd)
+        self.g = float(np.linalg.norm(ac.gravity))
+        self.B = body_axes(system)
+        self.fwd, self.side_right, self.down = self.B.T
         self.up = -self.down
-        self.pitch_axis = np.cross(self.fwd, self.up)  # right-hand rotation about it lifts the nose
+        self.pitch_axis = self.side_right  # = fwd x up: a right-hand rotation about it lifts the nose
         self.C_ref = system.mesh.node_frame[system.root]
+        self.s_man = 1.0
+        axes = ac.flight.axes()
+        self.axes = axes
+        lateral = self.m.lateral and not symmetric
+        self.lateral = lateral
+        border = ["alpha", "gamma" if self.glide else "thrust", "pitch"]
+        self.turn_rate = None
+        if lateral:
+            lat_axes = [a for a in ("roll", "yaw") if a in axes]
+            if self.m.kind == TURN:
+                if len(lat_axes) == 1 and self.m.sideslip is not None:
+                    raise ConfigError(
+                        f"{ac.name!r} has one lateral trim control: a turn at a given sideslip needs both", source=ac.source,
+                        key="flight.trim_controls", hint="leave the sideslip out (the turn is then held at the rate "
+                        "of the given bank, with its bank and sideslip solved)")
+                if not lat_axes:
+                    raise ConfigError(
+                        f"{ac.name!r} has no roll or yaw trim control: it cannot trim a turn", source=ac.source,
+                        key="flight.trim_controls", hint='give the lateral axes, e.g. trim_controls = {pitch = '
+                        '"elevator", roll = "aileron", yaw = "rudder"} (a flying wing: yaw = "differential_thrust")')
+                if len(lat_axes) == 1:  # one control: the turn held by its rate, bank and sideslip solved
+                    kin = ["beta", "mu"]
+                    self.turn_rate = True
+                else:
+                    kin = ["beta"] if self.m.sideslip is None else ["chi_dot"]  # coordinated, or its rate solved
+            else:
+                if len(lat_axes) < 2:
+                    missing = [a for a in ("roll", "yaw") if a not in axes]
+                    raise ConfigError(
+                        f"{ac.name!r} has no {' or '.join(missing)} trim control: it cannot trim "
+                        f"{self.m.describe()}", source=ac.source, key="flight.trim_controls",
+                        hint='give both lateral axes, e.g. trim_controls = {pitch = "elevator", roll = "aileron", '
+                             'yaw = "rudder"}')
+                kin = ["beta"] if self.m.sideslip is None else ["mu"]
+            border += kin + lat_axes
+        self.border = border
+        self.nb = len(border)
         nx = L.n_x
-        self.n = nx + 9
+        self.n = nx + 6 + self.nb
         self.i_lam = nx
-        self.i_alpha, self.i_second, self.i_ctrl = nx + 6, nx + 7, nx + 8
+        self.col = {name: nx + 6 + k for k, name in enumerate(border)}
+        self.i_alpha, self.i_second, self.i_ctrl = (self.col["alpha"], self.col[border[1]], self.col["pitch"])
         nv = L.node_vars()[system.root]
         self.v_cols, self.w_cols, self.d_cols = nv[0:3], nv[3:6], nv[6:]
         self.node_rows = L.node_eqs()[system.root]
         self.root_rows = L.root_eqs()
-        self.scale_force = None
+        self._setup_inputs(ac)
 
-    # -- targets -------------------------------------------------------------------
-    def _rot(self, theta):
-        """Body -> inertial rotation for a pitch angle theta (nose up positive)."""
-        return _pitch_rotation(self.pitch_axis, theta)
+    # -- inputs --------------------------------------------------------------------
+    def _setup_inputs(self, ac):
+        """Unit input vectors of the thrust and of every control axis."""
+        L = self.L
+        names = [c.name for c in ac.controls]
+        engines = [e.name for e in ac.engines]
+        for e in self.m.engines_out:
+            if e not in engines:
+                raise ConfigError(f"unknown engine {e!r} in engine_out; engines are {engines}", source="arguments",
+                                  key="engine_out")
+        running = np.array([e not in self.m.engines_out for e in engines], bool)
+        if L.n_engines and not running.any():
+            raise ConfigError("every engine is out: nothing holds the airspeed", source="arguments", key="engine_out",
+                              hint="a glide is the trim of a file without engines")
+        self.share_all = np.full(L.n_engines, 1.0 / max(L.n_engines, 1))
+        self.share_run = running / max(running.sum(), 1)
+        self.running = running
+        self.axis_u = {}
+        for name, ax in self.axes.items():
+            v = np.zeros(L.n_u)
+            if ax.differential_thrust:
+                v[L.u_thrust] = self._differential_weights(ac, running)
+            for c, gain in ax.mix:
+                v[L.u_controls.start + names.index(c)] += gain
+            self.axis_u[name] = v
 
-    def targets(self, alpha, gamma):
-        """Reference-node velocity (node frame) and direction states for (alpha, gamma)."""
-        v_body = self.U * (np.cos(alpha) * self.fwd - np.sin(alpha) * self.up)
-        R = self._rot(alpha + gamma)
-        axes = self.s.directions.axes  # inertial unit vectors (file frame at zero attitude)
-        d = np.array([self.C_ref.T @ (R.T @ a) for a in axes])
-        return self.C_ref.T @ v_body, d
+    def _differential_weights(self, ac, running):
+        """Per-engine thrust per N m of yawing moment (body down axis, nose right), zero in total,
+        the smallest changes: w = a' / (a' . a), a the undeformed yaw arms, a' = a - mean(a) over
+        the running engines."""
+        m = self.s.mesh
+        ref = m.node_pos[self.s.root]
+        arms = np.array([np.cross(m.node_pos[m.node(e.at)] - ref, np.asarray(e.direction, float)
+                                  / np.linalg.norm(e.direction)) @ self.down for e in ac.engines])
+        a = np.where(running, arms, 0.0)
+        ap = np.where(running, a - a[running].mean(), 0.0)
+        if not ap @ a > 1e-9 * max(1.0, np.abs(arms).max()) ** 2:
+            raise ConfigError("yaw by differential thrust needs running engines with different yaw arms",
+                              source=ac.source, key="flight.trim_controls.yaw",
+                              hint="place engines on either side of the reference node")
+        return ap / (ap @ a)
 
-    def d_targets(self, alpha, gamma, h=1e-7):
-        """Derivatives of the targets with respect to alpha and theta (central differences of
-        closed-form trigonometric expressions, exact to rounding)."""
-        vp, dp = self.targets(alpha + h, gamma)
-        vm, dm = self.targets(alpha - h, gamma)
-        gp = self.targets(alpha, gamma + h)[1]
-        gm = self.targets(alpha, gamma - h)[1]
-        return (vp - vm) / (2 * h), (dp - dm).ravel() / (2 * h), (gp - gm).ravel() / (2 * h)
+    def thrust_share(self):
+        """Each engine's share of the thrust at the current fraction of the maneuver."""
+        return (1 - self.s_man) * self.share_all + self.s_man * self.share_run
 
-    # -- unknowns ------------------------------------------------------------------
     def split(self, z):
         x = z[:self.L.n_x]
         lam = z[self.i_lam:self.i_lam + 6]
@@ -238,15 +403,68 @@ class _TrimProblem:
 
     def inputs(self, z, gravity_factor=1.0):
         L = self.L
-        *_, thrust, _, delta = self.split(z)
+        *_, thrust, _, _ = self.split(z)
         u = self.s.default_inputs()
         u[0] = gravity_factor
         u[L.u_density] = self.rho
         if L.n_engines:
-            u[L.u_thrust] = thrust / L.n_engines
-        u[L.u_controls.start + self.ctrl] = delta
+            u[L.u_thrust] = thrust * self.thrust_share()
+        for name, v in self.axis_u.items():
+            if name in self.col:
+                u += z[self.col[name]] * v
         return u
 
+    def input_columns(self):
+        """du/dz of the border unknowns that are inputs: {name: (n_u,) vector}."""
+        out = {name: self.axis_u[name] for name in self.border if name in self.axis_u}
+        if not self.glide:
+            v = np.zeros(self.L.n_u)
+            v[self.L.u_thrust] = self.thrust_share()
+            out["thrust"] = v
+        return out
+
+    # -- targets -------------------------------------------------------------------
+    def kinematics(self, z):
+        """(alpha, beta, gamma, mu or None) at z (given values for the angles that are not unknowns)."""
+        alpha = z[self.i_alpha]
+        beta = z[self.col["beta"]] if "beta" in self.col else self.s_man * (self.m.sideslip or 0.0)
+        gamma = z[self.i_second] if self.glide else self.gamma
+        mu = z[self.col["mu"]] if "mu" in self.col else None
+        chi_dot = z[self.col["chi_dot"]] if "chi_dot" in self.col else None
+        return alpha, beta, gamma, mu, chi_dot
+
+    def state(self, alpha, beta, gamma, mu, chi_dot=None):
+        if self.turn_rate:
+            chi_dot = self.s_man * coordinated_turn_rate(self.m, self.U, self.g, gamma)
+        return flight_state(self.m, self.U, self.g, alpha, beta, gamma, mu, self.s_man, chi_dot)
+
+    def targets(self, alpha, beta, gamma, mu=None, chi_dot=None):
+        """Reference-node velocity and angular velocity (node frame) and direction states for
+        the kinematic angles."""
+        fs = self.state(alpha, beta, gamma, mu, chi_dot)
+        A = self.B @ fs.R_nb @ self.B.T  # body -> inertial, file-frame components
+        axes = self.s.directions.axes  # inertial unit vectors (file frame at zero attitude)
+        Ct = self.C_ref.T
+        d = np.array([Ct @ (A.T @ a) for a in axes])
+        return Ct @ (self.B @ fs.velocity_m_s), Ct @ (self.B @ fs.rates_rad_s), d
+
+    def d_targets(self, z, h=1e-7):
+        """{name: (dv, dw, dd)} derivatives of the targets by the kinematic border unknowns
+        (central differences of closed-form trigonometric expressions, exact to rounding)."""
+        k0 = list(self.kinematics(z))
+        idx = {"alpha": 0, "beta": 1, "gamma": 2, "mu": 3, "chi_dot": 4}
+        out = {}
+        for name in self.border:
+            if name not in idx:
+                continue
+            kp, km = list(k0), list(k0)
+            kp[idx[name]] += h
+            km[idx[name]] -= h
+            tp, tm = self.targets(*kp), self.targets(*km)
+            out[name] = tuple((a - b).ravel() / (2 * h) for a, b in zip(tp, tm))
+        return out
+
+    # -- multipliers -----------------------------------------------------------------
     def long_rows(self):
         """Selectors of the longitudinal multipliers (forward, vertical force; pitch moment)."""
         Ct = self.C_ref.T
@@ -255,53 +473,59 @@ class _TrimProblem:
                          np.concatenate([np.zeros(3), Ct @ self.pitch_axis])])
 
     def lat_rows(self):
+        """Selectors of the lateral multipliers (side force to the left; roll moment about forward,
+        yaw moment about up)."""
         Ct = self.C_ref.T
         side = np.cross(self.up, self.fwd)
         return np.array([np.concatenate([Ct @ side, np.zeros(3)]),
                          np.concatenate([np.zeros(3), Ct @ self.fwd]),
                          np.concatenate([np.zeros(3), Ct @ self.up])])
 
+    def border_rows(self):
+        return np.vstack([self.long_rows(), self.lat_rows()]) if self.lateral else self.long_rows()
+
     # -- residual and Jacobian --------------------------------------------------------
     def residual(self, z, gf=1.0):
         s, L = self.s, self.L
-        x, lam, alpha, thrust, gamma, delta = self.split(z)
+        x, lam = z[:L.n_x], z[self.i_lam:self.i_lam + 6]
         u = self.inputs(z, gf)
         r = s.f(x, u)
         r[self.node_rows] += lam
-        vt, dt = self.targets(alpha, gamma)
+        vt, wt, dt = self.targets(*self.kinematics(z))
         *_, V, W, D = L.split(x)
         r[self.root_rows] = (D[s.root] - dt).ravel()
-        extra = np.concatenate([V[s.root] - vt, W[s.root], self.long_rows() @ lam])
+        extra = np.concatenate([V[s.root] - vt, W[s.root] - wt, self.border_rows() @ lam])
         return np.concatenate([r, extra])
 
     def jacobian(self, z, gf=1.0):
         s, L = self.s, self.L
-        x, lam, alpha, thrust, gamma, delta = self.split(z)
+        x = z[:L.n_x]
         u = self.inputs(z, gf)
         J = s.jacobian(np.zeros(L.n_x), x, u).tolil()
         J[self.root_rows, :] = 0.0
         J = J.tocsr()
         # root rows: d_ref - d_target
         Jd = sp.csr_matrix((np.ones(len(self.d_cols)), (self.root_rows, self.d_cols)), shape=J.shape)
-        B = s.input_jacobian(np.zeros(L.n_x), x, u).tocsc()
-        dv, dd_alpha, dd_theta = self.d_targets(alpha, gamma)
-        extra = np.zeros((L.n_eq, 9))
+        n_x, nb = L.n_x, self.nb
+        extra = np.zeros((L.n_eq, 6 + nb))
         extra[self.node_rows, 0:6] = np.eye(6)
-        extra[self.root_rows, 6] = -dd_alpha
-        if self.glide:
-            extra[self.root_rows, 7] = -dd_theta
-        else:
-            extra[:, 7] = np.asarray(B[:, L.u_thrust].sum(axis=1)).ravel() / L.n_engines
-        extra[:, 8] = B[:, L.u_controls.start + self.ctrl].toarray().ravel()
-        extra_cols = sp.csr_matrix(extra)
-        top = sp.hstack([J + Jd, extra_cols.tocsr()])
-        n_x = L.n_x
-        bottom = sp.lil_matrix((9, n_x + 9))
+        bottom = sp.lil_matrix((6 + len(self.border_rows()), n_x + 6 + nb))
+        dtar = self.d_targets(z)
+        for name, (dv, dw, dd) in dtar.items():
+            j = self.col[name] - n_x
+            extra[self.root_rows, j] = -dd
+            bottom[0:3, self.col[name]] = -dv[:, None]
+            bottom[3:6, self.col[name]] = -dw[:, None]
+        cols = self.input_columns()
+        if cols:
+            B = s.input_jacobian(np.zeros(L.n_x), x, u).tocsr()
+            for name, v in cols.items():
+                extra[:, self.col[name] - n_x] = B @ v
+        top = sp.hstack([J + Jd, sp.csr_matrix(extra)])
         for i in range(3):
             bottom[i, self.v_cols[i]] = 1.0
-            bottom[i, n_x + 6] = -dv[i]
             bottom[3 + i, self.w_cols[i]] = 1.0
-        bottom[6:9, n_x:n_x + 6] = self.long_rows()
+        bottom[6:, n_x:n_x + 6] = self.border_rows()
         return sp.vstack([top, bottom.tocsr()]).tocsc()
 
     def initial(self, alpha, thrust):
@@ -311,33 +535,81 @@ class _TrimProblem:
         x = z[:L.n_x]
         x[:] = s.initial_state()
         *_, V, W, D = L.split(x)
-        vt, dt = self.targets(alpha, self.gamma)
+        vt, _wt, dt = self.targets(alpha, 0.0, self.gamma)
         v_body = self.C_ref @ vt
         frames = s.mesh.node_frame
         V[:] = np.einsum("nji,j->ni", frames, v_body)
-        R = self._rot(alpha + self.gamma)
-        D[:] = np.einsum("nji,kj->nki", frames, np.array([R.T @ a for a in s.directions.axes]))
+        A = self.C_ref @ dt.T  # columns: the carried directions in the file-frame body axes
+        D[:] = np.einsum("nji,jk->nki", frames, A)
         z[self.i_alpha] = alpha
         z[self.i_second] = self.gamma if self.glide else thrust
         return z
 
+    def from_result(self, tr: "TrimResult") -> np.ndarray:
+        """z of a converged trim of the same system (a restart); the unknowns it did not have at zero."""
+        z = np.zeros(self.n)
+        z[:self.L.n_x] = tr.x
+        values = {"alpha": tr.angle_of_attack_rad, "gamma": tr.flight_path_angle_rad, "thrust": tr.thrust_N,
+                  "beta": tr.sideslip_rad, "mu": tr.bank_angle_rad, "chi_dot": tr.turn_rate_rad_s}
+        pitch = self.axes["pitch"]
+        values.update({k: v for k, v in tr.trim_axes.items()} if tr.trim_axes else
+                      {"pitch": tr.controls_rad.get(pitch.mix[0][0], 0.0) / pitch.mix[0][1]})
+        for name in self.border:
+            z[self.col[name]] = values.get(name, 0.0)
+        return z
+
+    def scales(self, x_scale, r_scale):
+        """(z_scale, rz_scale) of the trim unknowns and equations from System.scales."""
+        lam_scale = r_scale[self.node_rows]
+        force, moment = max(1.0, float(np.max(lam_scale[:3]))), max(1.0, float(np.max(lam_scale[3:])))
+        b = {"alpha": 0.1, "gamma": 0.1, "pitch": 0.1, "beta": 0.1, "mu": 0.1, "roll": 0.1, "yaw": 0.1,
+             "chi_dot": 0.1 * self.g / self.U,
+             "thrust": max(1.0, np.max(r_scale[self.node_rows[:3]]))}
+        if "yaw" in self.axes and self.axes["yaw"].differential_thrust:
+            b["yaw"] = moment
+        z_scale = np.concatenate([x_scale, lam_scale, [b[n] for n in self.border]])
+        rows = list(lam_scale[[0, 1, 5]]) + ([force, moment, moment] if self.lateral else [])
+        rz_scale = np.concatenate([r_scale, [self.U] * 3, [1.0] * 3, rows])
+        rz_scale[self.root_rows] = 1.0
+        return z_scale, rz_scale
+
 
 def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: float | None = None,
-         flight_path_angle: float | None = None, initial: TrimResult | None = None, tol: float = 1e-9,
+         flight_path_angle: float | None = None, bank_angle: float | None = None, load_factor: float | None = None,
+         sideslip: float | None = None, engine_out=(), initial: TrimResult | None = None, tol: float = 1e-9,
          max_iter: int = 30, verbose: bool = False) -> TrimResult:
-    """Trim a free aircraft in steady, wings-level flight.
+    """Trim a free aircraft in steady flight: wings level, a coordinated turn, the instantaneous
+    state of a pull-up or push-over, or straight flight in sideslip or with an engine out.
+
+    The deformed state, attitude, rates, thrust and the trim axes' controls are solved together;
+    the body rates enter the structure's inertial loads and every strip's relative wind through
+    the reference node's Omega (see :mod:`flexbeam.analysis.maneuver` for the angles and the
+    load factor).  A maneuver is reached from the wings-level trim by continuation in its size.
 
     Parameters
     ----------
     aircraft : Aircraft or System
-        A free aircraft with gravity, lifting surfaces and exactly one trim control
-        (``[flight] trim_controls``).
+        A free aircraft with gravity, lifting surfaces and a pitch trim control
+        (``[flight] trim_controls``; turns, sideslip and engine-out trims need its roll and yaw
+        axes too, or one of them for a turn).
     airspeed : float, optional
         m/s (default: the file's).
     density : float, optional
         kg/m^3 (default: the file's).
     flight_path_angle : float, optional
         rad, climb positive (default: the file's); ignored in a glide (no engines).
+    bank_angle : float, optional
+        rad, right wing down positive: a coordinated turn at this wind-axis bank angle (0: wings
+        level); 0 with ``load_factor``: a pull-up or push-over.
+    load_factor : float, optional
+        A coordinated turn at this load factor (a right turn), or with ``bank_angle=0`` a
+        symmetric pull-up (n > 1) or push-over (n < 1) at its bottom (for the given flight-path
+        angle: the instant at that angle).
+    sideslip : float, optional
+        rad, wind from the right positive: straight flight at this sideslip, banked as needed.
+    engine_out : str or sequence of str
+        Engines without thrust: straight flight at zero sideslip (bank solved), or wings level
+        with ``bank_angle=0`` (sideslip solved).
     initial : TrimResult, optional
         Start from this trim (sweeps restart from the previous point); used when its system has
         the same unknowns as this one (the same aircraft, or a variant with the same mesh).
@@ -353,11 +625,11 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
     Raises
     ------
     ConfigError
-        If the aircraft cannot be trimmed as described (not free, no gravity, no lift, not
-        exactly one trim control) or the inputs are invalid.
+        If the aircraft cannot be trimmed as described (not free, no gravity, no lift, no pitch
+        trim control, no lateral control for a lateral maneuver) or the inputs are invalid.
     ConvergenceError
-        If Newton's method fails even with continuation in the weight; the message says
-        what was tried.
+        If Newton's method fails even with continuation in the weight and in the maneuver; the
+        message says what was tried.
     """
     system = aircraft if isinstance(aircraft, System) else System(aircraft)
     ac = system.aircraft
@@ -366,37 +638,34 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
     rho = fl.density if density is None else float(density)
     gamma = fl.flight_path_angle if flight_path_angle is None else float(flight_path_angle)
     _check_inputs(system, U, rho, gamma)
-    prob = _TrimProblem(system, U, rho, gamma, fl.trim_controls[0])
+    man = maneuver_for(bank_angle, load_factor, sideslip, engine_out)
+    prob = _TrimProblem(system, U, rho, gamma, man)
     L = system.layout
     x_scale, r_scale = system.scales(prob.inputs(np.zeros(prob.n)), airspeed=U)
-    lam_scale = np.concatenate([r_scale[prob.node_rows]])
-    z_scale = np.concatenate([x_scale, lam_scale, [0.1, max(1.0, np.max(r_scale[prob.node_rows[:3]])) if not prob.glide else 0.1, 0.1]])
-    rz_scale = np.concatenate([r_scale, [U] * 3, [1.0] * 3, lam_scale[[0, 1, 5]]])
-    rz_scale[prob.root_rows] = 1.0
+    z_scale, rz_scale = prob.scales(x_scale, r_scale)
 
-    def solve(z0, gf):
-        return newton(lambda z: prob.residual(z, gf), lambda z: prob.jacobian(z, gf), z0, r_scale=rz_scale,
-                      x_scale=z_scale, tol=tol, max_iter=max_iter)
+    def solve(p, z0, gf, zs=z_scale, rs=rz_scale):
+        return newton(lambda z: p.residual(z, gf), lambda z: p.jacobian(z, gf), z0, r_scale=rs, x_scale=zs,
+                      tol=tol, max_iter=max_iter)
 
     history, iterations, tried = [], 0, []
     if initial is not None and initial.system.layout == system.layout:  # same unknowns: restartable
-        z0 = np.zeros(prob.n)
-        z0[:L.n_x] = initial.x
-        z0[prob.i_alpha] = initial.angle_of_attack_rad
-        z0[prob.i_second] = initial.flight_path_angle_rad if prob.glide else initial.thrust_N
-        z0[prob.i_ctrl] = initial.controls_rad[fl.trim_controls[0]]
+        z0 = prob.from_result(initial)
         # rescale the velocity field to the new airspeed
         *_, V, _W, _D = L.split(z0[:L.n_x])
         V *= U / initial.airspeed_m_s
-        out = solve(z0, 1.0)
+        out = solve(prob, z0, 1.0)
         history += out.residual_history
         iterations += out.iterations
         tried.append(f"restart from the previous trim ({out.reason or 'ok'})")
         if out.converged:
             return _result(prob, out.x, iterations, history)
-    # continuation in the weight from the undeformed, weightless aircraft
-    path = continuation(lambda gf, z0: solve(z0, gf), prob.initial(_alpha_guess(system, U, rho), 0.0),
-                        label="weight fraction", verbose=verbose)
+    # continuation in the weight from the undeformed, weightless aircraft in wings-level flight
+    level = _TrimProblem(system, U, rho, gamma, man, symmetric=True)
+    level.s_man = 0.0
+    lz_scale, lrz_scale = level.scales(x_scale, r_scale)
+    path = continuation(lambda gf, z0: solve(level, z0, gf, lz_scale, lrz_scale),
+                        level.initial(_alpha_guess(system, U, rho), 0.0), label="weight fraction", verbose=verbose)
     history += path.residual_history
     iterations += path.iterations
     if not path.complete:
@@ -407,8 +676,37 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
             f"reached {reached:.3f} of the full weight ({'; '.join(tried[-3:])}). The airspeed may be too "
             f"low for the lift available, or the trim control may saturate.",
             residual_history=history, load_factor=reached)
-    z = path.x
-    return _result(prob, z, iterations, history)
+    if man == Maneuver():
+        return _result(prob, path.x, iterations, history)
+    # continuation in the maneuver from wings-level flight
+    z0 = np.zeros(prob.n)
+    z0[:level.n] = path.x  # x, lambda and the longitudinal border come first in both
+
+    def at(s_man, z):
+        prob.s_man = s_man
+        return solve(prob, z, 1.0)
+
+    prob.s_man = 0.0
+    first = solve(prob, z0, 1.0)
+    history += first.residual_history
+    iterations += first.iterations
+    if not first.converged:
+        raise ConvergenceError(
+            f"trim of {man.describe()} at {U:g} m/s: the lateral trim of wings-level flight did not converge "
+            f"({first.reason}); the lateral controls may have no effect", residual_history=history, load_factor=0.0)
+    steps = continuation(at, first.x, min_step=MANEUVER_MIN_STEP, label="maneuver fraction", verbose=verbose)
+    history += steps.residual_history
+    iterations += steps.iterations
+    if not steps.complete:
+        reached = steps.steps[-1] if steps.steps else 0.0
+        prob.s_man = reached
+        why = "; ".join(f"fraction {f:.3f}: {r}" for f, r in steps.failures[-2:])
+        raise ConvergenceError(
+            f"trim of {man.describe()} at {U:g} m/s did not converge: continuation from wings-level flight "
+            f"reached {reached:.3f} of the maneuver ({why}). It may be beyond the aircraft's capability "
+            f"(lift, control power or stall at this airspeed).", residual_history=history, load_factor=reached)
+    prob.s_man = 1.0
+    return _result(prob, steps.x, iterations, history)
 
 
 def _alpha_guess(system: System, U, rho):
@@ -435,10 +733,11 @@ def _check_inputs(system: System, U, rho, gamma):
     if system.aero is None or not (system.aero.am.strips.n or system.aero.am.rigid.n):
         raise ConfigError("trim needs lifting surfaces", source=src, key="surfaces",
                           hint="add [[surfaces]] tables")
-    if len(ac.flight.trim_controls) != 1:
+    if not ac.flight.trim_axes and len(ac.flight.trim_controls) != 1:
         raise ConfigError(f"trim needs exactly one trim control (pitch), got {list(ac.flight.trim_controls)}",
                           source=src, key="flight.trim_controls",
-                          hint='name the pitch control, e.g. trim_controls = ["flap"]')
+                          hint='name the pitch control, e.g. trim_controls = ["flap"], or the axes, e.g. '
+                               'trim_controls = {pitch = "elevator", roll = "aileron", yaw = "rudder"}')
     for name, val, unit in (("airspeed", U, "m/s"), ("density", rho, "kg/m^3")):
         if not (np.isfinite(val) and val > 0):
             raise ConfigError(f"{name} must be a positive number of {unit}, got {val!r}", source="arguments",
@@ -450,27 +749,40 @@ def _check_inputs(system: System, U, rho, gamma):
 
 def _result(prob: _TrimProblem, z, iterations, history) -> TrimResult:
     s = prob.s
-    x, lam, alpha, thrust, gamma, delta = prob.split(z)
+    x, lam, alpha, thrust, gamma, _ = prob.split(z)
     u = prob.inputs(z)
     ac = s.aircraft
-    limits = {c.name: c.limits for c in ac.controls}
-    name = ac.flight.trim_controls[0]
-    lo, hi = limits[name]
-    if not lo <= delta <= hi:
-        raise ConvergenceError(
-            f"trim needs {name} = {np.degrees(delta):.2f} deg, outside its limits "
-            f"[{np.degrees(lo):.1f}, {np.degrees(hi):.1f}] deg: the control saturates at "
-            f"{prob.U:g} m/s", residual_history=history, load_factor=1.0)
+    L = s.layout
+    where = f"at {prob.U:g} m/s" + ("" if prob.m == Maneuver() else f" in {prob.m.describe()}")
+    controls = {c.name: float(u[L.u_controls.start + k]) for k, c in enumerate(ac.controls)}
+    for c in ac.controls:
+        lo, hi = c.limits
+        if not lo <= controls[c.name] <= hi:
+            raise ConvergenceError(
+                f"trim needs {c.name} = {np.degrees(controls[c.name]):.2f} deg, outside its limits "
+                f"[{np.degrees(lo):.1f}, {np.degrees(hi):.1f}] deg: the control saturates {where}",
+                residual_history=history, load_factor=1.0)
     if abs(alpha) > np.radians(25):
         raise ConvergenceError(f"trim needs an angle of attack of {np.degrees(alpha):.1f} deg: the airspeed "
-                               f"{prob.U:g} m/s is too low for the lift available", residual_history=history,
-                               load_factor=1.0)
-    controls = {c.name: 0.0 for c in ac.controls}
-    controls[name] = float(delta)
+                               f"{prob.U:g} m/s is too low for the lift available"
+                               + ("" if prob.m == Maneuver() else f" in {prob.m.describe()}"),
+                               residual_history=history, load_factor=1.0)
+    a, beta, gamma_, mu, chi_dot = prob.kinematics(z)
+    if abs(beta) > BETA_MAX_RAD:
+        raise ConvergenceError(f"trim needs a sideslip of {np.degrees(beta):.1f} deg {where}, beyond the "
+                               f"{np.degrees(BETA_MAX_RAD):.0f} deg that strip theory describes",
+                               residual_history=history, load_factor=1.0)
+    fs = prob.state(a, beta, gamma_, mu, chi_dot)
+    roll, pitch, heading = euler_angles(fs.R_nb)
     shape = recover_shape(s, x)
     members = {k: MemberState(**v) for k, v in member_view(s, x, shape).items()}
     return TrimResult(converged=True, airspeed_m_s=prob.U, density_kg_m3=prob.rho, flight_path_angle_rad=float(gamma),
-                      angle_of_attack_rad=float(alpha), pitch_angle_rad=float(alpha + gamma), thrust_N=float(thrust),
+                      angle_of_attack_rad=float(alpha), pitch_angle_rad=pitch, thrust_N=float(thrust),
                       controls_rad=controls, lateral_residual=prob.lat_rows() @ lam,
                       residual_norm=history[-1] if history else 0.0, iterations=iterations, x=x.copy(), u=u,
-                      system=s, shape=shape, members=members)
+                      system=s, shape=shape, members=members, maneuver=prob.m, bank_angle_rad=fs.bank_angle_rad,
+                      roll_angle_rad=roll, heading_rad=heading, sideslip_rad=float(beta), load_factor=fs.load_factor,
+                      turn_rate_rad_s=fs.turn_rate_rad_s, path_rate_rad_s=fs.path_rate_rad_s,
+                      body_rates_rad_s=fs.rates_rad_s.copy(),
+                      trim_axes={n: float(z[prob.col[n]]) for n in prob.axes if n in prob.col},
+                      thrust_per_engine_N=u[L.u_thrust].copy(), body_to_inertial=prob.B @ fs.R_nb @ prob.B.T)

@@ -114,7 +114,8 @@ def trim_arrays(system, tr) -> dict[str, np.ndarray]:
 
     ac = system.aircraft
     name = ac.flight.trim_controls[0]
-    prob = _TrimProblem(system, tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad, name)
+    prob = _TrimProblem(system, tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad)
+    ctrl = [c.name for c in ac.controls].index(name)
     L = system.layout
     lo, hi = (float(v) for v in {c.name: c.limits for c in ac.controls}[name])
     force, xm, rm = _monomials(lambda U, rho: _scales(prob, U, rho))
@@ -127,7 +128,7 @@ def trim_arrays(system, tr) -> dict[str, np.ndarray]:
         "trim.x0": np.asarray(tr.x, float),
         "trim.start": np.array([tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad,
                                 tr.angle_of_attack_rad, tr.thrust_N, tr.controls_rad[name]], float),
-        "trim.slots": i32([L.u_density, L.u_thrust.start, L.n_engines, L.u_controls.start + prob.ctrl]),
+        "trim.slots": i32([L.u_density, L.u_thrust.start, L.n_engines, L.u_controls.start + ctrl]),
         "trim.limits": np.array([lo, hi, ALPHA_MAX_RAD]),
         "trim.newton": np.array([1e-9, 30, 1e8, 1.0 / 256]),  # flexbeam.analysis.trim.trim's tol, max_iter
         "trim.node_rows": i32(prob.node_rows),

@@ -618,6 +618,19 @@ def _validate_aero(ac: Aircraft, check_ref) -> None:
         if t not in names:
             raise ConfigError(f"unknown trim control {t!r}; controls are {names}", source=src,
                               key="flight.trim_controls", hint="declare it in a [[controls]] table")
+    for a in fl.trim_axes:
+        for c, gain in a.mix:
+            if c not in names:
+                raise ConfigError(f"unknown trim control {c!r} on the {a.axis} axis; controls are {names}",
+                                  source=src, key=f"flight.trim_controls.{a.axis}",
+                                  hint="declare it in a [[controls]] table")
+            if not (np.isfinite(gain) and gain != 0):
+                raise ConfigError(f"the gain of {c!r} on the {a.axis} axis must be a non-zero number, got {gain!r}",
+                                  source=src, key=f"flight.trim_controls.{a.axis}.{c}")
+        if a.differential_thrust and len(ac.engines) < 2:
+            raise ConfigError(f"yaw by differential thrust needs two engines or more, the file has {len(ac.engines)}",
+                              source=src, key="flight.trim_controls.yaw",
+                              hint="add engines on either side of the reference node, or trim yaw with a rudder")
     if not (fl.density > 0 and np.isfinite(fl.density)):
         raise ConfigError(f"density must be a positive number (kg/m^3), got {fl.density!r}", source=src,
                           key="flight.density_kg_m3")

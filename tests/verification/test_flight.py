@@ -85,9 +85,13 @@ def _rigid_estimate(ac, tr):
     def length(member):
         return np.linalg.norm(np.diff(m.node_pos[m.member_nodes[member]], axis=0), axis=1).sum()
 
+    def span(sf):  # the surface's elements (all of the member's without an elements range)
+        seg = np.linalg.norm(np.diff(m.node_pos[m.member_nodes[sf.member]], axis=0), axis=1)
+        return seg.sum() if sf.elements is None else seg[sf.elements[0] - 1:sf.elements[1]].sum()
+
     lift = drag = 0.0
     for sf in ac.aero.surfaces:
-        area = sf.chord * length(sf.member)
+        area = sf.chord * span(sf)
         c = sf.control
         d = c.gain * tr.controls_rad.get(c.control, 0.0) if c else 0.0
         lift += q * area * (sf.airfoil.Cl_alpha * (a + sf.incidence) + sf.airfoil.Cl0 + (c.Cl_delta * d if c else 0.0))
