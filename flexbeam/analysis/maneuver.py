@@ -76,6 +76,22 @@ class Maneuver:
         """True for wings-level straight flight and pull-ups (the legacy trim's unknowns)."""
         return not self.lateral
 
+    def trim_arguments(self) -> dict:
+        """The keyword arguments of :func:`flexbeam.analysis.trim.trim` that give this maneuver.
+
+        Returns
+        -------
+        dict
+        """
+        if self.kind == PULLUP:
+            return {"bank_angle": 0.0, "load_factor": self.load_factor}
+        if self.kind == TURN:
+            return ({"load_factor": self.load_factor} if self.bank_angle is None else
+                    {"bank_angle": self.bank_angle, "sideslip": self.sideslip})
+        if not self.lateral:
+            return {}
+        return {"bank_angle": self.bank_angle, "sideslip": self.sideslip, "engine_out": self.engines_out}
+
     def describe(self) -> str:
         """One phrase for summaries and messages."""
         deg = np.degrees
@@ -223,6 +239,9 @@ class FlightState:
         The specific force a - g of the reference node (a = Omega x V, steady) along the wind
         axes' -z (normal to the flight path in the plane of symmetry) over g: cos gamma / cos mu
         in a coordinated turn, (U gamma_dot + g cos gamma) / g in a pull-up.
+    lateral_load_factor : float
+        Its component along the wind axes' y (to the right) over g: zero in a coordinated turn
+        (the ball centred), not in a turn at a given sideslip.
     """
 
     velocity_m_s: np.ndarray
@@ -232,6 +251,7 @@ class FlightState:
     path_rate_rad_s: float
     bank_angle_rad: float
     load_factor: float
+    lateral_load_factor: float = 0.0
 
 
 def flight_state(m: Maneuver, U: float, g: float, alpha: float, beta: float, gamma: float,
@@ -284,10 +304,13 @@ def flight_state(m: Maneuver, U: float, g: float, alpha: float, beta: float, gam
     w = R.T @ omega_n
     # load factor: the specific force a - g (a = omega x v, steady) along the wind axes' "up" -z_w, over g
     spec = np.cross(w, v) - R.T @ np.array([0.0, 0.0, g])
-    z_w = np.array([-np.sin(alpha), 0.0, np.cos(alpha)])
-    n_load = float(-spec @ z_w / g) if g > 0 else 0.0
+    C_bw = np.array([[np.cos(alpha) * np.cos(beta), -np.cos(alpha) * np.sin(beta), -np.sin(alpha)],
+                     [np.sin(beta), np.cos(beta), 0.0],
+                     [np.sin(alpha) * np.cos(beta), -np.sin(alpha) * np.sin(beta), np.cos(alpha)]])  # wind -> body
+    n_load, n_lat = (float(-spec @ C_bw[:, 2] / g), float(spec @ C_bw[:, 1] / g)) if g > 0 else (0.0, 0.0)
     return FlightState(velocity_m_s=v, rates_rad_s=w, R_nb=R, turn_rate_rad_s=float(chi_dot),
-                       path_rate_rad_s=float(gamma_dot), bank_angle_rad=float(mu), load_factor=float(n_load))
+                       path_rate_rad_s=float(gamma_dot), bank_angle_rad=float(mu), load_factor=float(n_load),
+                       lateral_load_factor=n_lat)
 
 
 def coordinated_turn_rate(m: Maneuver, U: float, g: float, gamma: float) -> float:

@@ -145,6 +145,8 @@ class TrimResult:
     load_factor : float
         Specific force normal to the flight path in the plane of symmetry over g, at the
         reference node (1 in level flight, 1 / cos mu in a level coordinated turn).
+    lateral_load_factor : float
+        Its component to the right (wind axes) over g: 0 in a coordinated turn.
     turn_rate_rad_s, path_rate_rad_s : float
         Rate of the flight path's heading (turn) and of its angle (pull-up).
     body_rates_rad_s : ndarray (3,)
@@ -181,6 +183,7 @@ class TrimResult:
     heading_rad: float = 0.0
     sideslip_rad: float = 0.0
     load_factor: float = 1.0
+    lateral_load_factor: float = 0.0
     turn_rate_rad_s: float = 0.0
     path_rate_rad_s: float = 0.0
     body_rates_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -255,6 +258,7 @@ class TrimResult:
             "heading_rad": float(self.heading_rad),
             "sideslip_rad": float(self.sideslip_rad),
             "load_factor": float(self.load_factor),
+            "lateral_load_factor": float(self.lateral_load_factor),
             "turn_rate_rad_s": float(self.turn_rate_rad_s),
             "path_rate_rad_s": float(self.path_rate_rad_s),
             "body_rates_rad_s": {k: float(v) for k, v in zip("pqr", self.body_rates_rad_s)},
@@ -709,6 +713,23 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
     return _result(prob, steps.x, iterations, history)
 
 
+def retrim(system: System, tr: TrimResult) -> TrimResult:
+    """``tr``'s trim (airspeed, density, flight-path angle, maneuver) again on ``system`` (e.g.
+    the same aircraft carrying the three inertial axes).
+
+    Parameters
+    ----------
+    system : System
+    tr : TrimResult
+
+    Returns
+    -------
+    TrimResult
+    """
+    return trim(system, airspeed=tr.airspeed_m_s, density=tr.density_kg_m3, flight_path_angle=tr.flight_path_angle_rad,
+                **tr.maneuver.trim_arguments())
+
+
 def _alpha_guess(system: System, U, rho):
     """Rigid-aircraft angle of attack: weight / (q S Cl_alpha), capped at 10 deg."""
     am = system.aero.am
@@ -782,6 +803,7 @@ def _result(prob: _TrimProblem, z, iterations, history) -> TrimResult:
                       residual_norm=history[-1] if history else 0.0, iterations=iterations, x=x.copy(), u=u,
                       system=s, shape=shape, members=members, maneuver=prob.m, bank_angle_rad=fs.bank_angle_rad,
                       roll_angle_rad=roll, heading_rad=heading, sideslip_rad=float(beta), load_factor=fs.load_factor,
+                      lateral_load_factor=fs.lateral_load_factor,
                       turn_rate_rad_s=fs.turn_rate_rad_s, path_rate_rad_s=fs.path_rate_rad_s,
                       body_rates_rad_s=fs.rates_rad_s.copy(),
                       trim_axes={n: float(z[prob.col[n]]) for n in prob.axes if n in prob.col},

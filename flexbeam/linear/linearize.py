@@ -411,11 +411,10 @@ def linearize(aircraft, trim_result: TrimResult, inputs=None, outputs=None, max_
             raise LinearizationError(f"output {k!r} is not available: {UNSUPPORTED_OUT[k]}")
     if (any(k in NEEDS_AXES_IN for k in inputs) or any(k in NEEDS_AXES_OUT for k in outputs)) \
             and system.directions.n_dir != 3:
-        from ..analysis.trim import trim
+        from ..analysis.trim import retrim
 
         system = System(system.aircraft, inertial_axes=True)
-        tr = trim(system, airspeed=tr.airspeed_m_s, density=tr.density_kg_m3,
-                  flight_path_angle=tr.flight_path_angle_rad)
+        tr = retrim(system, tr)
     return _Linearizer(tr).build(inputs, outputs, max_frequency)
 
 

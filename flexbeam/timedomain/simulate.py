@@ -32,7 +32,7 @@ import numpy as np
 
 from ..analysis.shape import element_strains, recover_shape
 from ..analysis.static import StaticResult
-from ..analysis.trim import TrimResult, trim
+from ..analysis.trim import TrimResult, retrim
 from ..errors import ConfigError
 from ..io.csvio import read_columns, write_columns
 from ..io.progress import Progress
@@ -485,8 +485,7 @@ def simulate(aircraft: Aircraft | System, initial: TrimResult | StaticResult | n
                                    "a state of that system")
         system = System(system.aircraft, inertial_axes=True)
         if isinstance(initial, TrimResult):
-            initial = trim(system, airspeed=initial.airspeed_m_s, density=initial.density_kg_m3,
-                           flight_path_angle=initial.flight_path_angle_rad)
+            initial = retrim(system, initial)
     _check_names(inputs, system, "simulate inputs")
     if isinstance(initial, str):
         if initial != "undeformed":
