@@ -5,6 +5,8 @@ Sub-commands::
     flexbeam static    FILE [--json] [--plot PNG] [--load-factor F]
     flexbeam modes     FILE [--n N] [--json] [--plot PNG] [--about-static] [--dense]
     flexbeam trim      FILE [--airspeed V] [--density RHO] [--gamma DEG] [--json] [--plot PNG]
+                       [--bank-angle-rad MU] [--load-factor N] [--sideslip-rad BETA] [--engine-out ENGINE]
+                       (the maneuver flags also for stability and linearize)
     flexbeam stability FILE [--airspeed V] [--density RHO] [--gamma DEG] [--json] [--plot PNG] [--dense]
                        [--mode-shapes PNG]
     flexbeam flutter   FILE --speeds START:STOP:N [--density RHO] [--about undeformed|static]
@@ -48,6 +50,24 @@ EXIT_CODES = f"""exit codes:
   {EXIT_UNSTABLE_AT_START}  flutter: the wing is already unstable at the lowest speed of the sweep"""
 
 
+def _maneuver_options(parser: argparse.ArgumentParser) -> None:
+    """The maneuver flags of trim, stability and linearize (flexbeam.analysis.trim.trim's
+    arguments; angles in radians, as the flag names say)."""
+    g = parser.add_argument_group("maneuver (default: wings-level flight)")
+    g.add_argument("--bank-angle-rad", type=float, metavar="MU",
+                   help="a coordinated turn at this wind-axis bank angle, rad, right wing down positive (0 with "
+                        "--load-factor: a pull-up or push-over)")
+    g.add_argument("--load-factor", type=float, metavar="N",
+                   help="a coordinated turn at this load factor, or with --bank-angle-rad 0 a symmetric pull-up "
+                        "(N > 1) or push-over (N < 1), the instant at the bottom")
+    g.add_argument("--sideslip-rad", type=float, metavar="BETA",
+                   help="straight flight at this sideslip, rad, wind from the right positive (banked as needed); "
+                        "with --bank-angle-rad a turn at this sideslip (0: zero sideslip), its rate solved")
+    g.add_argument("--engine-out", action="append", metavar="ENGINE", default=None,
+                   help="an engine without thrust (repeat for more): straight flight at zero sideslip, or wings "
+                        "level with --bank-angle-rad 0")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flexbeam", description="Flight dynamics of highly flexible aircraft "
                                 "(intrinsic beams): statics, modes, trim, stability, flutter, sweeps.",
@@ -67,13 +87,15 @@ def _parser() -> argparse.ArgumentParser:
                    help="linearise about the static equilibrium under the file's loads "
                         "(default: the undeformed, unloaded structure)")
     m.add_argument("--dense", action="store_true", help="full dense eigen-solution (slow; for checks)")
-    for name, text in (("trim", "steady level (or climbing) flight: attitude, thrust, trim control"),
+    for name, text in (("trim", "steady flight, wings level or in a maneuver (turn, pull-up, sideslip, engine "
+                                "out): attitude, rates, thrust, trim controls"),
                        ("stability", "trim, then the labelled eigenvalues of the linearised aircraft")):
         t = sub.add_parser(name, help=text)
         t.add_argument("file", help="aircraft description (TOML)")
         t.add_argument("--airspeed", type=float, help="m/s (default: the file's [flight])")
         t.add_argument("--density", type=float, help="kg/m^3 (default: the file's [flight])")
         t.add_argument("--gamma", type=float, help="flight-path angle, deg, climb positive")
+        _maneuver_options(t)
         t.add_argument("--json", action="store_true", help="print the result as JSON")
         t.add_argument("--plot", metavar="PNG", help="write a plot (trimmed shape / roots)")
         if name == "stability":
@@ -138,6 +160,7 @@ def _parser() -> argparse.ArgumentParser:
     lz.add_argument("--airspeed", type=float, help="m/s (default: the file's [flight])")
     lz.add_argument("--density", type=float, help="kg/m^3 (default: the file's [flight])")
     lz.add_argument("--gamma", type=float, help="flight-path angle, deg, climb positive")
+    _maneuver_options(lz)
     lz.add_argument("--inputs", nargs="+", metavar="NAME",
                     help="input names, space- or comma-separated (default: controls and thrust per engine)")
     lz.add_argument("--outputs", nargs="+", metavar="NAME",
@@ -237,7 +260,9 @@ def _speeds(text: str) -> np.ndarray:
 
 def _trim_args(args):
     gamma = None if args.gamma is None else np.radians(args.gamma)
-    return {"airspeed": args.airspeed, "density": args.density, "flight_path_angle": gamma}
+    return {"airspeed": args.airspeed, "density": args.density, "flight_path_angle": gamma,
+            "bank_angle": args.bank_angle_rad, "load_factor": args.load_factor, "sideslip": args.sideslip_rad,
+            "engine_out": tuple(args.engine_out or ())}
 
 
 def _trim(args) -> int:
@@ -255,8 +280,19 @@ def _trim(args) -> int:
           f"thrust {res.thrust_N:.3f} N")
     for k, v in res.controls_rad.items():
         print(f"  {k}: {np.degrees(v):.4f} deg")
+    m = res.maneuver
+    if m.lateral or m.kind != "straight":
+        p, q, r = res.body_rates_rad_s
+        print(f"  {m.describe()}: load factor {res.load_factor:.4f}, bank {res.bank_angle_rad:.6g} rad (Euler roll "
+              f"{res.roll_angle_rad:.6g} rad), sideslip {res.sideslip_rad:.6g} rad")
+        print(f"  rates p {p:.6g}, q {q:.6g}, r {r:.6g} rad/s; turn rate {res.turn_rate_rad_s:.6g} rad/s, "
+              f"pull-up rate {res.path_rate_rad_s:.6g} rad/s")
+        if len(res.thrust_per_engine_N) > 1:
+            print("  thrust per engine: " + ", ".join(f"{e.name} {t:.4g} N" for e, t in
+                                                      zip(ac.engines, res.thrust_per_engine_N)))
     lat = res.lateral_residual
-    print(f"  lateral imbalance: side force {lat[0]:.2e} N, roll {lat[1]:.2e} N m, yaw {lat[2]:.2e} N m")
+    what = "lateral balance" if m.lateral else "lateral imbalance"
+    print(f"  {what}: side force {lat[0]:.2e} N, roll {lat[1]:.2e} N m, yaw {lat[2]:.2e} N m")
     for name, ms in res.members.items():
         z = ms.positions[:, 2]
         print(f"  {name}: vertical deflection range {z.min():.4f} .. {z.max():.4f} m")
@@ -433,8 +469,7 @@ def _linearize(args) -> int:
 
     ac = load_aircraft(args.file)
     t0 = time.perf_counter()
-    tr = trim(ac, airspeed=args.airspeed, density=args.density,
-              flight_path_angle=None if args.gamma is None else np.radians(args.gamma))
+    tr = trim(ac, **_trim_args(args))
     split = (lambda v: [x.strip() for item in v for x in item.split(",") if x.strip()] if v else None)
     lm = linearize(ac, tr, inputs=split(args.inputs), outputs=split(args.outputs))
     wall = time.perf_counter() - t0

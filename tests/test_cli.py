@@ -170,3 +170,26 @@ def test_delegated_commands_answer_help():
         out = run(cmd, "--help")
         assert out.returncode == 0, out.stderr
         assert out.stdout.startswith(f"usage: flexbeam {cmd}") and option in out.stdout
+
+
+def test_trim_and_stability_of_a_turn(tmp_path):
+    """`flexbeam trim FILE --bank-angle-rad 0.1 --json`: the maneuver's fields (radians, the
+    lateral balance, the rates); stability about it runs with the same flags; the flying wing
+    without lateral controls refuses a turn with exit code 2 naming flight.trim_controls."""
+    out = run("trim", EX / "conventional.toml", "--bank-angle-rad", "0.1", "--json")
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert d["maneuver"] == "turn" and d["bank_angle_rad"] == pytest.approx(0.1)
+    assert d["load_factor"] == pytest.approx(1 / np.cos(0.1), rel=1e-9)
+    assert d["turn_rate_rad_s"] == pytest.approx(9.80665 * np.tan(0.1) / 20.0, rel=1e-9)
+    assert abs(d["lateral_residual"]["roll_moment_Nm"]) < 1e-8 and set(d["body_rates_rad_s"]) == {"p", "q", "r"}
+    assert set(d["trim_axes"]) == {"pitch", "roll", "yaw"}
+    out = run("trim", EX / "flying_wing.toml", "--load-factor", "1.5", "--bank-angle-rad", "0")
+    assert out.returncode == 0, out.stderr
+    assert "pull-up at load factor 1.5" in out.stdout
+    out = run("stability", EX / "conventional.toml", "--bank-angle-rad", "0.1", "--json")
+    assert out.returncode == 0, out.stderr
+    labels = {e["label"] for e in json.loads(out.stdout)["eigenvalues"]}
+    assert {"spiral", "Dutch roll", "phugoid"} <= labels
+    out = run("trim", EX / "flying_wing.toml", "--bank-angle-rad", "0.1")
+    assert out.returncode == 2 and "flight.trim_controls" in out.stderr and "Traceback" not in out.stderr

@@ -181,12 +181,19 @@ def stability(aircraft, trim_result: TrimResult, max_frequency: float = 60.0, me
     x, u = trim_result.x, trim_result.u
     J = s.jacobian(np.zeros_like(x), x, u)
     M = -s.rate_jacobian(u)
+    J = J + _co_moving(trim_result, M)
     lam, vec = dense_eig(J, M) if method == "dense" else sparse_eig(J, M, n)
     keep = (np.abs(lam) < max_frequency) & (lam.imag >= -1e-9 * np.maximum(np.abs(lam), 1.0))
     if s.directions.n_dir == 3 and not s.clamped:
         # three carried axes: their lengths and angles are conserved and the heading is free,
-        # which adds exact zero roots that are not modes of the aircraft
-        keep &= np.abs(lam) > SPURIOUS
+        # which adds exact zero roots that are not modes of the aircraft (in a turn they turn
+        # with it: roots at +-i times the turn rate that move the carried axes alone)
+        L = s.layout
+        d_cols = L.node_vars()[:, 6:].ravel()
+        other = np.ones(L.n_x, bool)
+        other[d_cols] = False
+        moving = np.linalg.norm(vec[other], axis=0) > 1e-6 * np.linalg.norm(vec, axis=0)
+        keep &= (np.abs(lam) > SPURIOUS) & moving
     lam, vec = lam[keep], vec[:, keep]
     order = np.argsort(np.abs(lam))
     lam, vec = lam[order], vec[:, order]
@@ -197,6 +204,38 @@ def stability(aircraft, trim_result: TrimResult, max_frequency: float = 60.0, me
                            label=lab, participation=p, vector=v)
              for l, v, p, lab in zip(lam, vec.T, parts, labels)]
     return StabilityResult(modes=modes, trim=trim_result)
+
+
+def _co_moving(tr: TrimResult, M):
+    """The Jacobian's correction that measures the reference node's carried directions from the
+    trim's turning ones (zero in an equilibrium).
+
+    In a pull-up (and a turn carrying the three inertial axes) the directions d_k turn at
+    d_k' = -Omega x d_k.  A deviation delta d_k = d_k x theta (theta a small rotation of the
+    attitude from the trim's) then changes at d_k x theta' + d_k' x theta: in the frozen
+    (instantaneous) linearisation the attitude deviation theta is measured from the turning
+    reference, as flexbeam.linear.linearize's states are, by J - M T' T^+ on the direction
+    columns (T: theta -> delta d, T': its rate, T^+ its pseudo-inverse).
+    """
+    import scipy.sparse as sp
+
+    from ..structure.rotations import skew
+
+    s = tr.system
+    L = s.layout
+    xdot = tr.rates()
+    nv = L.node_vars()[s.root]
+    cols = nv[6:]
+    Dd = xdot[cols].reshape(-1, 3)
+    if not np.any(Dd):
+        return sp.csc_matrix(M.shape)
+    D0 = tr.x[cols].reshape(-1, 3)
+    G = np.vstack([skew(d) for d in D0])  # theta -> delta d
+    Gd = np.vstack([skew(d) for d in Dd])
+    C = -(M[:, cols] @ (Gd @ np.linalg.pinv(G)))
+    out = sp.lil_matrix(M.shape)
+    out[:, cols] = C
+    return out.tocsc()
 
 
 def _participation(s, tr: TrimResult, v) -> dict:

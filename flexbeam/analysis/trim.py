@@ -203,6 +203,24 @@ class TrimResult:
             return trim_attitude(self.system, self.pitch_angle_rad)
         return self.body_to_inertial @ self.system.mesh.node_frame[self.system.root]
 
+    def rates(self) -> np.ndarray:
+        """The trim's state rates x_dot: zero but the carried inertial directions at the
+        reference node, which turn at -Omega x d in the body axes (a pull-up turns gravity; a
+        turn with the three inertial axes turns the horizontal ones), so that
+        R(x_dot, x, u) = 0 in every equation.
+
+        Returns
+        -------
+        ndarray
+        """
+        L = self.system.layout
+        xdot = np.zeros(L.n_x)
+        nv = L.node_vars()[self.system.root]
+        W = self.x[nv[3:6]]
+        D = self.x[nv[6:]].reshape(-1, 3)
+        xdot[nv[6:]] = -np.cross(W[None, :], D).ravel()
+        return xdot
+
     @property
     def angle_of_attack_deg(self) -> float:
         """Angle of attack at the reference node, deg."""

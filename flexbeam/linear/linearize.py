@@ -507,7 +507,9 @@ class _Linearizer:
         A = s.jacobian(np.zeros(n), x0, u0).toarray()
         B = s.input_jacobian(np.zeros(n), x0, u0) @ Bu
         B = np.asarray(B.toarray() if hasattr(B, "toarray") else B)
-        res = np.abs(s.residual(np.zeros(n), x0, u0)).max()
+        # (a pull-up, or a turn carrying the three inertial axes, turns the carried directions at the
+        # reference node: its rates are the trim's, the model the deviations from that instant)
+        res = np.abs(s.residual(tr.rates(), x0, u0)).max()
         x_scale, r_scale = s.scales(u0, tr.airspeed_m_s)
         if res > 1e-6 * r_scale.max():
             raise LinearizationError(f"the given state is not a trim: residual {res:.3e}; pass a converged "
@@ -529,7 +531,10 @@ class _Linearizer:
         y0 = self.outputs(table, x0, np.zeros(n), u0, 0.0)
         T, z_names, z_units, W = self.coordinates(with_alt)
         z_scale = np.abs(T.T) @ np.append(x_scale, max(tr.airspeed_m_s, 1.0)) if with_alt else np.abs(T.T) @ x_scale
-        ss = _explicit(W @ E @ T, W @ A @ T, W @ B, C @ T, D, F @ T, z_names, z_units, z_scale)
+        # the attitude's directions move with the trim's (d_k x theta, d_k turning at -Omega x d_k in a
+        # pull-up or a turn carrying the inertial axes): x' = T z' + T' z
+        ss = _explicit(W @ E @ T, W @ (A @ T - E @ self.coordinates_rate(T)), W @ B, C @ T, D, F @ T, z_names,
+                       z_units, z_scale)
         op = {"inputs": {k: float(v) for k, v in zip(inputs, Bu.T @ u0 / np.maximum(np.sum(Bu ** 2, axis=0), 1e-300))},
               "outputs": dict(zip(outputs, map(float, y0))), "airspeed_m_s": tr.airspeed_m_s,
               "density_kg_m3": tr.density_kg_m3, "flight_path_angle_rad": tr.flight_path_angle_rad,
@@ -581,6 +586,18 @@ class _Linearizer:
             D[:, j] = (y(u=u0 + e * Bu[:, j]) - y(u=u0 - e * Bu[:, j])) / (2 * e)
         return C, D, F
 
+    def coordinates_rate(self, T):
+        """T', the rate of the coordinates T at the trim: the attitude columns' d_k x theta with the
+        directions' rates (zero in an equilibrium)."""
+        L = self.L
+        Dd = self.tr.rates()[self.D_cols]  # (n_dir, 3)
+        out = np.zeros_like(T)
+        if np.any(Dd):
+            first, basis = self._attitude_columns
+            Gd = np.vstack([skew(Dd[k]) for k in range(L.n_dir)])
+            out[self.D_cols.ravel(), first:first + basis.shape[1]] = Gd @ basis
+        return out
+
     def coordinates(self, with_alt):
         """x = T z and the row combination W: flexbeam's unknowns, except that the direction
         states of the reference node become a small rotation of its frame (the only change
@@ -607,6 +624,7 @@ class _Linearizer:
         att = np.zeros((n, basis.shape[1]))
         att[self.D_cols.ravel()] = Gb
         T = np.hstack(cols + [att])
+        self._attitude_columns = (int(keep_cols.sum()), basis)
         names, units = names + att_names, units + ["rad"] * basis.shape[1]
         if with_alt:
             T = _bordered(T, 1.0)

@@ -386,3 +386,81 @@ def test_maneuver_arguments_are_checked(conventional, args, key):
     with pytest.raises(ConfigError) as err:
         trim(conventional, **args)
     assert err.value.key == key
+
+
+# ----------------------------------------------------------------------------- linear models about maneuvers
+
+def test_stability_and_linear_model_about_a_turn(conventional):
+    """About the coordinated 0.1 rad turn: stability labels the flight-dynamic roots as in level
+    flight (spiral, Dutch roll, phugoid, short period, roll), each within 15 % of its level value
+    (the turn couples them: measured at most 10 %, the spiral); the linear model's poles are the
+    stability eigenvalues (1e-7 relative, below 20 rad/s), with the gravity vector alone and
+    with the three inertial axes (yaw output: the heading is then a state that turns with the
+    aircraft, a zero root); the python-control export has the named inputs and outputs."""
+    from flexbeam.analysis.stability import stability
+    from flexbeam.linear.linearize import linearize
+
+    tr = trim(conventional, bank_angle=0.1)
+    st = stability(conventional, tr, method="dense", max_frequency=20.0)
+    level = stability(conventional, trim(conventional))
+    for name in ("spiral", "Dutch roll", "phugoid", "short period", "roll"):
+        a, b = st.find(name), level.find(name)
+        assert len(a) == 1 and len(b) == 1, name
+        assert abs(a[0].eigenvalue - b[0].eigenvalue) < 0.15 * abs(b[0].eigenvalue), name
+    for outputs in (None, ["roll_rad", "yaw_rad", "r_rad_s", "beta_rad", "load_factor"]):
+        lm = linearize(conventional, tr, outputs=outputs)
+        # (with the inertial axes the system also carries the gust-lag states: its own stability)
+        ref = st.eigenvalues if lm.trim is tr else \
+            stability(lm.trim.system, lm.trim, method="dense", max_frequency=20.0).eigenvalues
+        ref = np.concatenate([ref, np.conj(ref[np.abs(ref.imag) > 0])])
+        p = lm.poles[np.abs(lm.poles) < 19.0]
+        extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+        assert all(abs(l) < 1e-8 for l in extra) and len(extra) <= 2  # altitude, heading
+        labels = [lab for _, lab in lm.describe_poles(1.0)]
+        assert {"spiral", "Dutch roll", "phugoid"} <= set(labels)
+        sys_ = lm.to_statespace()
+        assert "aileron_rad" in sys_.input_labels and "rudder_rad" in sys_.input_labels
+        assert sys_.output_labels[:2] == (outputs or list(lm.output_names))[:2]
+
+
+def test_linear_model_about_a_turn_matches_nonlinear_responses(conventional):
+    """A 0.05 deg aileron step about the coordinated turn: the odd part of the nonlinear
+    responses, (y(+u) - y(-u)) / 2, against the linear model's over 4 s (BDF2, dt 5 ms): roll
+    angle and sideslip within 1 % of their peaks, the yaw rate within 4 % (measured 2.9 %: the
+    reference node's rate carries the wing's chordwise vibration, which dt = 5 ms does not
+    resolve, as the level-flight test of tests/verification/test_linearize.py says)."""
+    from flexbeam.linear.linearize import linearize
+
+    tr = trim(conventional, bank_angle=0.1)
+    names = ["roll_rad", "r_rad_s", "beta_rad"]
+    lm = linearize(conventional, tr, outputs=names)
+    da = np.radians(0.05)
+    a0 = tr.controls_rad["aileron"]
+    hp = simulate(conventional, tr, t_end=4.0, dt=0.005, inputs={"aileron_rad": a0 + da})
+    hm = simulate(conventional, tr, t_end=4.0, dt=0.005, inputs={"aileron_rad": a0 - da})
+    r = lm.response(hp.time_s, {"aileron_rad": da})
+    for k in names:
+        odd = 0.5 * (hp.outputs[k] - hm.outputs[k])
+        lin = r[k]  # (deviations from the trim)
+        peak = np.max(np.abs(odd))
+        assert peak > 0
+        assert np.max(np.abs(lin - odd)) < (0.04 if k == "r_rad_s" else 0.01) * peak, k
+
+
+def test_linear_model_about_a_pull_up_is_the_instant():
+    """About the instant of a 1.2 g pull-up (not an equilibrium: gravity turns in the body axes)
+    the linear model is the frozen one, its attitude states measured from the turning reference;
+    stability's roots are the same (1e-7): the rates of the carried directions enter both."""
+    from flexbeam.analysis.stability import stability
+    from flexbeam.linear.linearize import linearize
+
+    ac = load_aircraft(EX / "conventional.toml")
+    tr = trim(ac, load_factor=1.2, bank_angle=0.0)
+    assert np.any(tr.rates() != 0)
+    st = stability(ac, tr, method="dense", max_frequency=20.0)
+    ref = st.eigenvalues
+    ref = np.concatenate([ref, np.conj(ref[np.abs(ref.imag) > 0])])
+    lm = linearize(ac, tr)
+    p = lm.poles[np.abs(lm.poles) < 19.0]
+    extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+    assert len(extra) <= 1 and all(abs(l) < 1e-8 for l in extra)
