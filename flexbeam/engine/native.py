@@ -65,6 +65,7 @@ def lib():
             "fb_engine_validity_pause": ([vp, i], None),
             "fb_engine_can_trim": ([vp], i),
             "fb_engine_trim": ([vp, d, d, d, F64], i),
+            "fb_engine_trim_maneuver": ([vp, d, d, d, d, d, d, d, F64], i),
             "fb_engine_trim_report": ([vp, F64], i),
             "fb_engine_start_reset": ([vp], i),
         }
@@ -303,11 +304,27 @@ class NativeEngine:
 
     #: names of the fb_engine_trim report (fb_engine.h)
     TRIM_REPORT = ("angle_of_attack_rad", "pitch_angle_rad", "thrust_N", "control_rad", "flight_path_angle_rad",
-                   "airspeed_m_s", "density_kg_m3", "residual_norm", "iterations", "steps")
+                   "airspeed_m_s", "density_kg_m3", "residual_norm", "iterations", "steps", "bank_angle_rad",
+                   "roll_angle_rad", "sideslip_rad", "load_factor", "turn_rate_rad_s", "p_rad_s", "q_rad_s", "r_rad_s",
+                   "roll_axis", "yaw_axis")
 
-    def trim(self, airspeed_m_s: float, density_kg_m3: float, flight_path_angle_rad: float = 0.0) -> dict:
-        """Trim again at another flight condition from the build-time trim (fb_engine_trim); the
-        trim becomes the start (the engine is reset).
+    def trim(self, airspeed_m_s: float, density_kg_m3: float, flight_path_angle_rad: float = 0.0,
+             bank_angle_rad: float = 0.0, load_factor: float = 1.0, sideslip_rad: float = 0.0,
+             turn_at_sideslip: bool = False) -> dict:
+        """Trim again at another flight condition, in wings-level flight or a maneuver, from the
+        build-time trim (fb_engine_trim_maneuver); the trim becomes the start (the engine is reset).
+
+        Parameters
+        ----------
+        airspeed_m_s, density_kg_m3, flight_path_angle_rad : float
+        bank_angle_rad : float
+            A turn at this wind-axis bank angle (coordinated, or at ``sideslip_rad`` with
+            ``turn_at_sideslip``).
+        load_factor : float
+            With zero bank: the instant of a pull-up or push-over.
+        sideslip_rad : float
+            With zero bank: straight flight at this sideslip.
+        turn_at_sideslip : bool
 
         Returns
         -------
@@ -321,8 +338,10 @@ class NativeEngine:
             trim data.
         """
         rep = np.zeros(len(self.TRIM_REPORT))
-        self._check(self._lib.fb_engine_trim(self._e, float(airspeed_m_s), float(density_kg_m3),
-                                             float(flight_path_angle_rad), f64(rep)), "trim")
+        self._check(self._lib.fb_engine_trim_maneuver(self._e, float(airspeed_m_s), float(density_kg_m3),
+                                                      float(flight_path_angle_rad), float(bank_angle_rad),
+                                                      float(load_factor), float(sideslip_rad),
+                                                      float(bool(turn_at_sideslip)), f64(rep)), "trim")
         return dict(zip(self.TRIM_REPORT, map(float, rep)))
 
     def trim_report(self) -> dict:

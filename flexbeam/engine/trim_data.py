@@ -13,12 +13,21 @@ trim.mode                 int32    0: trim of a free aircraft; 1: static equilib
                                    wing in a wind tunnel (:func:`static_arrays`: only the arrays
                                    format, mode, x0, start, slots, newton, force, x/r_scale)
 trim.glide                int32    1: no engines, the flight-path angle is solved for
-trim.x0                   f64 n    the start trim's unknowns
+trim.x0                   f64 n    the start trim's unknowns (wings-level flight)
 trim.start                f64 6    its airspeed m/s, density kg/m^3, flight-path angle rad,
-                                   angle of attack rad, total thrust N, trim control rad
+                                   angle of attack rad, total thrust N, pitch axis value rad
 trim.slots                int32 4  index in u of the density, of the first engine's thrust, the
-                                   number of engines, index of the trim control
-trim.limits               f64 3    trim control limits (lo, hi) rad, largest |angle of attack| rad
+                                   number of engines, index of the first control
+trim.limits               f64 2    largest |angle of attack| and |sideslip| rad
+trim.gravity              f64 1    |g|, m/s^2 (the turn and pull-up rates)
+trim.axis_u               f64 3,nu the pitch, roll and yaw axes' input directions (u per unit of
+                                   the axis: control gains, or thrust per N m of differential
+                                   thrust), zero rows for the axes the file does not give
+trim.axis_present         int32 3  which axes the file gives
+trim.yaw_thrust           int32 1  1: the yaw axis is differential thrust (N m, its scale a moment)
+trim.thrust_u             f64 nu   u per N of total thrust (each engine's equal share)
+trim.control_limits       f64 c,2  every control's limits (lo, hi) rad, in u's order
+trim.control_names        int32    the controls' names, bytes, each NUL-terminated
 trim.newton               f64 4    tol, max_iter, divergence factor (flexbeam.analysis.newton.newton),
                                    smallest continuation step (flexbeam.analysis.newton.continuation)
 trim.node_rows            int32 6  equations of the reference node (the multipliers' rows)
@@ -26,15 +35,18 @@ trim.root_rows            int32 3d its direction equations (replaced by D - targ
 trim.v_cols, trim.w_cols  int32 3  its V and Omega in x
 trim.d_cols               int32 3d its carried directions in x (direction k, component i: 3k+i)
 trim.vel_cols             int32    every node's V in x (rescaled by U_new / U_start at a restart)
-trim.control_name         int32    the trim control's name, bytes, NUL-terminated
 trim.dir_axes             f64 d,3  the carried directions' inertial (file-frame) unit vectors
-trim.axes                 f64 3,3  body forward, up and pitch axes (rows), file frame
+trim.axes                 f64 3,3  body forward, up and pitch (right) axes (rows), file frame
 trim.C_ref                f64 3,3  undeformed frame of the reference node (node -> file frame)
 trim.force                f64 2    F = max(force[0], force[1] rho max(1, U)^2): the force scale
                                    of System.scales at (U, rho) with no thrust
 trim.x_scale              f64 3,n  per unknown (c, a, b): scale = c F^a max(1, U)^b
 trim.r_scale              f64 3,n  per equation, the same
 ========================  =======  ==========================================================
+
+The maneuvers (:mod:`flexbeam.analysis.maneuver`) are the engine's too: fb_trim_solve_maneuver
+takes a bank angle, a load factor and a sideslip and chooses the unknowns as
+flexbeam.analysis.trim._TrimProblem does (the lateral ones from the axes present).
 
 ``trim.x_scale`` and ``trim.r_scale`` are System.scales written as monomials in the force and
 speed scales, found by evaluating System.scales at a few conditions and checked at two more.
@@ -44,7 +56,7 @@ from __future__ import annotations
 import numpy as np
 
 #: Version of the "trim.*" array set (checked by trim.c).
-FORMAT = 1
+FORMAT = 2
 #: The largest |angle of attack| a trim may need (flexbeam.analysis.trim._result), rad.
 ALPHA_MAX_RAD = float(np.radians(25))
 
@@ -102,40 +114,55 @@ def trim_arrays(system, tr) -> dict[str, np.ndarray]:
     Parameters
     ----------
     system : flexbeam.System
-        A free aircraft with one trim control (what :func:`flexbeam.analysis.trim.trim` accepts).
+        A free aircraft with a pitch trim axis (what :func:`flexbeam.analysis.trim.trim` accepts).
     tr : flexbeam.analysis.trim.TrimResult
-        A converged trim of ``system`` (the build-time trim of an FMU).
+        A converged wings-level trim of ``system`` (the build-time trim of an FMU).
 
     Returns
     -------
     dict of str -> ndarray
     """
-    from ..analysis.trim import _TrimProblem
+    from ..analysis.trim import BETA_MAX_RAD, _TrimProblem
 
+    if tr.maneuver.lateral or tr.maneuver.kind != "straight":
+        raise ValueError("the engine re-trims from a wings-level trim; give one (trim without a maneuver)")
     ac = system.aircraft
-    name = ac.flight.trim_controls[0]
     prob = _TrimProblem(system, tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad)
-    ctrl = [c.name for c in ac.controls].index(name)
     L = system.layout
-    lo, hi = (float(v) for v in {c.name: c.limits for c in ac.controls}[name])
     force, xm, rm = _monomials(lambda U, rho: _scales(prob, U, rho))
     nd = system.directions.n_dir
     i32 = lambda v: np.asarray(v, np.int32).reshape(-1)  # noqa: E731
+    axis_u = np.zeros((3, L.n_u))
+    present = np.zeros(3, np.int32)
+    for k, name in enumerate(("pitch", "roll", "yaw")):
+        if name in prob.axis_u:
+            axis_u[k] = prob.axis_u[name]
+            present[k] = 1
+    yaw = prob.axes.get("yaw")
+    thrust_u = np.zeros(L.n_u)
+    thrust_u[L.u_thrust] = prob.share_all
+    names = b"".join(c.name.encode("utf-8") + b"\0" for c in ac.controls)
     return {
         "trim.format": np.int32(FORMAT),
         "trim.mode": np.int32(0),
         "trim.glide": np.int32(prob.glide),
         "trim.x0": np.asarray(tr.x, float),
         "trim.start": np.array([tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad,
-                                tr.angle_of_attack_rad, tr.thrust_N, tr.controls_rad[name]], float),
-        "trim.slots": i32([L.u_density, L.u_thrust.start, L.n_engines, L.u_controls.start + ctrl]),
-        "trim.limits": np.array([lo, hi, ALPHA_MAX_RAD]),
+                                tr.angle_of_attack_rad, tr.thrust_N, tr.trim_axes.get("pitch", 0.0)], float),
+        "trim.slots": i32([L.u_density, L.u_thrust.start, L.n_engines, L.u_controls.start]),
+        "trim.limits": np.array([ALPHA_MAX_RAD, BETA_MAX_RAD]),
+        "trim.gravity": np.array([prob.g]),
+        "trim.axis_u": axis_u,
+        "trim.axis_present": present,
+        "trim.yaw_thrust": np.int32(bool(yaw is not None and yaw.differential_thrust)),
+        "trim.thrust_u": thrust_u,
+        "trim.control_limits": np.array([c.limits for c in ac.controls], float).reshape(-1, 2),
+        "trim.control_names": np.frombuffer(names or b"\0", np.uint8).astype(np.int32),
         "trim.newton": np.array([1e-9, 30, 1e8, 1.0 / 256]),  # flexbeam.analysis.trim.trim's tol, max_iter
         "trim.node_rows": i32(prob.node_rows),
         "trim.root_rows": i32(prob.root_rows),
         "trim.v_cols": i32(prob.v_cols), "trim.w_cols": i32(prob.w_cols), "trim.d_cols": i32(prob.d_cols),
         "trim.vel_cols": i32(L.node_vars()[:, 0:3]),
-        "trim.control_name": np.frombuffer(name.encode("utf-8") + b"\0", np.uint8).astype(np.int32),
         "trim.dir_axes": np.asarray(system.directions.axes, float).reshape(nd, 3),
         "trim.axes": np.vstack([prob.fwd, prob.up, prob.pitch_axis]),
         "trim.C_ref": np.asarray(prob.C_ref, float),

@@ -1024,14 +1024,22 @@ int fb_engine_can_trim(const fb_engine *e) { return e && e->trim; }
 int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
                    double *report)
 {
+    return fb_engine_trim_maneuver(e, airspeed_m_s, density_kg_m3, flight_path_angle_rad, 0.0, 1.0, 0.0, 0.0, report);
+}
+
+int fb_engine_trim_maneuver(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
+                            double bank_angle_rad, double load_factor, double sideslip_rad, double turn_at_sideslip,
+                            double *report)
+{
     if (!e) return FB_ERR_INPUT;
     if (!e->trim)
         return fail(e, FB_ERR_STATE, "%s", "this model data has no trim arrays (a clamped structure, or data written "
                     "without flexbeam.engine.trim_data): it cannot be trimmed at another condition");
     double q[4], rep[FB_TRIM_REPORT_LEN];
     memcpy(q, e->q0b, sizeof q); /* (a clamped wing's attitude stays its own) */
-    int rc = fb_trim_solve(e->trim, e->u0b, airspeed_m_s, density_kg_m3, flight_path_angle_rad, e->tx, e->tu, q, rep,
-                           e->msg);
+    double man[4] = {bank_angle_rad, load_factor, sideslip_rad, turn_at_sideslip};
+    int rc = fb_trim_solve_maneuver(e->trim, e->u0b, airspeed_m_s, density_kg_m3, flight_path_angle_rad, man, e->tx,
+                                    e->tu, q, rep, e->msg);
     if (rc) return rc;
     if ((rc = set_start(e, e->tx, e->tu, q))) return rc;
     memcpy(e->trim_rep, rep, sizeof rep);

@@ -166,9 +166,9 @@ void fb_engine_validity_pause(fb_engine *e, int paused);
  * for), from the build-time trim, as flexbeam.trim.trim(..., initial=) does.  On success the
  * trim is the new start: unknowns, attitude, input vector (density, thrust per engine, trim
  * control) and the named inputs' start values; then the engine is reset (time 0, no history,
- * start inputs, no gust).  report (FB_TRIM_REPORT_LEN = 10 doubles, may be NULL): angle of
+ * start inputs, no gust).  report (FB_TRIM_REPORT_LEN = 20 doubles, may be NULL): angle of
  * attack rad, pitch rad, total thrust N, trim control rad, flight-path angle rad, airspeed,
- * density, scaled residual, Newton iterations, continuation steps.  Errors: FB_ERR_STATE (no
+ * density, scaled residual, Newton iterations, continuation steps, then the maneuver's (trim.h).  Errors: FB_ERR_STATE (no
  * trim data), FB_ERR_INPUT (a condition out of range), FB_ERR_NEWTON (no convergence, the
  * control beyond its limits or |alpha| > 25 deg), the engine unchanged, the reason in the
  * message.  Model data of a clamped wing in a wind tunnel ("trim.*" of
@@ -176,10 +176,16 @@ void fb_engine_validity_pause(fb_engine *e, int paused);
  * airspeed_m_s is the tunnel speed (the start's tunnel flow scaled to it), the angle ignored,
  * the attitude kept, the report's trim entries 0.  fb_engine_start_reset goes back to the
  * build-time start (and resets). */
-#define FB_ENGINE_TRIM_REPORT 10
+#define FB_ENGINE_TRIM_REPORT 20
 int fb_engine_can_trim(const fb_engine *e);
 int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
                    double *report);
+/* fb_engine_trim in a maneuver (trim.h, fb_trim_solve_maneuver): bank angle rad, load factor,
+ * sideslip rad, turn_at_sideslip 0 or 1.  The report's entries 10-19: bank, Euler roll,
+ * sideslip, load factor, turn rate, p, q, r, roll and yaw axes. */
+int fb_engine_trim_maneuver(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
+                            double bank_angle_rad, double load_factor, double sideslip_rad, double turn_at_sideslip,
+                            double *report);
 /* The report of the trim the start is (the build-time one until fb_engine_trim succeeds). */
 int fb_engine_trim_report(const fb_engine *e, double *report);
 int fb_engine_start_reset(fb_engine *e);

@@ -1,18 +1,25 @@
-/* Trim of a free aircraft at a flight condition, compiled: flexbeam.trim.trim's problem
- * (flexbeam/trim.py, _TrimProblem) solved by Newton's method from a converged trim.
+/* Trim of a free aircraft at a flight condition, compiled: flexbeam.analysis.trim.trim's problem
+ * (flexbeam/analysis/trim.py, _TrimProblem) solved by Newton's method from a converged
+ * wings-level trim, in wings-level flight or a maneuver (flexbeam/analysis/maneuver.py: a turn,
+ * the instant of a pull-up or push-over, straight sideslip).
  *
- * Unknowns z = [x (n), lambda (6), alpha, thrust (or the flight-path angle gamma in a glide: no
- * engines), trim control]; residual: f(x, u) with the six multipliers added on the reference
- * node's equations, its direction equations replaced by D_ref - target(alpha + gamma), then
- * V_ref - U (cos a fwd - sin a up) (node frame), Omega_ref = 0 and the longitudinal multipliers
- * (forward, vertical force, pitching moment) = 0.  The Newton matrix is bordered: the sparse
- * part M0 (x and lambda against f, V and Omega rows: the aircraft held at its reference node)
- * is factorised by the banded LU of lu.c, the three columns of alpha, thrust / gamma and the
- * control (finite differences of f for the inputs, closed forms for the targets) and the three
- * longitudinal rows are eliminated through a 3 x 3 Schur complement (block elimination of a
- * bordered matrix, docs/references.md [G00]), so each step is Newton's
- * step on the full Jacobian, as flexbeam.newton.newton takes it (same scaling, tolerance,
- * divergence and iteration limits).
+ * Unknowns z = [x (n), lambda (6), border]: the border is the angle of attack, the thrust (or
+ * the flight-path angle gamma in a glide: no engines) and the pitch axis, and in a lateral
+ * maneuver three more: the sideslip (a coordinated turn), the turn rate (a turn at a given
+ * sideslip), the wind-axis bank (straight sideslip; with the sideslip when only one lateral
+ * axis exists: a turn held by its rate), the roll and yaw axes.  Residual: f(x, u) with the six
+ * multipliers added on the reference node's equations, its direction equations replaced by
+ * D_ref - target, then V_ref and Omega_ref minus their targets (node frame: the velocity of
+ * (alpha, beta), the turn's or the pull-up's rates, the attitude R_nb = Ry(gamma) Rx(mu)
+ * Rz(-beta) Ry(alpha)) and the longitudinal multipliers (forward, vertical force, pitching
+ * moment) = 0, the lateral ones too in a lateral maneuver.  The Newton matrix is bordered: the
+ * sparse part M0 (x and lambda against f, V and Omega rows: the aircraft held at its reference
+ * node) is factorised by the banded LU of lu.c, the border's columns (finite differences of f
+ * for the inputs, of the closed-form targets for the angles) and rows are eliminated through a
+ * Schur complement of at most 6 x 6 (block elimination of a bordered matrix,
+ * docs/references.md [G00]), so each step is Newton's step on the full Jacobian, as
+ * flexbeam.analysis.newton.newton takes it (same scaling, tolerance, divergence and iteration
+ * limits).
  *
  * From the start trim (the model data's "trim.*" arrays, flexbeam.engine.trim_data) the solve
  * first restarts at the new condition with the velocities scaled by U_new / U_start (as
@@ -32,13 +39,16 @@
 #include "model.h"
 
 /* Version of the "trim.*" array set this engine reads. */
-#define FB_TRIM_FORMAT 1
+#define FB_TRIM_FORMAT 2
 
 /* Report of a trim (fb_trim_solve, fb_trim_start_report), doubles:
- *   0 angle of attack rad, 1 pitch angle rad, 2 total thrust N, 3 trim control rad,
- *   4 flight-path angle rad, 5 airspeed m/s, 6 density kg/m^3, 7 scaled residual norm,
- *   8 Newton iterations, 9 accepted continuation steps (1: the restart converged directly). */
-#define FB_TRIM_REPORT_LEN 10
+ *   0 angle of attack rad, 1 pitch angle rad (Euler), 2 total thrust N, 3 pitch axis rad (the
+ *   trim control's deflection for a single control), 4 flight-path angle rad, 5 airspeed m/s,
+ *   6 density kg/m^3, 7 scaled residual norm, 8 Newton iterations, 9 accepted continuation
+ *   steps (1: the restart converged directly), 10 wind-axis bank angle rad, 11 Euler roll
+ *   angle rad, 12 sideslip rad, 13 load factor, 14 turn rate rad/s, 15-17 body rates p, q, r
+ *   rad/s (FRD), 18 roll axis, 19 yaw axis (rad, or N m of differential thrust). */
+#define FB_TRIM_REPORT_LEN 20
 
 typedef struct fb_trim fb_trim;
 
@@ -58,6 +68,17 @@ void fb_trim_free(fb_trim *t);
  * in msg (FB_MSG_LEN); the outputs are then unchanged. */
 int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
                   double q[4], double *report, char *msg);
+
+/* fb_trim_solve in a maneuver: maneuver[4] = bank angle rad (wind axes, right wing down
+ * positive), load factor, sideslip rad (wind from the right positive), turn at sideslip (0: a
+ * coordinated turn, its sideslip solved; 1: a turn at the given sideslip, its rate solved).
+ * Bank != 0: a turn; load factor != 1 at zero bank: the instant of a pull-up or push-over;
+ * sideslip != 0 at zero bank: straight sideslip (its bank solved); all (0, 1, 0, 0): wings
+ * level (maneuver may be NULL).  The march goes from the start's wings-level trim to the target
+ * condition and maneuver together.  Errors as fb_trim_solve's, FB_ERR_INPUT also for a maneuver
+ * the aircraft's trim axes cannot trim (the reason in msg); tunnel mode ignores maneuver. */
+int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rho, double gamma,
+                           const double *maneuver, double *x, double *u, double q[4], double *report, char *msg);
 
 /* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL; q is not
  * set in tunnel mode). */
