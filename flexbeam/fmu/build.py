@@ -60,9 +60,12 @@ FMU_FORMAT = 1  # FB_FMU_FORMAT of fmi_common.h
 # variable kinds and parameter ids of fmi_common.h
 KIND = {"parameter": 0, "input": 1, "output": 2, "constant": 3, "calculatedParameter": 4}
 # entries of the engine's trim report (fb_engine_trim) the calculated parameters read
-TRIM_REPORT = {"alpha": 0, "pitch": 1, "thrust": 2, "control": 3, "flight_path_angle": 4}
+TRIM_REPORT = {"alpha": 0, "pitch": 1, "thrust": 2, "control": 3, "flight_path_angle": 4, "bank": 10, "roll": 11,
+               "beta": 12, "load_factor": 13, "turn_rate": 14, "p": 15, "q": 16, "r": 17, "roll_axis": 18,
+               "yaw_axis": 19}
 PARAM_IDS = {"internal_step_s": 0, "initial_altitude_m": 1, "trim_airspeed_m_s": 2, "trim_density_kg_m3": 3,
-             "trim_flight_path_angle_rad": 4}
+             "trim_flight_path_angle_rad": 4, "trim_bank_angle_rad": 5, "trim_load_factor": 6, "trim_sideslip_rad": 7,
+             "trim_turn_at_sideslip": 8}
 
 # SI base-unit exponents of the units used (BaseUnit attributes, FMI 2.0 and 3.0)
 UNITS = {
@@ -163,6 +166,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         gamma.update(causality="parameter", description="Flight-path angle (climb positive) of the trim the run "
                                                          "starts from (trimmed at initialisation)")
     v.append(gamma)
+    v += _maneuver_parameters(ac)
     limits = {f"{identifier(c.name)}_rad": tuple(map(float, c.limits)) for c in ac.controls}
     for s in input_signals(system, tr.u):
         lo, hi = limits.get(s["name"], (0.0, inf) if s["kind"] == "density" else (-inf, inf))
@@ -172,13 +176,26 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
                       start=0.0, min=-inf, max=inf))
     # the trim's values: calculated parameters (the trim at initialisation), other controls 0
-    trim_ctl = ac.flight.trim_controls[0]
+    axis_of = _single_control_axes(ac)
     consts = [("trim_thrust_N", "N", float(tr.thrust_N), "Total trim thrust (engines share it equally)", "thrust")]
     consts += [(f"trim_{identifier(c.name)}_rad", "rad", float(tr.controls_rad[c.name]),
-                f"Trim deflection of control {c.name!r}", "control" if c.name == trim_ctl else None)
-               for c in ac.controls]
+                f"Trim deflection of control {c.name!r}" + ("" if c.name in axis_of or not _in_an_axis(ac, c.name) else
+                                                           " (at the build-time trim: the trim at initialisation "
+                                                           f"mixes it; read the input {identifier(c.name)}_rad)"),
+                axis_of.get(c.name)) for c in ac.controls]
     consts += [("trim_alpha_rad", "rad", float(tr.angle_of_attack_rad), "Trim angle of attack", "alpha"),
-               ("trim_pitch_rad", "rad", float(tr.pitch_angle_rad), "Trim pitch angle", "pitch")]
+               ("trim_pitch_rad", "rad", float(tr.pitch_angle_rad), "Trim pitch angle (Euler)", "pitch"),
+               ("trim_roll_rad", "rad", float(tr.roll_angle_rad), "Trim roll angle (Euler)", "roll"),
+               ("trim_bank_rad", "rad", float(tr.bank_angle_rad), "Trim wind-axis bank angle (given or solved)",
+                "bank"),
+               ("trim_beta_rad", "rad", float(tr.sideslip_rad), "Trim sideslip (given or solved)", "beta"),
+               ("trim_normal_load_factor", "", float(tr.load_factor), "Trim load factor: the specific force normal to "
+                "the flight path in the plane of symmetry over g", "load_factor"),
+               ("trim_turn_rate_rad_s", "rad/s", float(tr.turn_rate_rad_s), "Trim turn rate (heading of the flight "
+                "path)", "turn_rate"),
+               ("trim_p_rad_s", "rad/s", 0.0, "Trim roll rate (body x)", "p"),
+               ("trim_q_rad_s", "rad/s", 0.0, "Trim pitch rate (body y, right)", "q"),
+               ("trim_r_rad_s", "rad/s", 0.0, "Trim yaw rate (body z, down)", "r")]
     for name, unit, value, desc, rep in consts:
         entry = dict(name=name, causality="constant", unit=unit, start=value, min=-inf, max=inf, description=desc)
         if rep is not None:
@@ -191,6 +208,50 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         raise ValueError(f"variable names clash after making them identifiers: {dup}; rename the controls, "
                          "engines or members of the aircraft file")
     return v
+
+
+def _maneuver_parameters(ac) -> list[dict]:
+    """The maneuver of the trim at initialisation (fb_engine_trim_maneuver): the load factor of a
+    pull-up always, the bank angle and sideslip with a lateral trim axis, the turn-at-sideslip
+    switch with both."""
+    axes = ac.flight.axes()
+    n_lat = sum(a in axes for a in ("roll", "yaw"))
+    out = [dict(name="trim_load_factor", causality="parameter", unit="", start=1.0, min=-3.0, max=10.0,
+                description="Load factor of the trim the run starts from: with trim_bank_angle_rad = 0, the instant "
+                            "at the bottom of a pull-up (> 1) or push-over (< 1) (trimmed at initialisation)")]
+    if n_lat:
+        out.insert(0, dict(name="trim_bank_angle_rad", causality="parameter", unit="rad", start=0.0,
+                           min=-np.radians(80), max=np.radians(80),
+                           description="Wind-axis bank angle (right wing down positive) of the trim the run starts "
+                                       "from: not 0, a turn (coordinated: no lateral acceleration, its sideslip "
+                                       "solved" + (")" if n_lat == 2 else "; held at the rate of a coordinated turn "
+                                                   "with one lateral trim axis)")))
+    if n_lat == 2:
+        out += [dict(name="trim_sideslip_rad", causality="parameter", unit="rad", start=0.0, min=-np.radians(80),
+                     max=np.radians(80), description="Sideslip (wind from the right positive) of the trim the run "
+                     "starts from: at zero bank straight flight in sideslip (its bank solved); with "
+                     "trim_turn_at_sideslip = 1 the sideslip of a turn (its rate solved)"),
+                dict(name="trim_turn_at_sideslip", causality="parameter", unit="", start=0.0, min=0.0, max=1.0,
+                     description="0: a turn at trim_bank_angle_rad is coordinated; 1: it holds trim_sideslip_rad "
+                                 "(0: a zero-sideslip turn) and its rate is solved")]
+    return out
+
+
+def _in_an_axis(ac, name: str) -> bool:
+    return any(name in a.controls for a in ac.flight.axes().values())
+
+
+def _single_control_axes(ac) -> dict[str, str]:
+    """Controls whose trim deflection is one axis's value (the axis moves it alone, gain 1, and no
+    other axis moves it): the report entry of that axis."""
+    axes = ac.flight.axes()
+    out = {}
+    for axis, rep in (("pitch", "control"), ("roll", "roll_axis"), ("yaw", "yaw_axis")):
+        a = axes.get(axis)
+        if a is not None and len(a.mix) == 1 and a.mix[0][1] == 1.0 \
+                and sum(a.mix[0][0] in b.controls for b in axes.values()) == 1:
+            out[a.mix[0][0]] = rep
+    return out
 
 
 def _tunnel_variables(system, st, step: dict) -> list[dict]:

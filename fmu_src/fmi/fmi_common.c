@@ -232,6 +232,10 @@ static int load_tables(fb_instance *c, const fb_data *d, const char *token, char
 
 static void set_defaults(fb_instance *c)
 {
+    /* wings level when the FMU has no maneuver parameters; the build-time trim's maneuver */
+    c->par[FB_PAR_TRIM_LOAD_FACTOR] = 1.0;
+    c->man[0] = c->man[2] = c->man[3] = 0.0;
+    c->man[1] = 1.0;
     for (int k = 0; k < c->nvar; k++)
         if (c->vars[k].kind == FB_VAR_PARAMETER) c->par[c->vars[k].index] = c->vars[k].start;
     for (int i = 0; i < c->n_in; i++) {
@@ -389,26 +393,31 @@ static int push_inputs(fb_instance *c)
 }
 
 /* Trim at the trim_* parameters when they differ from the condition of the trim the engine
- * starts from (the build-time one at first): fb_engine_trim from the build-time trim.  The
- * inputs the importer has not set to a value other than their declared start take the new
- * trim's values (density, thrust, trim control). */
+ * starts from (the build-time one at first): fb_engine_trim_maneuver from the build-time trim.
+ * The inputs the importer has not set to a value other than their declared start take the new
+ * trim's values (density, thrust, trim controls). */
 static int ensure_trim(fb_instance *c)
 {
     double rep[FB_ENGINE_TRIM_REPORT];
     if (!fb_engine_can_trim(c->eng) || fb_engine_trim_report(c->eng, rep)) return FBS_OK;
     double U = c->par[FB_PAR_TRIM_AIRSPEED], rho = c->par[FB_PAR_TRIM_DENSITY];
     double gamma = c->has_gamma ? c->par[FB_PAR_TRIM_GAMMA] : rep[4];
+    double man[4] = {c->par[FB_PAR_TRIM_BANK], c->par[FB_PAR_TRIM_LOAD_FACTOR], c->par[FB_PAR_TRIM_SIDESLIP],
+                     c->par[FB_PAR_TRIM_TURN_AT_SIDESLIP]};
     if (!c->has_rho) rho = rep[6]; /* a wind-tunnel FMU: its start's density */
-    if (U == rep[5] && rho == rep[6] && gamma == rep[4]) return FBS_OK;
-    if (fb_engine_trim(c->eng, U, rho, gamma, rep)) {
+    if (U == rep[5] && rho == rep[6] && gamma == rep[4] && !memcmp(man, c->man, sizeof man)) return FBS_OK;
+    if (fb_engine_trim_maneuver(c->eng, U, rho, gamma, man[0], man[1], man[2], man[3], rep)) {
         if (c->has_rho)
             fb_log(c, FBS_ERROR, "the trim at trim_airspeed_m_s = %g, trim_density_kg_m3 = %g, "
-                   "trim_flight_path_angle_rad = %g failed: %s", U, rho, gamma, fb_engine_message(c->eng));
+                   "trim_flight_path_angle_rad = %g, trim_bank_angle_rad = %g, trim_load_factor = %g, "
+                   "trim_sideslip_rad = %g, trim_turn_at_sideslip = %g failed: %s", U, rho, gamma, man[0], man[1],
+                   man[2], man[3], fb_engine_message(c->eng));
         else
             fb_log(c, FBS_ERROR, "the static equilibrium at tunnel_airspeed_m_s = %g failed: %s", U,
                    fb_engine_message(c->eng));
         return FBS_ERROR;
     }
+    memcpy(c->man, man, sizeof man);
     for (int i = 0; i < c->n_in; i++)
         if (!c->in_set[i]) c->in_value[i] = fb_engine_get_input(c->eng, i);
     c->y_valid = 0;

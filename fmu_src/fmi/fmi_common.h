@@ -57,6 +57,10 @@ enum {
     FB_PAR_TRIM_AIRSPEED,       /* trim_airspeed_m_s: trimmed at initialisation (fb_engine_trim) */
     FB_PAR_TRIM_DENSITY,        /* trim_density_kg_m3 */
     FB_PAR_TRIM_GAMMA,          /* trim_flight_path_angle_rad (not a parameter of a glider's FMU) */
+    FB_PAR_TRIM_BANK,           /* trim_bank_angle_rad: a turn (fb_engine_trim_maneuver) */
+    FB_PAR_TRIM_LOAD_FACTOR,    /* trim_load_factor: at zero bank, a pull-up or push-over */
+    FB_PAR_TRIM_SIDESLIP,       /* trim_sideslip_rad: at zero bank, straight sideslip */
+    FB_PAR_TRIM_TURN_AT_SIDESLIP, /* trim_turn_at_sideslip: 0 a coordinated turn, 1 a turn at trim_sideslip_rad */
     FB_N_PARAMS
 };
 
@@ -88,6 +92,8 @@ typedef struct fb_instance {
                                   * declared start) since instantiation/reset */
     int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
     int has_rho;                 /* trim_density_kg_m3 is a parameter (not a wind-tunnel FMU's) */
+    double man[4];               /* the maneuver of the trim the engine starts from: bank, load factor,
+                                  * sideslip, turn at sideslip (wings level, 0 1 0 0, at build time) */
     double *y, *y_pert;          /* outputs at the current time; scratch */
     int y_valid;
     double par[FB_N_PARAMS];
