@@ -14,7 +14,8 @@ import numpy as np
 from ..aero.data import Aerodynamics
 from ..errors import ConvergenceError
 from ..model.aircraft import Aircraft, Boundary
-from ..system.system import System
+from ..engine.system import System
+from ..system.setup import SystemSetup
 from .newton import continuation, newton
 from .shape import Shape, member_view, recover_shape
 
@@ -152,7 +153,7 @@ def static_system(aircraft: Aircraft) -> System:
     b = aircraft.boundary
     if b.kind == "free":
         return System(replace(aircraft, aero=Aerodynamics()), boundary=Boundary("clamped", b.at))
-    return System(aircraft)
+    return System.of(aircraft)
 
 
 def solve_static(aircraft: Aircraft | System, *, load_factor: float = 1.0, u: np.ndarray | None = None,
@@ -193,7 +194,7 @@ def solve_static(aircraft: Aircraft | System, *, load_factor: float = 1.0, u: np
     ConvergenceError
         With the residual history and the load factor reached.
     """
-    system = aircraft if isinstance(aircraft, System) else static_system(aircraft)
+    system = aircraft if isinstance(aircraft, SystemSetup) else static_system(aircraft)
     u_full = system.default_inputs(load_factor) if u is None else np.asarray(u, dtype=float)
     x_scale, r_scale = system.scales(u_full)
     xdot0 = np.zeros(system.layout.n_x)

@@ -28,9 +28,12 @@ import scipy.sparse as sp
 
 from ..errors import ConfigError, ConvergenceError
 from ..model.aircraft import Aircraft
-from ..system.system import System
-from .maneuver import STRAIGHT, TURN, Maneuver, coordinated_turn_rate, euler_angles, flight_state, maneuver_for
-from .newton import continuation, newton
+from ..engine.system import System
+from ..engine.trim_data import BETA_MAX_RAD, axis_inputs, trim_axes
+from ..system.setup import SystemSetup
+from .maneuver import (PULLUP, STRAIGHT, TURN, Maneuver, coordinated_turn_rate, euler_angles, flight_state,
+                       maneuver_for)
+from .newton import NewtonOutcome, continuation, newton
 from .shape import Shape, member_view, recover_shape
 from .static import MemberState
 
@@ -48,10 +51,7 @@ def pitch_axis(system: System) -> np.ndarray:
     -------
     ndarray (3,)
     """
-    g = np.asarray(system.aircraft.gravity, float)
-    down = g / np.linalg.norm(g)
-    fwd = np.array([1.0, 0.0, 0.0]) - down[0] * down
-    return np.cross(fwd / np.linalg.norm(fwd), -down)
+    return trim_axes(system)[2]
 
 
 def _pitch_rotation(axis: np.ndarray, theta: float) -> np.ndarray:
@@ -85,7 +85,8 @@ def trim_attitude(system: System, pitch_angle_rad: float) -> np.ndarray:
 def body_axes(system: System) -> np.ndarray:
     """B: columns forward, right, down (the body FRD axes at zero attitude) in the file frame.
 
-    Forward is the file x axis made normal to gravity, down is along gravity.
+    Forward is the file x axis made normal to gravity, down is along gravity
+    (:func:`flexbeam.engine.trim_data.trim_axes`).
 
     Parameters
     ----------
@@ -95,11 +96,8 @@ def body_axes(system: System) -> np.ndarray:
     -------
     ndarray (3, 3)
     """
-    g = np.asarray(system.aircraft.gravity, float)
-    down = g / np.linalg.norm(g)
-    fwd = np.array([1.0, 0.0, 0.0]) - down[0] * down
-    fwd /= np.linalg.norm(fwd)
-    return np.column_stack([fwd, np.cross(down, fwd), down])
+    fwd, up, right = trim_axes(system)
+    return np.column_stack([fwd, right, -up])
 
 
 @dataclass(frozen=True, eq=False)
@@ -290,8 +288,6 @@ class TrimResult:
 
 #: The smallest step of the continuation from wings-level flight to the maneuver.
 MANEUVER_MIN_STEP = 1.0 / 256
-#: The largest |sideslip| a trim may need, rad (beyond it strip theory's spanwise flow is ignored).
-BETA_MAX_RAD = float(np.radians(30))
 
 
 class _TrimProblem:
@@ -316,10 +312,9 @@ class _TrimProblem:
         self.m = maneuver or Maneuver()
         self.glide = L.n_engines == 0
         self.g = float(np.linalg.norm(ac.gravity))
+        self.fwd, self.up, self.pitch_axis = trim_axes(system)  # a right-hand rotation about pitch lifts the nose
+        self.down = -self.up
         self.B = body_axes(system)
-        self.fwd, self.side_right, self.down = self.B.T
-        self.up = -self.down
-        self.pitch_axis = self.side_right  # = fwd x up: a right-hand rotation about it lifts the nose
         self.C_ref = system.mesh.node_frame[system.root]
         self.s_man = 1.0
         axes = ac.flight.axes()
@@ -371,45 +366,10 @@ class _TrimProblem:
 
     # -- inputs --------------------------------------------------------------------
     def _setup_inputs(self, ac):
-        """Unit input vectors of the thrust and of every control axis."""
-        L = self.L
-        names = [c.name for c in ac.controls]
-        engines = [e.name for e in ac.engines]
-        for e in self.m.engines_out:
-            if e not in engines:
-                raise ConfigError(f"unknown engine {e!r} in engine_out; engines are {engines}", source="arguments",
-                                  key="engine_out")
-        running = np.array([e not in self.m.engines_out for e in engines], bool)
-        if L.n_engines and not running.any():
-            raise ConfigError("every engine is out: nothing holds the airspeed", source="arguments", key="engine_out",
-                              hint="a glide is the trim of a file without engines")
-        self.share_all = np.full(L.n_engines, 1.0 / max(L.n_engines, 1))
-        self.share_run = running / max(running.sum(), 1)
-        self.running = running
-        self.axis_u = {}
-        for name, ax in self.axes.items():
-            v = np.zeros(L.n_u)
-            if ax.differential_thrust:
-                v[L.u_thrust] = self._differential_weights(ac, running)
-            for c, gain in ax.mix:
-                v[L.u_controls.start + names.index(c)] += gain
-            self.axis_u[name] = v
-
-    def _differential_weights(self, ac, running):
-        """Per-engine thrust per N m of yawing moment (body down axis, nose right), zero in total,
-        the smallest changes: w = a' / (a' . a), a the undeformed yaw arms, a' = a - mean(a) over
-        the running engines."""
-        m = self.s.mesh
-        ref = m.node_pos[self.s.root]
-        arms = np.array([np.cross(m.node_pos[m.node(e.at)] - ref, np.asarray(e.direction, float)
-                                  / np.linalg.norm(e.direction)) @ self.down for e in ac.engines])
-        a = np.where(running, arms, 0.0)
-        ap = np.where(running, a - a[running].mean(), 0.0)
-        if not ap @ a > 1e-9 * max(1.0, np.abs(arms).max()) ** 2:
-            raise ConfigError("yaw by differential thrust needs running engines with different yaw arms",
-                              source=ac.source, key="flight.trim_controls.yaw",
-                              hint="place engines on either side of the reference node")
-        return ap / (ap @ a)
+        """Unit input vectors of the thrust and of every control axis (flexbeam.engine.trim_data)."""
+        ai = axis_inputs(self.s, self.m.engines_out)
+        self.axis_u, self.share_all, self.share_run, self.running = (ai["axes"], ai["share_all"], ai["share_run"],
+                                                                     ai["running"])
 
     def thrust_share(self):
         """Each engine's share of the thrust at the current fraction of the maneuver."""
@@ -653,7 +613,7 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
         If Newton's method fails even with continuation in the weight and in the maneuver; the
         message says what was tried.
     """
-    system = aircraft if isinstance(aircraft, System) else System(aircraft)
+    system = aircraft if isinstance(aircraft, SystemSetup) else System.of(aircraft)
     ac = system.aircraft
     fl = ac.flight
     U = fl.airspeed if airspeed is None else float(airspeed)
@@ -666,9 +626,18 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
     x_scale, r_scale = system.scales(prob.inputs(np.zeros(prob.n)), airspeed=U)
     z_scale, rz_scale = prob.scales(x_scale, r_scale)
 
-    def solve(p, z0, gf, zs=z_scale, rs=rz_scale):
+    solver = system.trim_solver() if hasattr(system, "trim_solver") else None  # None: the numpy reference
+    man4 = _engine_maneuver(prob, man, gamma) if solver is not None else None
+
+    def solve(p, z0, gf, zs=z_scale, rs=rz_scale):  # the numpy reference's Newton (no compiler, engines out)
         return newton(lambda z: p.residual(z, gf), lambda z: p.jacobian(z, gf), z0, r_scale=rs, x_scale=zs,
                       tol=tol, max_iter=max_iter)
+
+    def compiled(z0, weight_march, maneuver=None, maneuver_march=False):  # the engine's Newton (trim.c), the same rules
+        z, info = solver.solve_from(system.default_inputs(), U, rho, gamma, z0, weight_march, tol, max_iter,
+                                    maneuver=maneuver, maneuver_march=maneuver_march)
+        reason = info["reason"] or ""
+        return NewtonOutcome(z, info["converged"], info["iterations"], [info["residual_norm"]], reason), info
 
     history, iterations, tried = [], 0, []
     if initial is not None and initial.system.layout == system.layout:  # same unknowns: restartable
@@ -676,7 +645,7 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
         # rescale the velocity field to the new airspeed
         *_, V, _W, _D = L.split(z0[:L.n_x])
         V *= U / initial.airspeed_m_s
-        out = solve(prob, z0, 1.0)
+        out = solve(prob, z0, 1.0) if man4 is None else compiled(z0, False, man4)[0]
         history += out.residual_history
         iterations += out.iterations
         tried.append(f"restart from the previous trim ({out.reason or 'ok'})")
@@ -686,23 +655,45 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
     level = _TrimProblem(system, U, rho, gamma, man, symmetric=True)
     level.s_man = 0.0
     lz_scale, lrz_scale = level.scales(x_scale, r_scale)
-    path = continuation(lambda gf, z0: solve(level, z0, gf, lz_scale, lrz_scale),
-                        level.initial(_alpha_guess(system, U, rho), 0.0), label="weight fraction", verbose=verbose)
-    history += path.residual_history
-    iterations += path.iterations
-    if not path.complete:
-        reached = path.steps[-1] if path.steps else 0.0
-        tried += [f"weight fraction {g:.3f}: {why}" for g, why in path.failures[-3:]]
+    z_init = level.initial(_alpha_guess(system, U, rho), 0.0)
+    if solver is None:
+        path = continuation(lambda gf, z0: solve(level, z0, gf, lz_scale, lrz_scale), z_init, label="weight fraction",
+                            verbose=verbose)
+        complete, reached, failures = path.complete, (path.steps[-1] if path.steps else 0.0), path.failures[-3:]
+        history += path.residual_history
+        iterations += path.iterations
+        z = path.x
+    else:
+        out, info = compiled(z_init, True)
+        complete, reached, failures = out.converged, info["weight_fraction"], []
+        if not complete:
+            tried.append(out.reason)
+        history += out.residual_history
+        iterations += out.iterations
+        z = out.x
+    if not complete:
+        tried += [f"weight fraction {g:.3f}: {why}" for g, why in failures]
         raise ConvergenceError(
             f"trim at {U:g} m/s, density {rho:g} kg/m^3 did not converge: continuation in the weight "
             f"reached {reached:.3f} of the full weight ({'; '.join(tried[-3:])}). The airspeed may be too "
             f"low for the lift available, or the trim control may saturate.",
             residual_history=history, load_factor=reached)
     if man == Maneuver():
-        return _result(prob, path.x, iterations, history)
+        return _result(prob, z, iterations, history)
     # continuation in the maneuver from wings-level flight
     z0 = np.zeros(prob.n)
-    z0[:level.n] = path.x  # x, lambda and the longitudinal border come first in both
+    z0[:level.n] = z  # x, lambda and the longitudinal border come first in both
+    if man4 is not None:
+        out, info = compiled(z0, False, man4, maneuver_march=True)
+        history += out.residual_history
+        iterations += out.iterations
+        if not out.converged:
+            raise ConvergenceError(
+                f"trim of {man.describe()} at {U:g} m/s did not converge: continuation from wings-level flight "
+                f"reached {info['weight_fraction']:.3f} of the maneuver ({out.reason}). It may be beyond the "
+                f"aircraft's capability (lift, control power or stall at this airspeed).", residual_history=history,
+                load_factor=info["weight_fraction"])
+        return _result(prob, out.x, iterations, history)
 
     def at(s_man, z):
         prob.s_man = s_man
@@ -729,6 +720,24 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
             f"(lift, control power or stall at this airspeed).", residual_history=history, load_factor=reached)
     prob.s_man = 1.0
     return _result(prob, steps.x, iterations, history)
+
+
+def _engine_maneuver(prob: _TrimProblem, man: Maneuver, gamma: float):
+    """The maneuver as the compiled trim takes it (bank, load factor, sideslip, turn at sideslip),
+    or None when it cannot (engines out; a glide's turn by load factor, whose bank follows the
+    solved flight-path angle) or would choose other unknowns: then the numpy reference solves it."""
+    if man.engines_out or (man.kind == TURN and man.bank_angle is None and prob.glide):
+        return None
+    if man.kind == PULLUP:
+        out = (0.0, man.load_factor, 0.0, 0.0)
+    elif man.kind == TURN:
+        bank = man.bank_angle if man.bank_angle is not None else float(np.arccos(np.cos(gamma) / man.load_factor))
+        out = (bank, 1.0, man.sideslip or 0.0, 0.0 if man.sideslip is None else 1.0)
+    else:
+        out = (man.bank_angle or 0.0, 1.0, man.sideslip or 0.0, 0.0)
+    if prob.lateral != (out[0] != 0.0 or out[2] != 0.0):  # (straight flight at zero sideslip, bank solved)
+        return None
+    return np.array(out)
 
 
 def retrim(system: System, tr: TrimResult) -> TrimResult:

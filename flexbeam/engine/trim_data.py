@@ -55,18 +55,120 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Version of the "trim.*" array set (checked by trim.c).
-FORMAT = 2
+from .binding import C
+
+#: Version of the "trim.*" array set (FB_DATA_TRIM_FORMAT, checked by trim.c).
+FORMAT = C["FB_DATA_TRIM_FORMAT"]
 #: The largest |angle of attack| a trim may need (flexbeam.analysis.trim._result), rad.
 ALPHA_MAX_RAD = float(np.radians(25))
+#: The largest |sideslip| a trim may need, rad (beyond it strip theory's spanwise flow is ignored).
+BETA_MAX_RAD = float(np.radians(30))
 
 
-def _scales(prob, U: float, rho: float):
+def trim_axes(system) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Body forward, up and pitch axes of a trim in the file frame: forward x made normal to
+    gravity, up opposite to gravity, pitch = forward x up (pointing right, starboard; a right-hand
+    rotation about it lifts the nose)."""
+    g = np.asarray(system.aircraft.gravity, float)
+    down = g / np.linalg.norm(g)
+    fwd = np.array([1.0, 0.0, 0.0])
+    fwd = fwd - (fwd @ down) * down
+    fwd = fwd / np.linalg.norm(fwd)
+    up = -down
+    return fwd, up, np.cross(fwd, up)
+
+
+def axis_inputs(system, engines_out=()) -> dict:
+    """The trim axes' input directions and the thrust's shares (what the trim's border unknowns
+    move in u).
+
+    Parameters
+    ----------
+    system : flexbeam.System
+    engines_out : sequence of str
+        Engines without thrust.
+
+    Returns
+    -------
+    dict
+        ``axes`` {axis: (n_u,) u per unit of the axis: the mix's control gains, or for a yaw
+        axis by differential thrust the thrust changes per N m}, ``share_all`` and
+        ``share_run`` (n_engines,): each engine's share of the thrust with all running and
+        with ``engines_out`` out, ``running`` (bool per engine).
+
+    Raises
+    ------
+    ConfigError
+        An unknown engine, every engine out, or a differential thrust the running engines
+        cannot give (equal yaw arms).
+    """
+    from ..errors import ConfigError
+
+    ac, L = system.aircraft, system.layout
+    names = [c.name for c in ac.controls]
+    engines = [e.name for e in ac.engines]
+    for e in engines_out:
+        if e not in engines:
+            raise ConfigError(f"unknown engine {e!r} in engine_out; engines are {engines}", source="arguments",
+                              key="engine_out")
+    running = np.array([e not in engines_out for e in engines], bool)
+    if L.n_engines and not running.any():
+        raise ConfigError("every engine is out: nothing holds the airspeed", source="arguments", key="engine_out",
+                          hint="a glide is the trim of a file without engines")
+    axes = {}
+    for name, ax in ac.flight.axes().items():
+        v = np.zeros(L.n_u)
+        if ax.differential_thrust:
+            v[L.u_thrust] = _differential_weights(system, running)
+        for c, gain in ax.mix:
+            v[L.u_controls.start + names.index(c)] += gain
+        axes[name] = v
+    return {"axes": axes, "share_all": np.full(L.n_engines, 1.0 / max(L.n_engines, 1)),
+            "share_run": running / max(running.sum(), 1), "running": running}
+
+
+def _differential_weights(system, running):
+    """Per-engine thrust per N m of yawing moment (body down axis, nose right), zero in total, the
+    smallest changes: w = a' / (a' . a), a the undeformed yaw arms, a' = a - mean(a) over the
+    running engines."""
+    from ..errors import ConfigError
+
+    ac, m = system.aircraft, system.mesh
+    ref = m.node_pos[system.root]
+    down = -trim_axes(system)[1]
+    arms = np.array([np.cross(m.node_pos[m.node(e.at)] - ref, np.asarray(e.direction, float)
+                              / np.linalg.norm(e.direction)) @ down for e in ac.engines])
+    a = np.where(running, arms, 0.0)
+    ap = np.where(running, a - a[running].mean(), 0.0)
+    if not ap @ a > 1e-9 * max(1.0, np.abs(arms).max()) ** 2:
+        raise ConfigError("yaw by differential thrust needs running engines with different yaw arms",
+                          source=ac.source, key="flight.trim_controls.yaw",
+                          hint="place engines on either side of the reference node")
+    return ap / (ap @ a)
+
+
+def trim_inputs(system, density: float, thrust: float = 0.0, axes: dict | None = None, gravity_factor: float = 1.0,
+                share=None) -> np.ndarray:
+    """The input vector of a trim: the file's, with the gravity factor, density, total thrust
+    (shared equally by the engines, or by ``share``) and the trim axes' values ``axes``
+    ({axis: value}, through :func:`axis_inputs`)."""
+    L = system.layout
+    u = system.default_inputs()
+    u[0] = gravity_factor
+    u[L.u_density] = density
+    if L.n_engines:
+        u[L.u_thrust] = thrust * (np.full(L.n_engines, 1.0 / L.n_engines) if share is None else share)
+    if axes:
+        dirs = axis_inputs(system)["axes"]
+        for name, value in axes.items():
+            u += value * dirs[name]
+    return u
+
+
+def _scales(system, U: float, rho: float):
     """System.scales at airspeed U and density rho with the trim's inputs at zero thrust and
-    control (as flexbeam.analysis.trim.trim computes them)."""
-    u = prob.inputs(np.zeros(prob.n))
-    u[prob.L.u_density] = rho
-    return prob.s.scales(u, airspeed=U)
+    controls (as flexbeam.analysis.trim.trim computes them)."""
+    return system.scales(trim_inputs(system, rho), airspeed=U)
 
 
 def _monomials(scales_at) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -122,36 +224,58 @@ def trim_arrays(system, tr) -> dict[str, np.ndarray]:
     -------
     dict of str -> ndarray
     """
-    from ..analysis.trim import BETA_MAX_RAD, _TrimProblem
-
     if tr.maneuver.lateral or tr.maneuver.kind != "straight":
         raise ValueError("the engine re-trims from a wings-level trim; give one (trim without a maneuver)")
-    ac = system.aircraft
-    prob = _TrimProblem(system, tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad)
-    L = system.layout
-    force, xm, rm = _monomials(lambda U, rho: _scales(prob, U, rho))
+    return problem_arrays(system, tr.x, [tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad,
+                                         tr.angle_of_attack_rad, tr.thrust_N, tr.trim_axes.get("pitch", 0.0)])
+
+
+def problem_arrays(system, x0, start) -> dict[str, np.ndarray]:
+    """The "trim.*" arrays (mode 0) of the trim problem of ``system``
+    (:class:`flexbeam.analysis.trim._TrimProblem`: the same unknowns, residual, scaling and
+    Newton rules, wings level or in a maneuver), with the start ``x0`` and ``start`` = (airspeed
+    m/s, density kg/m^3, flight-path angle rad, angle of attack rad, total thrust N, pitch axis
+    rad) of a wings-level trim from which ``fb_trim_solve`` marches to another condition and
+    maneuver (for ``fb_trim_solve_from``, which starts from the unknowns it is given, any
+    consistent values).
+
+    Parameters
+    ----------
+    system : flexbeam.System
+        A free aircraft with a pitch trim axis.
+    x0 : ndarray (n,)
+    start : sequence of 6 float
+
+    Returns
+    -------
+    dict of str -> ndarray
+    """
+    ac, L = system.aircraft, system.layout
+    force, xm, rm = _monomials(lambda U, rho: _scales(system, U, rho))
     nd = system.directions.n_dir
+    nv = L.node_vars()[system.root]
+    fwd, up, pitch = trim_axes(system)
     i32 = lambda v: np.asarray(v, np.int32).reshape(-1)  # noqa: E731
+    ai = axis_inputs(system)
     axis_u = np.zeros((3, L.n_u))
     present = np.zeros(3, np.int32)
     for k, name in enumerate(("pitch", "roll", "yaw")):
-        if name in prob.axis_u:
-            axis_u[k] = prob.axis_u[name]
+        if name in ai["axes"]:
+            axis_u[k] = ai["axes"][name]
             present[k] = 1
-    yaw = prob.axes.get("yaw")
+    yaw = ac.flight.axes().get("yaw")
     thrust_u = np.zeros(L.n_u)
-    thrust_u[L.u_thrust] = prob.share_all
+    thrust_u[L.u_thrust] = ai["share_all"]
     names = b"".join(c.name.encode("utf-8") + b"\0" for c in ac.controls)
     return {
         "trim.format": np.int32(FORMAT),
         "trim.mode": np.int32(0),
-        "trim.glide": np.int32(prob.glide),
-        "trim.x0": np.asarray(tr.x, float),
-        "trim.start": np.array([tr.airspeed_m_s, tr.density_kg_m3, tr.flight_path_angle_rad,
-                                tr.angle_of_attack_rad, tr.thrust_N, tr.trim_axes.get("pitch", 0.0)], float),
+        "trim.glide": np.int32(L.n_engines == 0),
+        "trim.x0": np.asarray(x0, float),
+        "trim.start": np.asarray(start, float).reshape(6),
         "trim.slots": i32([L.u_density, L.u_thrust.start, L.n_engines, L.u_controls.start]),
         "trim.limits": np.array([ALPHA_MAX_RAD, BETA_MAX_RAD]),
-        "trim.gravity": np.array([prob.g]),
+        "trim.gravity": np.array([float(np.linalg.norm(ac.gravity))]),
         "trim.axis_u": axis_u,
         "trim.axis_present": present,
         "trim.yaw_thrust": np.int32(bool(yaw is not None and yaw.differential_thrust)),
@@ -159,13 +283,13 @@ def trim_arrays(system, tr) -> dict[str, np.ndarray]:
         "trim.control_limits": np.array([c.limits for c in ac.controls], float).reshape(-1, 2),
         "trim.control_names": np.frombuffer(names or b"\0", np.uint8).astype(np.int32),
         "trim.newton": np.array([1e-9, 30, 1e8, 1.0 / 256]),  # flexbeam.analysis.trim.trim's tol, max_iter
-        "trim.node_rows": i32(prob.node_rows),
-        "trim.root_rows": i32(prob.root_rows),
-        "trim.v_cols": i32(prob.v_cols), "trim.w_cols": i32(prob.w_cols), "trim.d_cols": i32(prob.d_cols),
+        "trim.node_rows": i32(L.node_eqs()[system.root]),
+        "trim.root_rows": i32(L.root_eqs()),
+        "trim.v_cols": i32(nv[0:3]), "trim.w_cols": i32(nv[3:6]), "trim.d_cols": i32(nv[6:]),
         "trim.vel_cols": i32(L.node_vars()[:, 0:3]),
         "trim.dir_axes": np.asarray(system.directions.axes, float).reshape(nd, 3),
-        "trim.axes": np.vstack([prob.fwd, prob.up, prob.pitch_axis]),
-        "trim.C_ref": np.asarray(prob.C_ref, float),
+        "trim.axes": np.vstack([fwd, up, pitch]),
+        "trim.C_ref": np.asarray(system.mesh.node_frame[system.root], float),
         "trim.force": force,
         "trim.x_scale": xm,
         "trim.r_scale": rm,

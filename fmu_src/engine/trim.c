@@ -44,7 +44,9 @@ struct fb_trim {
     int *mcolptr, *mrowidx, *jmap, ones[3 * FB_KIN_MAX_DIR + 12], n_ones;
     fb_lu *lu;
     /* work (allocated once) */
-    double *jv, *mv, *z, *zacc, *r, *dz, *zs, *rs, *Y, *u, *up_, *um, *f1, *f2;
+    double *jv, *mv, *z, *zacc, *r, *dz, *zs, *rs, *Y, *u, *B, *xd0;
+    double gf;                   /* weight fraction: u[0] (a solve from scratch marches it 0 -> 1) */
+    int gf_on;                   /* 1: u[0] = gf; 0: u[0] of the base inputs */
     /* the problem being solved: its border and maneuver, the condition */
     int nb, kind[NB], lateral, man, turn_rate_held;
     double U, rho, gamma, bank, nload, beta;
@@ -94,7 +96,7 @@ void fb_trim_free(fb_trim *t)
     if (!t) return;
     fb_lu_destroy(t->lu);
     double *bufs[] = {t->x0, t->xs_c, t->xs_a, t->xs_b, t->rs_c, t->rs_a, t->rs_b, t->jv, t->mv, t->z, t->zacc,
-                      t->r, t->dz, t->zs, t->rs, t->Y, t->u, t->up_, t->um, t->f1, t->f2, t->ctrl_lo, t->ctrl_hi,
+                      t->r, t->dz, t->zs, t->rs, t->Y, t->u, t->B, t->xd0, t->ctrl_lo, t->ctrl_hi,
                       t->axis_u[0], t->axis_u[1], t->axis_u[2], t->thrust_u};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
     free(t->vel_cols);
@@ -327,8 +329,9 @@ int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg)
         t->z = dalloc(N, &ok); t->zacc = dalloc(N, &ok);
         t->r = dalloc(N, &ok); t->dz = dalloc(N, &ok); t->zs = dalloc(N, &ok); t->rs = dalloc(N, &ok);
         t->Y = dalloc((size_t)(NB + 1) * (size_t)t->m, &ok);
-        t->u = dalloc((size_t)nu, &ok); t->up_ = dalloc((size_t)nu, &ok); t->um = dalloc((size_t)nu, &ok);
-        t->f1 = dalloc((size_t)n, &ok); t->f2 = dalloc((size_t)n, &ok);
+        t->u = dalloc((size_t)nu, &ok);
+        t->B = dalloc((size_t)n * (size_t)nu, &ok); /* dR/du, column-major (fb_model_input_jac) */
+        t->xd0 = dalloc((size_t)n, &ok);            /* a steady state's rate: zero */
         if (!ok) rc = FB_ERR_MEMORY;
     }
     if (rc) {
@@ -521,6 +524,7 @@ static const double *input_dir(const fb_trim *t, int j)
 static void inputs(fb_trim *t, const double *u_base, const double *z, double *u)
 {
     memcpy(u, u_base, sizeof(double) * (size_t)t->nu);
+    if (t->gf_on) u[0] = t->gf;
     u[t->u_density] = t->rho;
     for (int k = 0; k < t->n_eng; k++) u[t->u_thrust + k] = 0.0;
     for (int k = 0; k < t->n_ctrl; k++) u[t->u_ctrl0 + k] = 0.0;
@@ -584,22 +588,19 @@ static int static_step(fb_trim *t, const double *u_base, const double *z, const 
     return fb_lu_solve(t->lu, dz);
 }
 
-/* column of f by the inputs moved along w by h: central difference */
-static int input_column(fb_trim *t, const double *z, const double *w, double h, double *col)
+/* column of dR/du (analytic, t->B at the current point) along the input direction w (per unit of
+ * the border unknown); the rows of D - target and of V, Omega have none */
+static void input_column(fb_trim *t, const double *w, double *col)
 {
-    memcpy(t->up_, t->u, sizeof(double) * (size_t)t->nu);
-    memcpy(t->um, t->u, sizeof(double) * (size_t)t->nu);
+    const int n = t->n;
+    for (int i = 0; i < n; i++) col[i] = 0.0;
     for (int k = 0; k < t->nu; k++) {
-        t->up_[k] += w[k] * h;
-        t->um[k] -= w[k] * h;
+        if (w[k] == 0.0) continue;
+        const double *Bk = t->B + (size_t)k * n;
+        for (int i = 0; i < n; i++) col[i] += w[k] * Bk[i];
     }
-    int rc = fb_model_f(t->model, z, t->up_, t->f1);
-    if (!rc) rc = fb_model_f(t->model, z, t->um, t->f2);
-    if (rc) return rc;
-    for (int i = 0; i < t->n; i++) col[i] = (t->f1[i] - t->f2[i]) / (2 * h);
-    for (int k = 0; k < 3 * t->nd; k++) col[t->root_rows[k]] = 0.0; /* D - target: no input */
-    for (int k = 0; k < 6; k++) col[t->n + k] = 0.0;
-    return FB_OK;
+    for (int k = 0; k < 3 * t->nd; k++) col[t->root_rows[k]] = 0.0;
+    for (int k = 0; k < 6; k++) col[n + k] = 0.0;
 }
 
 /* Newton step dz = -J(z)^{-1} r by the bordered elimination (r: the residual at z) */
@@ -617,6 +618,7 @@ static int newton_step(fb_trim *t, const double *u_base, const double *z, const 
     /* the border's columns: the kinematic unknowns' target derivatives, the inputs' f columns */
     double *y0 = t->Y + (size_t)nb * m;
     memset(t->Y, 0, sizeof(double) * (size_t)(nb + 1) * (size_t)m);
+    if ((rc = fb_model_input_jac(t->model, t->xd0, z, t->u, t->B))) return rc;
     for (int j = 0; j < nb; j++) {
         double *Yj = t->Y + (size_t)j * m;
         if (is_kinematic(t->kind[j])) {
@@ -628,9 +630,7 @@ static int newton_step(fb_trim *t, const double *u_base, const double *z, const 
                 Yj[n + 3 + k] = -dw[k];
             }
         } else {
-            double h = t->kind[j] == B_THRUST ? 1e-5 * (1.0 + fabs(z[n + 6 + j]))
-                     : (t->kind[j] == B_YAW && t->yaw_thrust) ? 1e-5 * (1.0 + fabs(z[n + 6 + j])) : 1e-6;
-            if ((rc = input_column(t, z, input_dir(t, j), h, Yj))) return rc;
+            input_column(t, input_dir(t, j), Yj);
         }
     }
     for (int i = 0; i < m; i++) y0[i] = -r[i];
@@ -787,15 +787,21 @@ static int newton(fb_trim *t, const double *u_base, int *iterations, double *rno
     return FB_ERR_NEWTON;
 }
 
+/* the maneuver a fraction s of the way from wings-level flight to man */
+static void set_maneuver(fb_trim *t, double s, const double man[4])
+{
+    t->bank = s * man[0];
+    t->nload = 1.0 + s * (man[1] - 1.0);
+    t->beta = s * man[2];
+}
+
 /* the condition a fraction s of the way from the start's (wings level) to the target's */
 static void set_condition(fb_trim *t, double s, double U, double rho, double gamma, const double man[4])
 {
     t->U = t->start[0] + s * (U - t->start[0]);
     t->rho = t->start[1] + s * (rho - t->start[1]);
     t->gamma = t->start[2] + s * (gamma - t->start[2]);
-    t->bank = s * man[0];
-    t->nload = 1.0 + s * (man[1] - 1.0);
-    t->beta = s * man[2];
+    set_maneuver(t, s, man);
 }
 
 /* node -> inertial rotation of the attitude R_nb (B R_nb B^T C_ref) */
@@ -899,6 +905,144 @@ static int choose_border(fb_trim *t, const double man[4], char *msg)
     return FB_OK;
 }
 
+/* what march() moves from 0 to 1 */
+enum { MARCH_CONDITION = 0, MARCH_WEIGHT = 1, MARCH_MANEUVER = 2 };
+
+/* flexbeam.analysis.newton.continuation: march a parameter from 0 to 1 (the full step first, a
+ * failed step halved, a converged one letting the next double, down to the data's smallest step),
+ * Newton from the last converged point t->zacc at each.  MARCH_CONDITION: the flight condition and
+ * the maneuver from the start trim's (wings level) to (U, rho, gamma, man), the velocities scaled
+ * with the airspeed (as flexbeam.analysis.trim.trim restarts); MARCH_WEIGHT: the weight fraction
+ * at (U, rho, gamma, man); MARCH_MANEUVER: the maneuver from wings level at (U, rho, gamma), as
+ * flexbeam.analysis.trim.trim continues to it.  Returns the parameter reached (1: converged,
+ * t->zacc the solution); the work in total, steps, the last residual norm in rnorm, the last
+ * failure's parameter and reason in failed_at, why. */
+static double march(fb_trim *t, const double *u_base, int kind, double U, double rho, double gamma,
+                    const double man[4], int *total, int *steps, double *rnorm, double *failed_at, char *why)
+{
+    const int N = n_unknowns(t);
+    double s = 0.0, ds = 1.0, U_acc = kind == MARCH_CONDITION ? t->start[0] : U;
+    if (kind != MARCH_CONDITION) {
+        t->U = U;
+        t->rho = rho;
+        t->gamma = gamma;
+        set_maneuver(t, kind == MARCH_WEIGHT ? 1.0 : 0.0, man);
+    }
+    while (s < 1.0) {
+        double target = s + ds < 1.0 ? s + ds : 1.0;
+        int its = 0;
+        if (kind == MARCH_WEIGHT)
+            t->gf = target;
+        else if (kind == MARCH_MANEUVER)
+            set_maneuver(t, target, man);
+        else
+            set_condition(t, target, U, rho, gamma, man);
+        memcpy(t->z, t->zacc, sizeof(double) * (size_t)N);
+        if (kind == MARCH_CONDITION)
+            for (int k = 0; k < 3 * t->n_nodes; k++) t->z[t->vel_cols[k]] *= t->U / U_acc;
+        int rc = newton(t, u_base, &its, rnorm, why);
+        *total += its;
+        if (rc == FB_OK) {
+            s = target;
+            U_acc = t->U;
+            memcpy(t->zacc, t->z, sizeof(double) * (size_t)N);
+            (*steps)++;
+            ds = 2 * ds < 1.0 ? 2 * ds : 1.0;
+            continue;
+        }
+        *failed_at = target;
+        ds *= 0.5;
+        if (ds < t->min_step) break;
+    }
+    return s;
+}
+
+/* the condition and maneuver checks of both solves: 0, or FB_ERR_INPUT with the reason */
+static int check_condition(double U, double rho, double gamma, const double man[4], char *msg)
+{
+    if (!(isfinite(U) && U > 0) || !(isfinite(rho) && rho > 0)) {
+        snprintf(msg, FB_MSG_LEN, "trim: airspeed %g m/s and density %g kg/m^3 must be positive and finite", U, rho);
+        return FB_ERR_INPUT;
+    }
+    if (!(isfinite(gamma) && fabs(gamma) < 0.5 * 3.14159265358979323846)) {
+        snprintf(msg, FB_MSG_LEN, "trim: the flight-path angle %g rad must be finite and within +-pi/2", gamma);
+        return FB_ERR_INPUT;
+    }
+    const double lim80 = 80.0 / 180.0 * 3.14159265358979323846;
+    if (!(isfinite(man[0]) && fabs(man[0]) < lim80) || !(isfinite(man[2]) && fabs(man[2]) < lim80)
+        || !(isfinite(man[1]) && man[1] >= -3.0 && man[1] <= 10.0) || !(man[3] == 0.0 || man[3] == 1.0)) {
+        snprintf(msg, FB_MSG_LEN, "trim: bank angle %g rad and sideslip %g rad must be within +-80 deg, the load "
+                 "factor %g within -3..10, trim_turn_at_sideslip (%g) 0 or 1", man[0], man[2], man[1], man[3]);
+        return FB_ERR_INPUT;
+    }
+    return FB_OK;
+}
+
+int fb_trim_solve_from(fb_trim *t, const double *u_base, double U, double rho, double gamma, const double *maneuver,
+                       const double *z0, int march_kind, double tol, int max_iter, double *z, double *info, char *msg)
+{
+    if (!t || !u_base || !z0 || !z || !info || t->mode != 0) {
+        if (msg) snprintf(msg, FB_MSG_LEN, "fb_trim_solve_from: NULL argument or a tunnel-mode solver");
+        return FB_ERR_INPUT;
+    }
+    double man[4] = {0.0, 1.0, 0.0, 0.0};
+    if (maneuver) memcpy(man, maneuver, sizeof man);
+    int rc = check_condition(U, rho, gamma, man, msg);
+    if (rc) return rc;
+    if (!(tol > 0 && tol < 1) || max_iter < 1 || max_iter > 1000 || march_kind < 0 || march_kind > 2) {
+        snprintf(msg, FB_MSG_LEN, "trim: tolerance %g must be in (0, 1), max_iter %d in 1..1000, the march 0..2",
+                 tol, max_iter);
+        return FB_ERR_INPUT;
+    }
+    if ((rc = choose_border(t, man, msg))) return rc;
+    const int N = n_unknowns(t);
+    const double tol_data = t->tol;
+    const int max_iter_data = t->max_iter;
+    t->tol = tol;
+    t->max_iter = max_iter;
+    t->U = U;
+    t->rho = rho;
+    t->gamma = gamma;
+    set_maneuver(t, 1.0, man);
+    memcpy(t->zacc, z0, sizeof(double) * (size_t)N);
+    double s = 0.0, rnorm = 0.0, failed_at = 1.0;
+    int total = 0, steps = 0;
+    char why[FB_MSG_LEN] = "";
+    t->gf_on = 1;
+    t->gf = 1.0;
+    if (march_kind == MARCH_WEIGHT || march_kind == MARCH_MANEUVER) {
+        s = march(t, u_base, march_kind, U, rho, gamma, man, &total, &steps, &rnorm, &failed_at, why);
+    } else { /* one Newton solve at the full weight and maneuver (a restart) */
+        memcpy(t->z, t->zacc, sizeof(double) * (size_t)N);
+        if (newton(t, u_base, &total, &rnorm, why) == FB_OK) {
+            memcpy(t->zacc, t->z, sizeof(double) * (size_t)N);
+            s = 1.0;
+            steps = 1;
+        }
+    }
+    t->gf_on = 0;
+    t->tol = tol_data;
+    t->max_iter = max_iter_data;
+    info[0] = (double)total;
+    info[1] = rnorm;
+    info[2] = (double)steps;
+    info[3] = s;
+    memcpy(z, t->zacc, sizeof(double) * (size_t)N);
+    if (s < 1.0) {
+        if (march_kind == MARCH_WEIGHT)
+            snprintf(msg, FB_MSG_LEN, "weight fraction %.3f: %.400s", failed_at, why);
+        else if (march_kind == MARCH_MANEUVER)
+            snprintf(msg, FB_MSG_LEN, "maneuver fraction %.3f: %.400s", failed_at, why);
+        else
+            snprintf(msg, FB_MSG_LEN, "%.500s", why);
+        return FB_ERR_NEWTON;
+    }
+    msg[0] = '\0';
+    return FB_OK;
+}
+
+int fb_trim_n_unknowns(const fb_trim *t) { return t ? n_unknowns(t) : -1; }
+
 int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rho, double gamma,
                            const double *maneuver, double *x, double *u, double q[4], double *report, char *msg)
 {
@@ -908,22 +1052,9 @@ int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rh
     }
     double man[4] = {0.0, 1.0, 0.0, 0.0};
     if (maneuver && t->mode == 0) memcpy(man, maneuver, sizeof man);
-    if (!(isfinite(U) && U > 0) || !(isfinite(rho) && rho > 0)) {
-        snprintf(msg, FB_MSG_LEN, "trim: airspeed %g m/s and density %g kg/m^3 must be positive and finite", U, rho);
-        return FB_ERR_INPUT;
-    }
-    if (!(isfinite(gamma) && fabs(gamma) < 0.5 * 3.14159265358979323846)) {
-        snprintf(msg, FB_MSG_LEN, "trim: the flight-path angle %g rad must be finite and within +-pi/2", gamma);
-        return FB_ERR_INPUT;
-    }
-    const double deg = 180.0 / 3.14159265358979323846, lim80 = 80.0 / deg;
-    if (!(isfinite(man[0]) && fabs(man[0]) < lim80) || !(isfinite(man[2]) && fabs(man[2]) < lim80)
-        || !(isfinite(man[1]) && man[1] >= -3.0 && man[1] <= 10.0) || !(man[3] == 0.0 || man[3] == 1.0)) {
-        snprintf(msg, FB_MSG_LEN, "trim: bank angle %g rad and sideslip %g rad must be within +-80 deg, the load "
-                 "factor %g within -3..10, trim_turn_at_sideslip (%g) 0 or 1", man[0], man[2], man[1], man[3]);
-        return FB_ERR_INPUT;
-    }
-    int n = t->n, rc = FB_OK;
+    int n = t->n, rc = check_condition(U, rho, gamma, man, msg);
+    if (rc) return rc;
+    const double deg = 180.0 / 3.14159265358979323846;
     if (t->mode == 0 && (rc = choose_border(t, man, msg))) return rc;
     int N = n_unknowns(t);
     if (t->glide || t->mode == 1) gamma = t->start[2]; /* solved for / none: only the march's end point */
@@ -935,29 +1066,10 @@ int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rh
         t->zacc[n + 7] = t->glide ? t->start[2] : t->start[4];
         t->zacc[n + 8] = t->start[5];
     }
-    double s = 0.0, ds = 1.0, U_acc = t->start[0], rnorm = 0.0;
-    int total = 0, steps = 0, its = 0;
+    double rnorm = 0.0, failed_at = 0.0;
+    int total = 0, steps = 0;
     char why[FB_MSG_LEN] = "";
-    double failed_at = 0.0;
-    while (s < 1.0) {
-        double target = s + ds < 1.0 ? s + ds : 1.0;
-        set_condition(t, target, U, rho, gamma, man);
-        memcpy(t->z, t->zacc, sizeof(double) * (size_t)N);
-        for (int k = 0; k < 3 * t->n_nodes; k++) t->z[t->vel_cols[k]] *= t->U / U_acc; /* as trim.py's restart */
-        rc = newton(t, u_base, &its, &rnorm, why);
-        total += its;
-        if (rc == FB_OK) {
-            s = target;
-            U_acc = t->U;
-            memcpy(t->zacc, t->z, sizeof(double) * (size_t)N);
-            steps++;
-            ds = 2 * ds < 1.0 ? 2 * ds : 1.0;
-            continue;
-        }
-        failed_at = target;
-        ds *= 0.5;
-        if (ds < t->min_step) break;
-    }
+    double s = march(t, u_base, MARCH_CONDITION, U, rho, gamma, man, &total, &steps, &rnorm, &failed_at, why);
     if (s < 1.0 && t->mode == 1) {
         snprintf(msg, FB_MSG_LEN, "static equilibrium in a %g m/s tunnel flow, density %g kg/m^3 did not converge: "
                  "from the start's (%g m/s, %g kg/m^3) the march reached %.3f of the way (at %.3f: %.150s). The wing "

@@ -39,7 +39,8 @@
 #include "model.h"
 
 /* Version of the "trim.*" array set this engine reads. */
-#define FB_TRIM_FORMAT 2
+#include "fb_engine.h"
+#define FB_TRIM_FORMAT FB_DATA_TRIM_FORMAT
 
 /* Report of a trim (fb_trim_solve, fb_trim_start_report), doubles:
  *   0 angle of attack rad, 1 pitch angle rad (Euler), 2 total thrust N, 3 pitch axis rad (the
@@ -79,6 +80,28 @@ int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double
  * the aircraft's trim axes cannot trim (the reason in msg); tunnel mode ignores maneuver. */
 int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rho, double gamma,
                            const double *maneuver, double *x, double *u, double q[4], double *report, char *msg);
+
+/* Trim at airspeed U, density rho, flight-path angle gamma and maneuver[4] (as
+ * fb_trim_solve_maneuver's; NULL: wings level) from the unknowns z0 (fb_trim_n_unknowns: x, the
+ * six multipliers, then the border of the maneuver, flexbeam.analysis.trim._TrimProblem.border),
+ * the solves of flexbeam.analysis.trim.trim: march_kind = 0: one Newton solve (a restart from a
+ * previous trim); 1: the continuation of flexbeam.analysis.newton.continuation in the weight
+ * fraction u[0] from 0 to 1 (full step first, halved on failure, doubled on success, down to the
+ * data's smallest step), each step a Newton solve from the last converged point; 2: the same
+ * continuation in the maneuver (bank, load factor's excess over 1, sideslip) from wings level
+ * at the condition (z0: a wings-level trim, its lateral unknowns zero); tol and max_iter: the
+ * Newton rules of flexbeam.analysis.newton.newton for this solve.  u_base: the input vector the
+ * trim's density, thrust and controls (and the weight fraction) are set in.  On success (FB_OK)
+ * z holds the solution and info[4] = (Newton iterations over all solves, scaled residual norm of
+ * the last, accepted steps, fraction reached).  Errors: FB_ERR_INPUT (also a maneuver the trim
+ * axes cannot trim), FB_ERR_NEWTON with the reason in msg (z: the last converged point); the
+ * limits of the controls, the angle of attack and the sideslip are the caller's to check.
+ * Mode 0 only. */
+int fb_trim_solve_from(fb_trim *t, const double *u_base, double U, double rho, double gamma, const double *maneuver,
+                       const double *z0, int march_kind, double tol, int max_iter, double *z, double *info, char *msg);
+
+/* The number of trim unknowns of the last maneuver solved or set up (n + 6 + its border), -1 for NULL. */
+int fb_trim_n_unknowns(const fb_trim *t);
 
 /* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL; q is not
  * set in tunnel mode). */

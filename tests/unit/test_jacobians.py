@@ -13,7 +13,7 @@ import pytest
 
 from flexbeam.model.aircraft import (Aircraft, Arc, Boundary, Joint, Member, NodalLoad, NodeRef, PointMass, Polyline,
                                      Section)
-from flexbeam.system.system import System
+from flexbeam.system.system import ReferenceSystem
 
 H = 1e-30
 
@@ -88,7 +88,7 @@ def assert_jacobians(s, xd, x, u, rtol, skip_inputs=()):
 
 @pytest.mark.parametrize("kind,loads,gravity,lumping", CASES)
 def test_jacobians_match_complex_step(kind, loads, gravity, lumping, rng):
-    s = System(model(kind, loads=loads, gravity=gravity, lumping=lumping))
+    s = ReferenceSystem(model(kind, loads=loads, gravity=gravity, lumping=lumping))
     L = s.layout
     x, xd, u = rng.normal(size=L.n_x), rng.normal(size=L.n_x), rng.normal(size=L.n_u)
     assert_jacobians(s, xd, x, u, 1e-12)
@@ -97,7 +97,7 @@ def test_jacobians_match_complex_step(kind, loads, gravity, lumping, rng):
 def test_residual_is_linear_in_xdot(rng):
     """R = E xdot + f(x, u): the rate terms enter through constant matrices (Hodges 2003,
     AIAA J. 41(6); docs/references.md [H03])."""
-    s = System(model("free"))
+    s = ReferenceSystem(model("free"))
     L = s.layout
     x, u = rng.normal(size=L.n_x), rng.normal(size=L.n_u)
     a, b = rng.normal(size=L.n_x), rng.normal(size=L.n_x)
@@ -116,7 +116,7 @@ def test_system_is_square_and_full_rank(kind, loads, gravity, lumping, rng):
     unchanged), so dR/dx alone loses one rank there; the time derivative term (identity on
     those rows) keeps the DAE regular.
     """
-    s = System(model(kind, loads=loads, gravity=gravity, lumping=lumping))
+    s = ReferenceSystem(model(kind, loads=loads, gravity=gravity, lumping=lumping))
     L = s.layout
     assert L.n_x == L.n_eq
     J = s.jacobian(np.zeros(L.n_x), rng.normal(size=L.n_x), rng.normal(size=L.n_u)).toarray()
@@ -132,7 +132,7 @@ def test_counts_single_beam():
     6 per node, 3 per direction vector."""
     from conftest import straight_beam
 
-    s = System(straight_beam(7, gravity=np.array([0, 0, -9.81])))
+    s = ReferenceSystem(straight_beam(7, gravity=np.array([0, 0, -9.81])))
     L = s.layout
     assert (L.n_elements, L.n_nodes, L.n_dir) == (7, 8, 1)
     assert L.n_eq == 12 * 7 + 3 * 7 + 6 * 8 + 3
@@ -166,7 +166,7 @@ def aero_model(kind: str, inflow: int, gust_model: str = "kuessner") -> Aircraft
 def test_aero_jacobians_match_complex_step(kind, inflow, axes, gust, rng):
     """With the Kuessner gust-lag states (default) and without them ("uniform"); clamped
     models carry the three inertial axes, so their wind and station-wind columns are checked."""
-    s = System(aero_model(kind, inflow, gust), inertial_axes=axes)
+    s = ReferenceSystem(aero_model(kind, inflow, gust), inertial_axes=axes)
     L = s.layout
     assert (L.n_strips > 0) == (inflow > 0)
     assert L.n_gust == (3 if inflow and gust == "kuessner" and L.n_dir == 3 else 0)
@@ -183,27 +183,39 @@ def test_aero_jacobians_match_complex_step(kind, inflow, axes, gust, rng):
     assert_jacobians(s, xd, x, u, 1e-11, skip)  # no wind input without the three axes
 
 
-@pytest.mark.parametrize("glide", [False, True])
-def test_trim_jacobian_matches_finite_differences(glide, rng):
-    """The bordered trim system (pinned reference motion, multipliers, trim unknowns) has a
-    hand-assembled Jacobian: check it against central differences at a perturbed trim point."""
+@pytest.mark.parametrize("case", ["level", "glide", "turn", "zero-sideslip turn", "pull-up", "sideslip",
+                                  "turn held by its rate", "engine out"])
+def test_trim_jacobian_matches_finite_differences(case, rng):
+    """The bordered trim system (pinned reference motion, multipliers, trim unknowns; in a
+    maneuver the sideslip, bank or turn rate and the roll and yaw axes too) has a hand-assembled
+    Jacobian: check it against central differences at a perturbed trim point, part of the way
+    into the maneuver (the continuation's fraction 0.6)."""
+    import tomllib
     from pathlib import Path
 
     import flexbeam as fb
+    from flexbeam.analysis.maneuver import maneuver_for
     from flexbeam.analysis.trim import _TrimProblem
 
-    ac = fb.load_aircraft(Path(__file__).resolve().parents[2] / "examples" / "flying_wing.toml")
-    if glide:
-        ac = replace(ac, engines=())
-    s = System(ac)
-    prob = _TrimProblem(s, 20.0, 0.0889, 0.01, "flap")
+    ex = Path(__file__).resolve().parents[2] / "examples"
+    args = {"turn": {"bank_angle": 0.2}, "zero-sideslip turn": {"bank_angle": 0.2, "sideslip": 0.0},
+            "pull-up": {"load_factor": 1.5, "bank_angle": 0.0}, "sideslip": {"sideslip": 0.05},
+            "turn held by its rate": {"bank_angle": 0.2}, "engine out": {"engine_out": "right"}}.get(case, {})
+    if case in ("level", "glide"):
+        ac = fb.load_aircraft(ex / "flying_wing.toml")
+        if case == "glide":
+            ac = replace(ac, engines=())
+    else:
+        d = tomllib.loads((ex / "flying_wing_elevons.toml").read_text())
+        if case == "turn held by its rate":
+            del d["flight"]["trim_controls"]["roll"]
+        if case == "engine out":
+            d["engines"][1]["name"] = "right"
+            d["flight"]["trim_controls"]["yaw"] = {"elevon_left": 0.5, "elevon_right": 0.5}  # (drag: a test axis)
+        ac = fb.parse_aircraft(d)
+    s = ReferenceSystem(ac)
+    prob = _TrimProblem(s, 20.0, 0.0889, 0.01, maneuver_for(**args))
+    prob.s_man = 0.6
     z = prob.initial(0.08, 10.0)
-    z = z + 1e-3 * rng.normal(size=z.size) * np.maximum(1.0, np.abs(z))
-    J = prob.jacobian(z, 0.7).toarray()
-    h = 1e-6
-    Jfd = np.empty_like(J)
-    for i in range(z.size):
-        e = np.zeros(z.size)
-        e[i] = h * max(1.0, abs(z[i]))
-        Jfd[:, i] = (prob.residual(z + e, 0.7) - prob.residual(z - e, 0.7)) / (2 * e[i])
+    z[prob.i_lam + 6:] += 0.05  # the lateral unknowns away from zero
     assert np.abs(J - Jfd).max() <= 1e-5 * max(1.0, np.abs(J).max())
