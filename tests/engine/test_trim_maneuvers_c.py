@@ -20,7 +20,7 @@ import pytest
 
 import flexbeam as fb
 from flexbeam.model.config import parse_aircraft
-from flexbeam.system.system import System
+from flexbeam.engine.system import System
 
 EX = Path(__file__).resolve().parents[2] / "examples"
 

@@ -24,7 +24,7 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 
 import flexbeam  # noqa: E402
 from flexbeam.fmu.fmu_slave import FMUSlave  # noqa: E402
-from flexbeam.system.system import System  # noqa: E402
+from flexbeam.engine.system import System  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fmi3_slave import FMU3Instance  # noqa: E402

@@ -218,4 +218,12 @@ def test_trim_jacobian_matches_finite_differences(case, rng):
     prob.s_man = 0.6
     z = prob.initial(0.08, 10.0)
     z[prob.i_lam + 6:] += 0.05  # the lateral unknowns away from zero
+    z = z + 1e-3 * rng.normal(size=z.size) * np.maximum(1.0, np.abs(z))
+    J = prob.jacobian(z, 0.7).toarray()
+    h = 1e-6
+    Jfd = np.empty_like(J)
+    for i in range(z.size):
+        e = np.zeros(z.size)
+        e[i] = h * max(1.0, abs(z[i]))
+        Jfd[:, i] = (prob.residual(z + e, 0.7) - prob.residual(z - e, 0.7)) / (2 * e[i])
     assert np.abs(J - Jfd).max() <= 1e-5 * max(1.0, np.abs(J).max())
