@@ -120,3 +120,17 @@ def test_sweep_on_the_cluster_equals_serial(client):
         assert p.converged and q.converged
         assert q.angle_of_attack_deg == pytest.approx(p.angle_of_attack_deg, rel=1e-7)
         np.testing.assert_allclose(q.eigenvalues, p.eigenvalues, rtol=1e-6, atol=1e-9)
+
+
+def test_maneuver_campaign_on_the_cluster_equals_serial(client, tmp_path):
+    """The maneuver cases (steady pull-ups, push-overs and turns, checked pitch maneuvers, rolls)
+    beside a gust case, on the cluster: every result file and envelope.csv equal a serial run's
+    bit for bit."""
+    from test_campaign_maneuvers import MANEUVERS
+
+    path = small_campaign(tmp_path, MANEUVERS, "maneuvers.toml")
+    a = run_campaign(path, tmp_path / "serial", progress=False, plots=False)
+    b = run_campaign(path, tmp_path / "dask", executor=client, progress=False, plots=False, timeout_s=TIMEOUT_S)
+    assert not a.failed and not b.failed and len(b.computed) == 8
+    assert read_cases(tmp_path / "dask") == read_cases(tmp_path / "serial")
+    assert (tmp_path / "dask" / "envelope.csv").read_bytes() == (tmp_path / "serial" / "envelope.csv").read_bytes()

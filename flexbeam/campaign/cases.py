@@ -31,7 +31,7 @@ class Case:
     ----------
     id : str
         Unique, file-name safe.
-    kind : {"gust", "linear", "montecarlo"}
+    kind : {"gust", "linear", "montecarlo", "maneuver", "checked_pitch", "roll"}
     mass_case : str
     aircraft : Aircraft
     condition : Condition
@@ -66,8 +66,9 @@ def _safe(text: str) -> str:
 
 def expand(spec: CampaignSpec) -> list[Case]:
     """Every case of ``spec``: per mass case and condition, a ``linear`` case (trim, stability,
-    linear model, turbulence spectra), a ``montecarlo`` case if asked, and a ``gust`` case per
-    gradient length and direction.
+    linear model, turbulence spectra), a ``montecarlo`` case if asked, the maneuver cases
+    (:func:`flexbeam.campaign.maneuvers.expand_maneuvers`) and a ``gust`` case per gradient length
+    and direction.
 
     Parameters
     ----------
@@ -106,6 +107,10 @@ def expand(spec: CampaignSpec) -> list[Case]:
                 add("montecarlo", "montecarlo", {**spec.turbulence.monte_carlo,
                                                   "scale_length_m": spec.turbulence.scale_length_m,
                                                   "members": list(spec.members or []) or None})
+            if spec.maneuvers is not None:
+                from .maneuvers import expand_maneuvers
+
+                expand_maneuvers(spec, mc, cond, add)
             g = spec.gusts
             if g is None:
                 continue
@@ -131,6 +136,12 @@ def expected_cost(case: Case) -> float:
         return (2 * p["gradient_length_m"] / V + p["settle_s"] + 0.5) / p["dt_s"]
     if case.kind == "montecarlo":
         return p["duration_s"] / p["dt_s"] * 3.0  # random input: more restarts per step
+    if case.kind == "maneuver":
+        return 200.0
+    if case.kind == "checked_pitch":  # a few marches of about 3 pi / (2 omega) with omega ~ 1 .. 5 rad/s
+        return 8 * 3.0 / p["dt_s"]
+    if case.kind == "roll":
+        return p["duration_s"] / p["dt_s"]
     return 2000.0
 
 
@@ -166,7 +177,10 @@ def run_case(case: Case) -> dict:
     _one_blas_thread()
     out = {"format": FORMAT, **case.describe(), "fingerprint": case.fingerprint}
     try:
-        out.update({"gust": _gust, "linear": _linear, "montecarlo": _montecarlo}[case.kind](case))
+        from .maneuvers import checked_pitch, roll, steady_maneuver
+
+        out.update({"gust": _gust, "linear": _linear, "montecarlo": _montecarlo, "maneuver": steady_maneuver,
+                    "checked_pitch": checked_pitch, "roll": roll}[case.kind](case))
         out["status"] = "ok"
     except Exception as exc:  # a failed case is a result, the campaign goes on
         out["status"] = "failed"

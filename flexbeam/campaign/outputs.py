@@ -20,8 +20,14 @@ def _results(cases, out_dir) -> list[tuple]:
     return out
 
 
+#: The case kinds whose loads enter the envelope: gusts and maneuvers.
+ENVELOPE_KINDS = ("gust", "maneuver", "checked_pitch", "roll")
+ENVELOPE_FIELDS = ["load", "unit", "max", "max_case", "max_kind", "max_t_s", "min", "min_case", "min_kind", "min_t_s"]
+
+
 def envelope(results) -> list[dict]:
-    """Per load, the largest and smallest value over the gust cases and the cases giving them.
+    """Per load, the largest and smallest value over the gust and maneuver cases and the cases
+    giving them.
 
     Parameters
     ----------
@@ -30,19 +36,21 @@ def envelope(results) -> list[dict]:
     Returns
     -------
     list of dict
-        ``load``, ``unit``, ``max``, ``max_case``, ``max_t_s``, ``min``, ``min_case``, ``min_t_s``.
+        :data:`ENVELOPE_FIELDS`: ``load``, ``unit``, ``max``, ``max_case``, ``max_kind``,
+        ``max_t_s``, ``min``, ``min_case``, ``min_kind``, ``min_t_s``.
     """
     env: dict = {}
     for c, r in results:
-        if r.get("kind") != "gust" or r.get("status") != "ok":
+        if r.get("kind") not in ENVELOPE_KINDS or r.get("status") != "ok":
             continue
-        for name, v in r["loads"].items():
+        for name, v in r.get("loads", {}).items():
             e = env.setdefault(name, {"load": name, "unit": v["unit"], "max": -math.inf, "max_case": "",
-                                      "max_t_s": 0.0, "min": math.inf, "min_case": "", "min_t_s": 0.0})
+                                      "max_kind": "", "max_t_s": 0.0, "min": math.inf, "min_case": "",
+                                      "min_kind": "", "min_t_s": 0.0})
             if v["max"] > e["max"]:
-                e.update(max=v["max"], max_case=c.id, max_t_s=v["t_max_s"])
+                e.update(max=v["max"], max_case=c.id, max_kind=c.kind, max_t_s=v["t_max_s"])
             if v["min"] < e["min"]:
-                e.update(min=v["min"], min_case=c.id, min_t_s=v["t_min_s"])
+                e.update(min=v["min"], min_case=c.id, min_kind=c.kind, min_t_s=v["t_min_s"])
     return list(env.values())
 
 
@@ -164,7 +172,7 @@ def write_outputs(spec, cases, res, plots: bool = True) -> None:
         _csv(out / "validity.csv", val, VALIDITY_FIELDS)
     env = envelope(results)
     if env:
-        _csv(out / "envelope.csv", env, ["load", "unit", "max", "max_case", "max_t_s", "min", "min_case", "min_t_s"])
+        _csv(out / "envelope.csv", env, ENVELOPE_FIELDS)
     turb = turbulence_rows(results)
     if turb:
         _csv(out / "turbulence.csv", turb, list(turb[0]))
@@ -176,7 +184,11 @@ def write_outputs(spec, cases, res, plots: bool = True) -> None:
             import matplotlib  # noqa: F401
         except ImportError:
             return
-        from .plots import plot_correlated, plot_envelope
+        from .plots import plot_correlated, plot_envelope, plot_maneuvers
 
-        plot_envelope(results, out / "envelope.png")
-        plot_correlated(results, env, out / "correlated_loads.png")
+        gusts = [(c, r) for c, r in results if r.get("kind") == "gust"]
+        if any(r.get("status") == "ok" for _, r in gusts):
+            plot_envelope(gusts, out / "envelope.png")
+            plot_correlated(gusts, envelope(gusts), out / "correlated_loads.png")
+        if any(r.get("kind") in ("maneuver", "checked_pitch", "roll") and r.get("status") == "ok" for _, r in results):
+            plot_maneuvers(results, out / "maneuver_envelope.png")

@@ -1,5 +1,6 @@
-"""Plots of a campaign: the gust envelope against gradient length and airspeed, and correlated
-loads (bending against torsion) with the critical cases marked."""
+"""Plots of a campaign: the gust envelope against gradient length and airspeed, correlated
+loads (bending against torsion) with the critical cases marked, and the maneuver envelope
+(loads against the load factor of the steady maneuvers, the checked maneuvers' extremes)."""
 from __future__ import annotations
 
 import re
@@ -134,6 +135,61 @@ def plot_correlated(results, env, path) -> None:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=6)
         ax.set_title("correlated loads over every gust case", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_maneuvers(results, path, loads=None) -> None:
+    """The maneuver loads: every monitored load at the steady pull-ups and push-overs against
+    their load factor (a line per airspeed and mass case), the turns (triangles at their load
+    factor), and the extremes of the checked pitch maneuvers and rolls (their largest and
+    smallest values, at the load factor they reached: squares and diamonds).
+
+    Parameters
+    ----------
+    results : list of (Case, dict)
+    path : path
+        PNG file.
+    loads : list of str, optional
+        Default: every monitored load that varies.
+    """
+    plt = _pyplot()
+    m = [(c, r) for c, r in results if r.get("kind") in ("maneuver", "checked_pitch", "roll")
+         and r.get("status") == "ok" and r.get("loads")]
+    if not m:
+        return
+    names = loads or [n for n in m[0][1]["loads"]
+                      if max(abs(r["loads"][n]["max"]) + abs(r["loads"][n]["min"]) for _, r in m) > 1e-10]
+    fig, axes = plt.subplots(len(names), 1, figsize=(7.5, 2.4 * len(names)), squeeze=False)
+    lines: dict = {}
+    for c, r in m:
+        if c.kind == "maneuver" and "load_factor" in c.params:
+            lines.setdefault((c.mass_case, c.condition), []).append((r["trim"]["load_factor"], r))
+    for i, name in enumerate(names):
+        ax = axes[i, 0]
+        for (mass, cond), items in sorted(lines.items(), key=lambda kv: (kv[0][0], kv[0][1].airspeed_m_s)):
+            pts = sorted((n, r["loads"][name]["trim"]) for n, r in items)
+            lab = f"{mass} {cond.label}" if len({k[0] for k in lines}) > 1 else cond.label
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, label=f"pull-up/push-over {lab}")
+        for c, r in m:
+            v = r["loads"][name]
+            if c.kind == "maneuver" and "bank_angle_rad" in c.params:
+                ax.plot(r["trim"]["load_factor"], v["trim"], "^", ms=6, color="k")
+            elif c.kind == "checked_pitch":
+                n = r["load_factor_reached"]
+                ax.plot([n, n], [v["min"], v["max"]], "s-", ms=5, color="tab:red", alpha=0.7)
+            elif c.kind == "roll":
+                n = c.params["load_factor"]
+                ax.plot([n, n], [v["min"], v["max"]], "D-", ms=4, color="tab:green", alpha=0.7)
+        ax.set_ylabel(f"{name}\n[{m[0][1]['loads'][name]['unit']}]", fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].plot([], [], "^", color="k", label="steady turns")
+    axes[0, 0].plot([], [], "s-", color="tab:red", label="checked pitch: range")
+    axes[0, 0].plot([], [], "D-", color="tab:green", label="rolls: range")
+    axes[0, 0].legend(fontsize=6, ncol=2)
+    axes[0, 0].set_title("maneuver loads against the load factor", fontsize=9)
+    axes[-1, 0].set_xlabel("load factor n")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

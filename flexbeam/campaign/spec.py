@@ -17,7 +17,7 @@ from .gusts import gradient_lengths
 GUST_DIRECTIONS = {"up": (0.0, 0.0, 1.0), "down": (0.0, 0.0, -1.0), "left": (0.0, 1.0, 0.0),
                    "right": (0.0, -1.0, 0.0)}
 SPECTRA = ("von_karman", "dryden")
-_TOP = ("campaign", "mass_cases", "conditions", "gusts", "turbulence", "linear_models", "loads")
+_TOP = ("campaign", "mass_cases", "conditions", "gusts", "turbulence", "linear_models", "loads", "maneuvers")
 _CAMPAIGN = ("name", "description", "aircraft")
 _MASS = ("name", "aircraft", "point_masses_kg")
 _CONDITIONS = ("airspeed_m_s", "altitude_m", "density_kg_m3", "flight_path_angle_rad")
@@ -28,6 +28,8 @@ _TURB = ("spectra", "scale_length_m", "frequency_min_rad_s", "frequency_max_rad_
 _MC = ("duration_s", "dt_s", "intensity_m_s", "discard_s", "seed")
 _LINEAR = ("save", "inputs", "n_modes")
 _LOADS = ("members", "signals")
+_MANEUVERS = ("load_factors", "bank_angles_rad", "zero_sideslip_turns", "checked_pitch", "maneuvering_speed_m_s",
+              "checked_pitch_omega_rad_s", "rolls_rad", "roll_duration_s", "dt_s")
 
 
 @dataclass(frozen=True)
@@ -137,6 +139,45 @@ class TurbulenceSpec:
     monte_carlo: dict | None = None
 
 
+@dataclass(frozen=True)
+class ManeuverSpec:
+    """The maneuver load cases of every condition (:mod:`flexbeam.campaign.maneuvers`).
+
+    Attributes
+    ----------
+    load_factors : tuple of float or "cs25"
+        Symmetric pull-ups and push-overs (the instant at the bottom); "cs25": CS-25.337's
+        positive and negative limits from the aircraft's weight.
+    bank_angles_rad : tuple of float
+        Steady turns (coordinated, or at zero sideslip with ``zero_sideslip_turns``).
+    zero_sideslip_turns : bool
+    checked_pitch : bool
+        CS-25.331(c)(2)'s nose-up (to the positive limit) and nose-down (to 0 g) checked
+        maneuvers, in time.
+    maneuvering_speed_m_s : float or None
+        V_A of the rule's lowest control frequency pi V / (2 V_A) (default: the lowest airspeed of
+        the conditions).
+    omega_rad_s : float or None
+        The control frequency (default: the short period's undamped natural frequency).
+    rolls_rad : tuple of float
+        Roll-axis steps from level flight and from a pull-up at 2/3 of the positive limit.
+    roll_duration_s, dt_s : float
+    members : list of str or None
+        (the campaign's monitored members, carried into every case)
+    """
+
+    load_factors: object = "cs25"
+    bank_angles_rad: tuple = ()
+    zero_sideslip_turns: bool = False
+    checked_pitch: bool = False
+    maneuvering_speed_m_s: float | None = None
+    omega_rad_s: float | None = None
+    rolls_rad: tuple = ()
+    roll_duration_s: float = 3.0
+    dt_s: float = 0.01
+    members: list | None = None
+
+
 @dataclass(frozen=True, eq=False)
 class CampaignSpec:
     """A loads and models campaign.
@@ -158,12 +199,14 @@ class CampaignSpec:
         Members whose default loads are monitored (None: every member).
     signals : tuple of str or None
         The monitored loads (None: the defaults of ``members``).
+    maneuvers : ManeuverSpec or None
     """
 
     name: str
     mass_cases: tuple
     conditions: tuple
     gusts: GustSpec | None = None
+    maneuvers: ManeuverSpec | None = None
     turbulence: TurbulenceSpec | None = None
     linear_models: bool = True
     linear_inputs: tuple | None = None
@@ -299,14 +342,15 @@ def load_campaign(path: str | os.PathLike) -> CampaignSpec:
         lt = top.table("loads", _LOADS)
         members = _strings(lt, "members") if "members" in lt else None
         signals = _strings(lt, "signals") if "signals" in lt else None
+    maneuvers = _read_maneuvers(top.table("maneuvers", _MANEUVERS), members) if "maneuvers" in top else None
     spec = CampaignSpec(name=c.string("name"), description=c.string("description", ""), source=source,
                         mass_cases=tuple(mass_cases), conditions=conditions, gusts=gusts, turbulence=turb,
                         linear_models=save, linear_inputs=lin_inputs, n_modes=n_modes, members=members,
-                        signals=signals)
+                        signals=signals, maneuvers=maneuvers)
     _check_loads(spec)
-    if gusts is None and turb is None and not save:
+    if gusts is None and turb is None and not save and maneuvers is None:
         raise top.error("the campaign has nothing to do", "gusts",
-                        hint="add [gusts], [turbulence] or [linear_models] save = true")
+                        hint="add [gusts], [maneuvers], [turbulence] or [linear_models] save = true")
     return spec
 
 
@@ -356,6 +400,37 @@ def _read_gusts(g) -> GustSpec:
     if not settle >= 0:
         raise g.error(f"settle_s must be >= 0, got {settle!r}", "settle_s")
     return GustSpec(H, U_ref, F_g, g.boolean("equivalent_airspeed", True), amp, tuple(dirs), dt, settle)
+
+
+def _read_maneuvers(m, members) -> ManeuverSpec:
+    raw = m.raw("load_factors", "cs25")
+    if raw == "cs25":
+        factors = "cs25"
+    else:
+        factors = tuple(_numbers(m, "load_factors", positive=False))
+        for n in factors:
+            if not -3.0 <= n <= 10.0 or n == 1.0:
+                raise m.error(f"load factors must be within -3..10 and not 1 (level flight), got {n!r}", "load_factors",
+                              hint='e.g. load_factors = [2.5, 0.0, -1.0], or "cs25" for CS-25.337\'s limits')
+    banks = tuple(_numbers(m, "bank_angles_rad", positive=False)) if "bank_angles_rad" in m else ()
+    rolls = tuple(_numbers(m, "rolls_rad", positive=False)) if "rolls_rad" in m else ()
+    for k, vals in (("bank_angles_rad", banks), ("rolls_rad", rolls)):
+        for v in vals:
+            if not 0 < abs(v) < 1.4:
+                raise m.error(f"{k} must be non-zero angles in rad within +-1.4, got {v!r}", k,
+                              hint="angles are radians: 30 deg is 0.5236")
+    va = m.number("maneuvering_speed_m_s", None) if "maneuvering_speed_m_s" in m else None
+    om = m.number("checked_pitch_omega_rad_s", None) if "checked_pitch_omega_rad_s" in m else None
+    dur, dt = m.number("roll_duration_s", 3.0), m.number("dt_s", 0.01)
+    for k, v in (("maneuvering_speed_m_s", va), ("checked_pitch_omega_rad_s", om), ("roll_duration_s", dur),
+                 ("dt_s", dt)):
+        if v is not None and not v > 0:
+            raise m.error(f"{k} must be positive, got {v!r}", k)
+    return ManeuverSpec(load_factors=factors, bank_angles_rad=banks,
+                        zero_sideslip_turns=m.boolean("zero_sideslip_turns", False),
+                        checked_pitch=m.boolean("checked_pitch", False), maneuvering_speed_m_s=va, omega_rad_s=om,
+                        rolls_rad=rolls, roll_duration_s=dur, dt_s=dt,
+                        members=list(members) if members is not None else None)
 
 
 def _read_turbulence(t) -> TurbulenceSpec:

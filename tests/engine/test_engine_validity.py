@@ -104,9 +104,9 @@ def test_conventional_rigid_fin_and_sideslip(native):
     airspeed = fb.load_aircraft(EX / "conventional.toml").flight.airspeed
     system, eng, monitor, rows, messages = _run(native, "conventional", inputs, t_end=1.0)
     c, py = rows[:, 0], rows[:, 1]
-    assert c.shape[1] == 3  # wing, horizontal tail, the rigid vertical tail
+    assert c.shape[1] == 5  # the wing's three surfaces (ailerons outboard), horizontal tail, the rigid vertical tail
     assert np.max(np.abs(c - py)) < 1e-12
-    assert np.max(np.abs(py[:, 2])) > 0.1  # the side wind turns the fin's flow
+    assert np.max(np.abs(py[:, 4])) > 0.1  # the side wind turns the fin's flow
     rep, prep = engine_report(eng, system.aircraft), monitor.report
     for n, s in prep.surfaces.items():
         assert rep.surfaces[n].max_abs_alpha_rad == pytest.approx(s.max_abs_alpha_rad, abs=1e-12)
