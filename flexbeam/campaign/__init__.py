@@ -1,5 +1,5 @@
-"""Loads and model campaigns: discrete gusts, continuous turbulence and linear-model families
-over flight conditions and mass cases, run on a Dask cluster.
+"""Loads and model campaigns: discrete gusts, maneuvers, continuous turbulence and linear-model
+families over flight conditions and mass cases, run on a Dask cluster.
 
 A campaign is a grid of cases, each a pure function of (mass case, flight condition,
 analysis) computed by :func:`run_case`:
@@ -21,6 +21,14 @@ analysis) computed by :func:`run_case`:
     from the model's ``wind_down_m_s`` input (uniform vertical wind).  An unstable pole that
     the vertical gust excites leaves the statistics out (a warning; the model is still saved);
     one it does not excite (a symmetric aircraft's slow Dutch roll) does not matter.
+``maneuver``, ``checked_pitch``, ``roll``
+    The maneuver load cases of :mod:`flexbeam.campaign.maneuvers`: the trim of a steady pull-up
+    or push-over at each load factor (CS-25.337's limits, or the user's) and of each turn, with
+    its loads; CS-25.331(c)(2)'s checked pitch maneuver through the nonlinear march, nose up to
+    the positive limit and nose down to 0 g, its control history scaled (or held) as the rule
+    says; roll-axis steps from level flight and from a pull-up at 2/3 of the positive limit
+    (rolling pull-outs, CS-25.349(a)).  Their loads enter ``envelope.csv`` beside the gust
+    cases'.
 ``montecarlo``
     Trim, then a long nonlinear march in Dryden turbulence (filtered white noise, exact
     sampling, a fixed seed) as a uniform vertical wind: the time-domain A-bar of every load,
@@ -78,6 +86,18 @@ Campaign file (TOML; strict keys, errors name the file and the key; paths relati
     inputs = ["flap_rad", "thrust_motor_N", "wind_down_m_s"]   # default controls, thrust, winds
     n_modes = 8                           # roots recorded per condition
 
+    [maneuvers]                           # optional
+    load_factors = [2.5, 0.0]             # pull-ups / push-overs (the instant at the bottom);
+                                          # default "cs25": CS-25.337's n+ (from the weight) and -1
+    bank_angles_rad = [0.3]               # steady coordinated turns
+    zero_sideslip_turns = false           # true: the turns at zero sideslip (their rate solved)
+    checked_pitch = true                  # CS-25.331(c)(2), nose up (to the largest load factor) and down (0 g)
+    maneuvering_speed_m_s = 20.0          # V_A (default: the lowest airspeed of the conditions)
+    checked_pitch_omega_rad_s = 3.0       # optional; default the short period's frequency
+    rolls_rad = [0.05]                    # roll-axis steps from level flight and from a rolling pull-out
+    roll_duration_s = 3.0
+    dt_s = 0.01                           # time step of the marches
+
     [loads]                               # optional
     members = ["wing"]                    # default loads of these members (default: all)
     signals = ["root_M2_wing_Nm", "load_factor"]   # or exactly these loads
@@ -89,14 +109,15 @@ per member root bending ``root_M2_<m>_Nm``, torsion ``root_M1_<m>_Nm``, shear
 
 Outputs in the results directory: ``cases/<case>.json`` (written as each case completes),
 ``models/<case>.npz`` and ``models/family.json``, ``envelope.csv`` (per load the maximum and
-minimum over the gust cases and the cases giving them), ``turbulence.csv``, ``summary.json``
+minimum over the gust and maneuver cases, the cases giving them and their kinds),
+``turbulence.csv``, ``summary.json``
 (``{"cases": N, "completed": N, "failed": [{"case": ..., "reason": ...}], "warnings": [...],
 "left_range": [...], ...}``; a warning: an extreme at the end of a gust run, turbulence
 statistics left out or truncated, a time-domain run leaving its aerodynamic model's range),
 ``validity.csv`` (per gust and Monte Carlo case and surface: the largest |alpha|, the range its
 airfoil data describe, when a strip first left it, the largest |sideslip|; each case's JSON holds
 the same under ``validity``, :mod:`flexbeam.timedomain.validity`; ``left_range`` lists the cases),
-``envelope.png`` and ``correlated_loads.png``.
+``envelope.png`` and ``correlated_loads.png`` (gusts), ``maneuver_envelope.png`` (maneuvers).
 
 Execution (:func:`run_campaign`): in this process, on any ``concurrent.futures`` executor or
 on a Dask cluster (``flexbeam campaign FILE --out DIR --local N`` or ``--scheduler

@@ -393,7 +393,7 @@ def test_maneuver_arguments_are_checked(conventional, args, key):
 def test_stability_and_linear_model_about_a_turn(conventional):
     """About the coordinated 0.1 rad turn: stability labels the flight-dynamic roots as in level
     flight (spiral, Dutch roll, phugoid, short period, roll), each within 15 % of its level value
-    (the turn couples them: measured at most 10 %, the spiral); the linear model's poles are the
+    (the turn couples them: measured at most 10.2 %, the spiral); the linear model's poles are the
     stability eigenvalues (1e-7 relative, below 20 rad/s), with the gravity vector alone and
     with the three inertial axes (yaw output: the heading is then a state that turns with the
     aircraft, a zero root); the python-control export has the named inputs and outputs."""
