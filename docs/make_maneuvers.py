@@ -83,18 +83,10 @@ def main(campaign: bool):
                    "zero_sideslip": _trim_numbers(t0), "coordinated": _trim_numbers(t1),
                    "half_zero_sideslip": _trim_numbers(half), "level": _trim_numbers(level)}
     fig, ax = plt.subplots(1, 3, figsize=(14, 4))
-    for tr, lab in ((level, "level"), (half, f"zero sideslip, bank {np.degrees(0.5 * mu0):.1f} deg"),
-                    (t0, f"zero sideslip, bank {np.degrees(mu0):.1f} deg (largest)"),
-                    (t1, f"coordinated, bank {np.degrees(mu1):.1f} deg (largest)")):
-        y, M, z = spanwise(tr)
-        ax[0].plot(-y, z, label=lab)
-        ax[1].plot(-y, M, label=lab)
-    ax[0].set_xlabel("spanwise position, right positive [m]")
-    ax[0].set_ylabel("height above the reference node [m] (body axes)")
-    ax[0].set_title("deformed wing seen from behind (right turn: right wing inner)", fontsize=9)
-    ax[1].set_xlabel("spanwise position, right positive [m]")
-    ax[1].set_ylabel("flatwise bending moment M2 [N m]")
-    ax[1].set_title("spanwise bending", fontsize=9)
+    _shapes(ax, ((level, "level"), (half, f"zero sideslip, bank {np.degrees(0.5 * mu0):.1f} deg"),
+                 (t0, f"zero sideslip, bank {np.degrees(mu0):.1f} deg (largest)"),
+                 (t1, f"coordinated, bank {np.degrees(mu1):.1f} deg (largest)")),
+            "deformed wing seen from behind (right turn: right wing inner)")
     banks = np.linspace(0.0, mu0, 7)
     rows = [fb.trim(fwe, bank_angle=b, sideslip=0.0) if b > 0 else level for b in banks]
     for name, st in (("elevon_left", "-"), ("elevon_right", "--")):
@@ -124,16 +116,7 @@ def main(campaign: bool):
     out["pullup"] = {"largest_load_factor": n_top, "smallest_load_factor": -n_bot, "two_g": two_g,
                      "cases": {lab: _trim_numbers(tr) for tr, lab in cases}}
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    for tr, lab in cases:
-        y, M, z = spanwise(tr)
-        ax[0].plot(-y, z, label=lab)
-        ax[1].plot(-y, M, label=lab)
-    ax[0].set_xlabel("spanwise position [m]")
-    ax[0].set_ylabel("height above the reference node [m]")
-    ax[0].set_title("seed flying wing: deformed shapes (20 m/s, 20 km)", fontsize=9)
-    ax[1].set_xlabel("spanwise position [m]")
-    ax[1].set_ylabel("flatwise bending moment M2 [N m]")
-    ax[1].set_title("spanwise bending", fontsize=9)
+    _shapes(ax, cases, "seed flying wing: deformed shapes (20 m/s, 20 km)")
     for a in ax:
         a.grid(True, alpha=0.3)
         a.legend(fontsize=7)
@@ -175,6 +158,20 @@ def main(campaign: bool):
             shutil.copyfile(Path(d) / "out" / "maneuver_envelope.png", FIG / "maneuvers_campaign_envelope.png")
     (FIG / "maneuvers.json").write_text(json.dumps(out, indent=1, default=float))
     print(json.dumps({k: v for k, v in out.items() if k != "campaign"}, indent=1, default=float)[:3000])
+
+
+def _shapes(ax, cases, title):
+    """The deformed wings seen from behind (ax[0]) and their spanwise bending (ax[1])."""
+    for tr, lab in cases:
+        y, M, z = spanwise(tr)
+        ax[0].plot(-y, z, label=lab)
+        ax[1].plot(-y, M, label=lab)
+    ax[0].set_xlabel("spanwise position, right positive [m]")
+    ax[0].set_ylabel("height above the reference node [m] (body axes)")
+    ax[0].set_title(title, fontsize=9)
+    ax[1].set_xlabel("spanwise position, right positive [m]")
+    ax[1].set_ylabel("flatwise bending moment M2 [N m]")
+    ax[1].set_title("spanwise bending", fontsize=9)
 
 
 def _trim_numbers(tr) -> dict:

@@ -21,6 +21,13 @@ def _gusts(results):
     return [(c, r) for c, r in results if r.get("kind") == "gust" and r.get("status") == "ok"]
 
 
+def _varying(results) -> list:
+    """The loads of ``results`` that do not stay at round-off level (the midspan torsion of a
+    symmetric wing is left out)."""
+    return [n for n in results[0][1]["loads"]
+            if max(max(abs(r["loads"][n]["max"]), abs(r["loads"][n]["min"])) for _, r in results) > 1e-10]
+
+
 def plot_envelope(results, path, loads=None) -> None:
     """Peak loads of the gust cases: against the gradient length H (a line per airspeed,
     direction and mass case: solid the maximum, dashed the minimum) and, over every H,
@@ -36,9 +43,7 @@ def plot_envelope(results, path, loads=None) -> None:
     """
     plt = _pyplot()
     g = _gusts(results)
-    # loads that stay at round-off level (the midspan torsion of a symmetric wing) are left out
-    loads = loads or [n for n in g[0][1]["loads"]
-                      if max(max(abs(r["loads"][n]["max"]), abs(r["loads"][n]["min"])) for _, r in g) > 1e-10]
+    loads = loads or _varying(g)
     fig, axes = plt.subplots(len(loads), 2, figsize=(11, 2.3 * len(loads)), squeeze=False)
     groups: dict = {}
     for c, r in g:
@@ -159,8 +164,7 @@ def plot_maneuvers(results, path, loads=None) -> None:
          and r.get("status") == "ok" and r.get("loads")]
     if not m:
         return
-    names = loads or [n for n in m[0][1]["loads"]
-                      if max(abs(r["loads"][n]["max"]) + abs(r["loads"][n]["min"]) for _, r in m) > 1e-10]
+    names = loads or _varying(m)
     fig, axes = plt.subplots(len(names), 1, figsize=(7.5, 2.4 * len(names)), squeeze=False)
     lines: dict = {}
     for c, r in m:

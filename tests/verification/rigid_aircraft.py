@@ -61,6 +61,13 @@ def _frame(span, forward, incidence=0.0):
     return np.column_stack([a1, c * a2 + s * a3, -s * a2 + c * a3])
 
 
+def _line(member):
+    """A straight member's first point, unit direction, element length and element count."""
+    p0, p1 = (np.asarray(p, float) for p in member.geometry.points[[0, -1]])
+    n = int(np.sum(member.geometry.elements))
+    return p0, (p1 - p0) / np.linalg.norm(p1 - p0), np.linalg.norm(p1 - p0) / n, n
+
+
 def _strip(R, b, r_mc, r_ac, coeff, delta, v_ref, w, r, rho):
     """Force and moment (file frame, about the reference node) of one strip per unit span:
     seed Eqs. 24-25 in steady flow (no inflow, no apparent mass)."""
@@ -96,13 +103,10 @@ class RigidAircraft:
         self.ref = self._node_pos(ref_member, ac.boundary.at.node)
         self.mass_items = []  # (mass kg, position rel. ref, file frame; rotary inertia (3, 3) kg m^2)
         for m in ac.members:
-            p0, p1 = (np.asarray(p, float) for p in m.geometry.points[[0, -1]])
-            n = int(np.sum(m.geometry.elements))
+            p0, b1, dl, n = _line(m)
             sec = m.sections[0]
             mpl = sec.mass_matrix[0, 0]
-            b1 = (p1 - p0) / np.linalg.norm(p1 - p0)
             C = self._member_frame(m, b1)
-            dl = np.linalg.norm(p1 - p0) / n
             for e in range(n):
                 mid = p0 + (e + 0.5) * dl * b1
                 I = C @ sec.mass_matrix[3:6, 3:6] @ C.T * dl
@@ -115,11 +119,7 @@ class RigidAircraft:
         self.controls = controls
         self.strips = []  # (R, b, r_mc, r_ac, coeff, (control index, gain), r, span)
         for s in ac.aero.surfaces:
-            m = members[s.member]
-            p0, p1 = (np.asarray(p, float) for p in m.geometry.points[[0, -1]])
-            n = int(np.sum(m.geometry.elements))
-            b1 = (p1 - p0) / np.linalg.norm(p1 - p0)
-            dl = np.linalg.norm(p1 - p0) / n
+            p0, b1, dl, n = _line(members[s.member])
             R = _frame(b1, np.asarray(s.forward, float), s.incidence)
             lo, hi = s.elements or (1, n)
             for e in range(lo - 1, hi):
@@ -135,11 +135,7 @@ class RigidAircraft:
                                 self._ctrl(rs), node, rs.span))
         self.fuselage = []  # (position, b1, dl, radius, cdf, cdp)
         for f in ac.aero.fuselages:
-            m = members[f.member]
-            p0, p1 = (np.asarray(p, float) for p in m.geometry.points[[0, -1]])
-            n = int(np.sum(m.geometry.elements))
-            b1 = (p1 - p0) / np.linalg.norm(p1 - p0)
-            dl = np.linalg.norm(p1 - p0) / n
+            p0, b1, dl, n = _line(members[f.member])
             rad = np.asarray(f.radius, float)
             assert np.ptp(rad) == 0, "constant radius only (no slender-body lift)"
             for e in range(n):
@@ -159,9 +155,8 @@ class RigidAircraft:
 
     @staticmethod
     def _node_pos(m, node):
-        p0, p1 = (np.asarray(p, float) for p in m.geometry.points[[0, -1]])
-        n = int(np.sum(m.geometry.elements))
-        return p0 + (node - 1) / n * (p1 - p0)
+        p0, b1, dl, _n = _line(m)
+        return p0 + (node - 1) * dl * b1
 
     @staticmethod
     def _coeff(s):
