@@ -96,6 +96,21 @@ def test_angles_are_radians_on_the_command_line_and_in_json(capsys):
                     assert opt == "--gamma-rad" and "rad" in action.help, (name, opt)
 
 
+def test_printed_angles_are_radians_with_degrees_in_parentheses(capsys):
+    """The text for a person gives every angle in radians, degrees only in parentheses after it:
+    trim of wings-level flight and of a coordinated turn (its maneuver's phrase included)."""
+    import re
+
+    conventional = str(EX / "conventional.toml")
+    for argv in (["-q", "trim", FW], ["-q", "trim", conventional, "--bank-angle-rad", "0.1"]):
+        assert main(argv) == 0
+        out = capsys.readouterr().out
+        degrees = re.findall(r"\bdeg\b", out)
+        paired = re.findall(r"-?[\d.]+(?:e[+-]?\d+)? rad \(-?[\d.]+(?:e[+-]?\d+)? deg\)", out)
+        assert degrees and len(paired) == len(degrees), (argv, out)
+    assert "coordinated turn (bank 0.1 rad (5.73 deg))" in out and "bank 0.1 rad (5.7296 deg)" in out
+
+
 def _subparsers() -> dict:
     """Every (sub-)command's parser of `flexbeam`, by name."""
     out = {}
