@@ -15,7 +15,7 @@ Quick use::
     sb = flexbeam.stability(fw, tr)
     ss = flexbeam.linearize(fw, tr).to_statespace()   # python-control, named signals
 """
-from .model.config import load_aircraft, parse_aircraft
+from .model.config import load_aircraft, parse_aircraft, with_trim_controls
 from .errors import ConfigError, ConvergenceError, FlexbeamError
 from .model.aircraft import (Aircraft, Arc, Boundary, Joint, Member, NodalLoad, NodeRef, PointMass,
                              Polyline, Section)
@@ -35,6 +35,7 @@ __all__ = [
     "Aircraft", "Arc", "Boundary", "ConfigError", "ConvergenceError", "FlexbeamError", "Joint",
     "Member", "MemberState", "ModalResult", "Mode", "NodalLoad", "NodeRef", "PointMass", "Polyline",
     "Section", "StaticResult", "System", "load_aircraft", "modes", "parse_aircraft", "solve_static",
+    "with_trim_controls",
     "FlutterResult", "StabilityMode", "StabilityResult", "TrimResult", "flutter", "stability", "trim",
     "DiscreteGust", "TimeHistory", "simulate", "LinearizationError", "LinearModel", "linearize",
     "FMULinearModel", "linearize_fmu",

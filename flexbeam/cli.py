@@ -6,14 +6,14 @@ Sub-commands::
     flexbeam modes     FILE [--n N] [--json] [--plot PNG] [--about-static] [--dense]
     flexbeam trim      FILE [--airspeed V] [--density RHO] [--gamma DEG] [--json] [--plot PNG]
                        [--bank-angle-rad MU] [--load-factor N] [--sideslip-rad BETA] [--engine-out ENGINE]
-                       (the maneuver flags also for stability and linearize)
+                       [--trim-controls AXES]  (the maneuver flags also for stability, linearize and simulate)
     flexbeam stability FILE [--airspeed V] [--density RHO] [--gamma DEG] [--json] [--plot PNG] [--dense]
                        [--mode-shapes PNG]
     flexbeam flutter   FILE --speeds START:STOP:N [--density RHO] [--about undeformed|static]
                        [--extend] [--max-frequency W] [--json] [--plot PNG]   (exit code 5: unstable
                        at the lowest speed)
     flexbeam simulate  FILE --t-end T [--dt DT] [--rtol TOL] [--inputs CSV] [--gust AMP:LENGTH[:START]]
-                       [--out CSV] [--plot PNG] [--gif GIF]
+                       [--out CSV] [--plot PNG] [--gif GIF] [the maneuver flags: start from that trim]
     flexbeam sweep     SWEEP_FILE [--jobs N | --local N | --scheduler ADDRESS] [--plot PNG] [--out FILE] [--json]
     flexbeam campaign  CAMPAIGN_FILE --out DIR [--local N | --scheduler ADDRESS]
     flexbeam fmu build FILE [-o OUT.fmu] [--fmi-version 2|3] [--internal-step DT] [--no-validate]
@@ -51,10 +51,10 @@ EXIT_CODES = f"""exit codes:
   {EXIT_UNSTABLE_AT_START}  flutter: the wing is already unstable at the lowest speed of the sweep"""
 
 
-def _maneuver_options(parser: argparse.ArgumentParser) -> None:
-    """The maneuver flags of trim, stability and linearize (flexbeam.analysis.trim.trim's
+def _maneuver_options(parser: argparse.ArgumentParser, title: str = "maneuver (default: wings-level flight)") -> None:
+    """The maneuver flags of trim, stability, linearize and simulate (flexbeam.analysis.trim.trim's
     arguments; angles in radians, as the flag names say)."""
-    g = parser.add_argument_group("maneuver (default: wings-level flight)")
+    g = parser.add_argument_group(title)
     g.add_argument("--bank-angle-rad", type=float, metavar="MU",
                    help="a coordinated turn at this wind-axis bank angle, rad, right wing down positive (0 with "
                         "--load-factor: a pull-up or push-over)")
@@ -67,6 +67,9 @@ def _maneuver_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--engine-out", action="append", metavar="ENGINE", default=None,
                    help="an engine without thrust (repeat for more): straight flight at zero sideslip, or wings "
                         "level with --bank-angle-rad 0")
+    g.add_argument("--trim-controls", metavar="AXES",
+                   help="the trim axes instead of the file's [flight] trim_controls, in its TOML form, e.g. "
+                        "'{pitch = \"elevator\", roll = \"aileron\", yaw = \"rudder\"}' or '[\"elevator\"]'")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -146,6 +149,7 @@ def _parser() -> argparse.ArgumentParser:
     sm.add_argument("--save-every", type=int, default=1, help="save every N steps (default 1)")
     sm.add_argument("--rtol", type=float, help="error-controlled steps with this local tolerance "
                                                "(relative to typical magnitudes); --dt is then the first step")
+    _maneuver_options(sm, "the trim the run starts from (free aircraft; default: wings-level flight)")
     fm = sub.add_parser("fmu", help="self-contained FMI 2.0 / 3.0 co-simulation FMU of an aircraft (needs a C "
                         "compiler and the fmu extra)")
     fsub = fm.add_subparsers(dest="fmu_command", required=True)
@@ -263,11 +267,30 @@ def _speeds(text: str) -> np.ndarray:
     return speeds
 
 
+def _trim_controls(text: str | None):
+    """--trim-controls: a TOML value (an array of names or an inline table of axes)."""
+    if text is None:
+        return None
+    import tomllib
+
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"--trim-controls must be a TOML array or inline table, got {text!r} ({exc})",
+                          source="command line", key="--trim-controls",
+                          hint="e.g. --trim-controls '{pitch = \"elevator\", roll = \"aileron\", yaw = \"rudder\"}'"
+                          ) from None
+
+
+def _maneuver_args(args) -> dict:
+    """The maneuver flags as flexbeam.trim's keyword arguments."""
+    return {"bank_angle": args.bank_angle_rad, "load_factor": args.load_factor, "sideslip": args.sideslip_rad,
+            "engine_out": tuple(args.engine_out or ()), "trim_controls": _trim_controls(args.trim_controls)}
+
+
 def _trim_args(args):
     gamma = None if args.gamma is None else np.radians(args.gamma)
-    return {"airspeed": args.airspeed, "density": args.density, "flight_path_angle": gamma,
-            "bank_angle": args.bank_angle_rad, "load_factor": args.load_factor, "sideslip": args.sideslip_rad,
-            "engine_out": tuple(args.engine_out or ())}
+    return {"airspeed": args.airspeed, "density": args.density, "flight_path_angle": gamma, **_maneuver_args(args)}
 
 
 def _trim(args) -> int:
@@ -391,6 +414,12 @@ def _simulate(args) -> int:
         raise ConfigError(f"--t-end and --dt must be positive, got {args.t_end}, {args.dt}", source="command line",
                           key="--t-end")
     clamped = ac.boundary.kind == "clamped"
+    flags = [f for f, v in (("--bank-angle-rad", args.bank_angle_rad), ("--load-factor", args.load_factor),
+                            ("--sideslip-rad", args.sideslip_rad), ("--engine-out", args.engine_out),
+                            ("--trim-controls", args.trim_controls)) if v is not None]
+    if clamped and flags:
+        raise ConfigError(f"{', '.join(flags)}: a maneuver needs a free aircraft, {args.file} is clamped",
+                          source="command line", key=flags[0])
     if clamped:
         # a wind-tunnel run: start from the static aeroelastic equilibrium in the tunnel flow
         from .analysis.static import solve_static
@@ -406,7 +435,7 @@ def _simulate(args) -> int:
         tr = solve_static(system, u=u)
         airspeed = float(np.linalg.norm(u[system.layout.u_wind]))
     else:
-        tr = trim(ac, airspeed=args.airspeed)
+        tr = trim(ac, airspeed=args.airspeed, **_maneuver_args(args))
         airspeed = tr.airspeed_m_s
     inputs = inputs_from_csv(args.inputs) if args.inputs else {}
     if args.gust:
@@ -438,7 +467,9 @@ def _simulate(args) -> int:
     print(f"{ac.name}: {args.t_end:g} s simulated in {h.wall_time_s:.2f} s (real-time factor "
           f"{h.real_time_factor:.1f}; {h.stats['iterations'] / max(h.stats['steps'], 1):.2f} Newton iterations "
           f"per step, {h.stats['factorizations']} factorisations, {h.stats['rejected']} rejected steps)")
-    for k in ("airspeed_m_s", "alpha_rad", "pitch_rad", "load_factor") if not clamped else \
+    if not clamped and (tr.maneuver.lateral or tr.maneuver.kind != "straight"):
+        print(f"  from the trim of a {tr.maneuver.describe()}")
+    for k in ("airspeed_m_s", "alpha_rad", "pitch_rad", "roll_rad", "load_factor") if not clamped else \
             [k for k in o if k.startswith("root_M")]:
         print(f"  {k:>14}: min {o[k].min():9.4f}  max {o[k].max():9.4f}  final {o[k][-1]:9.4f}")
     for k in (k for k in o if k.startswith("tip_dz")):

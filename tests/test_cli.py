@@ -193,3 +193,34 @@ def test_trim_and_stability_of_a_turn(tmp_path):
     assert {"spiral", "Dutch roll", "phugoid"} <= labels
     out = run("trim", EX / "flying_wing.toml", "--bank-angle-rad", "0.1")
     assert out.returncode == 2 and "flight.trim_controls" in out.stderr and "Traceback" not in out.stderr
+    # the command's trim axes instead of the file's: the turn with the roll axis alone
+    out = run("trim", EX / "conventional.toml", "--bank-angle-rad", "0.05", "--json",
+              "--trim-controls", '{pitch = "elevator", roll = "aileron"}')
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert set(d["trim_axes"]) == {"pitch", "roll"} and d["controls_deg"]["rudder"] == 0.0
+    for bad, word in (('{pitch = "elevator"', "TOML"), ('{pitch = "flaperon"}', "flaperon")):
+        out = run("trim", EX / "conventional.toml", "--trim-controls", bad)
+        assert out.returncode == 2 and word in out.stderr and "Traceback" not in out.stderr
+
+
+def test_simulate_from_a_turn(tmp_path):
+    """`flexbeam simulate FILE --bank-angle-rad 0.1` starts from the turn's trim and stays in it:
+    the Euler roll stays at the trim's (1e-6 rad) and the heading turns at g tan(mu) / U (1e-4
+    relative: the Euler yaw rate differs from the turn rate by the tiny pitch of the turn); a
+    maneuver flag on a clamped wing is refused."""
+    out = run("simulate", EX / "conventional.toml", "--t-end", "1.0", "--dt", "0.02", "--bank-angle-rad", "0.1",
+              "--out", tmp_path / "turn.csv")
+    assert out.returncode == 0, out.stderr
+    assert "from the trim of a coordinated turn" in out.stdout
+    import csv as _csv
+    rows = list(_csv.DictReader((tmp_path / "turn.csv").open()))
+    t = np.array([float(r["time_s"]) for r in rows])
+    roll = np.array([float(r["roll_rad"]) for r in rows])
+    yaw = np.unwrap([float(r["yaw_rad"]) for r in rows])
+    tr = json.loads(run("trim", EX / "conventional.toml", "--bank-angle-rad", "0.1", "--json").stdout)
+    assert np.max(np.abs(roll - tr["roll_angle_rad"])) < 1e-6
+    rate = 9.80665 * np.tan(0.1) / 20.0
+    assert (yaw[-1] - yaw[0]) / (t[-1] - t[0]) == pytest.approx(rate, rel=1e-4)
+    bad = run("simulate", EX / "hale_wing.toml", "--t-end", "0.1", "--bank-angle-rad", "0.1")
+    assert bad.returncode == 2 and "--bank-angle-rad" in bad.stderr and "Traceback" not in bad.stderr

@@ -240,6 +240,29 @@ def _trim_controls(ft: Table) -> tuple[tuple[str, ...], tuple[TrimAxis, ...]]:
     return names, tuple(axes)
 
 
+def parse_trim_controls(value, source: str) -> tuple[tuple[str, ...], tuple[TrimAxis, ...]]:
+    """A ``trim_controls`` value given outside a file (Python, the command line), read as the
+    file's ``[flight] trim_controls``: a list of names (the pitch control first) or a table of
+    axes ``{pitch = ..., roll = ..., yaw = ...}``.
+
+    Parameters
+    ----------
+    value : list of str or dict
+        As in the file, e.g. ``{"pitch": "elevator", "roll": {"elevon_left": 1.0, "elevon_right":
+        -1.0}, "yaw": "differential_thrust"}``.
+    source : str
+        Where it came from, for the errors (e.g. "command line").
+
+    Returns
+    -------
+    names : tuple of str
+        The controls the axes move.
+    axes : tuple of TrimAxis
+        The axes (empty for a list: the pitch axis is its first name).
+    """
+    return _trim_controls(Table({"trim_controls": value}, "", source, ("trim_controls",)))
+
+
 def read_aero(top: Table, n_nodes: dict[str, int], locate) -> dict:
     """Keyword arguments of :class:`~flexbeam.model.aircraft.Aircraft` for the aerodynamic tables;
     ``locate(table)`` gives the NodeRef an engine table names (:class:`flexbeam.model.config.NodeLocator`)."""

@@ -28,6 +28,7 @@ import scipy.sparse as sp
 
 from ..errors import ConfigError, ConvergenceError
 from ..model.aircraft import Aircraft
+from ..model.config import with_trim_controls
 from ..engine.system import System
 from ..engine.trim_data import BETA_MAX_RAD, axis_inputs, trim_axes
 from ..system.setup import SystemSetup
@@ -558,8 +559,8 @@ class _TrimProblem:
 
 def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: float | None = None,
          flight_path_angle: float | None = None, bank_angle: float | None = None, load_factor: float | None = None,
-         sideslip: float | None = None, engine_out=(), initial: TrimResult | None = None, tol: float = 1e-9,
-         max_iter: int = 30, verbose: bool = False) -> TrimResult:
+         sideslip: float | None = None, engine_out=(), trim_controls=None, initial: TrimResult | None = None,
+         tol: float = 1e-9, max_iter: int = 30, verbose: bool = False) -> TrimResult:
     """Trim a free aircraft in steady flight: wings level, a coordinated turn, the instantaneous
     state of a pull-up or push-over, or straight flight in sideslip or with an engine out.
 
@@ -592,6 +593,11 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
     engine_out : str or sequence of str
         Engines without thrust: straight flight at zero sideslip (bank solved), or wings level
         with ``bank_angle=0`` (sideslip solved).
+    trim_controls : list of str or dict, optional
+        The trim axes instead of the file's ``[flight] trim_controls`` (the same forms, e.g.
+        ``{"pitch": "elevator", "roll": "aileron", "yaw": "rudder"}``;
+        :func:`flexbeam.with_trim_controls`, which builds a new aircraft and system: for a series
+        of trims make that aircraft once).  Needs an Aircraft, not a System.
     initial : TrimResult, optional
         Start from this trim (sweeps restart from the previous point); used when its system has
         the same unknowns as this one (the same aircraft, or a variant with the same mesh).
@@ -613,6 +619,13 @@ def trim(aircraft: Aircraft | System, airspeed: float | None = None, density: fl
         If Newton's method fails even with continuation in the weight and in the maneuver; the
         message says what was tried.
     """
+    if trim_controls is not None:
+        if isinstance(aircraft, SystemSetup):
+            raise ConfigError("trim_controls needs the Aircraft, not its System (the trim axes are part of the "
+                              "system's data)", source=aircraft.aircraft.source,
+                              hint="pass the aircraft, or build the system of flexbeam.with_trim_controls(aircraft, "
+                                   "trim_controls)")
+        aircraft = with_trim_controls(aircraft, trim_controls)
     system = aircraft if isinstance(aircraft, SystemSetup) else System.of(aircraft)
     ac = system.aircraft
     fl = ac.flight

@@ -46,7 +46,7 @@ from .aircraft import (PYTHON_SOURCE, Aircraft, Arc, Boundary, Joint, Member, No
                        Section)
 from .root_angle import pitch_aircraft
 
-__all__ = ["load_aircraft", "parse_aircraft"]
+__all__ = ["load_aircraft", "parse_aircraft", "with_trim_controls"]
 
 # Allowed keys of every kind of table.
 _TOP_KEYS = ("aircraft", "sections", "members", "joints", "point_masses", "loads", "boundary",
@@ -440,3 +440,42 @@ def load_aircraft(path: str | os.PathLike) -> Aircraft:
     """
     data = read_toml(path)
     return parse_aircraft(data, str(path))
+
+
+def with_trim_controls(aircraft: Aircraft, trim_controls, source: str = PYTHON_SOURCE) -> Aircraft:
+    """The aircraft with other trim axes than its file's (``[flight] trim_controls``): which
+    control trims pitch, roll and yaw in :func:`flexbeam.trim` and the analyses about a trim.
+
+    The result is a new aircraft (its own :class:`flexbeam.System`): make it once for a series of
+    trims.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    trim_controls : list of str or dict
+        As in the file: ``["elevator"]`` (the pitch control) or ``{"pitch": "elevator", "roll":
+        "aileron", "yaw": "rudder"}``; an axis may mix controls (``{"elevon_left": 1.0,
+        "elevon_right": -1.0}``, deflection per unit of the axis, rad/rad) and yaw may be
+        ``"differential_thrust"``.
+    source : str
+        Where ``trim_controls`` came from, for the errors.
+
+    Returns
+    -------
+    Aircraft
+
+    Raises
+    ------
+    ConfigError
+        If the value is malformed or names a control the aircraft does not have.
+    """
+    import dataclasses
+
+    from ..aero.reader import parse_trim_controls
+
+    names, axes = parse_trim_controls(trim_controls, source)
+    flight = dataclasses.replace(aircraft.flight, trim_controls=names, trim_axes=axes)
+    try:
+        return dataclasses.replace(aircraft, flight=flight).validate()
+    except ConfigError as exc:  # the value is the caller's, not the file's
+        raise ConfigError(exc.message, source=source, key=exc.key, hint=exc.hint) from None

@@ -359,6 +359,50 @@ def test_pull_up_is_the_instant_at_the_bottom(conventional):
     assert abs(tip[-1] - tip[0]) < 1e-3 * abs(tip[0])
 
 
+# ----------------------------------------------------------------------------- trim axes given by the caller
+
+def test_trim_axes_from_the_caller(conventional):
+    """``trim(..., trim_controls=...)`` (``flexbeam.with_trim_controls``, the CLI's
+    --trim-controls) replaces the file's axes.  The file's own table gives the file's trim (1e-12
+    in every unknown).  A roll axis mixing the rudder in (0.2 rad per rad of the axis) reaches the
+    same physical trim, a coordinated 0.05 rad turn: the same aileron and rudder deflections
+    (1e-9 rad), the rudder the sum of its two axes' parts (1e-12).  With the roll axis alone the
+    rudder stays at zero and the turn is held by the aileron and the bank."""
+    mu = 0.05
+    ref = trim(conventional, bank_angle=mu)
+    same = trim(conventional, bank_angle=mu, trim_controls={"pitch": "elevator", "roll": "aileron", "yaw": "rudder"})
+    assert np.max(np.abs(same.x - ref.x)) < 1e-12 * np.max(np.abs(ref.x))
+    mixed = trim(conventional, bank_angle=mu,
+                 trim_controls={"pitch": "elevator", "roll": {"aileron": 1.0, "rudder": 0.2}, "yaw": "rudder"})
+    ax = mixed.trim_axes
+    assert mixed.controls_rad["aileron"] == pytest.approx(ax["roll"], abs=1e-12)
+    assert mixed.controls_rad["rudder"] == pytest.approx(0.2 * ax["roll"] + ax["yaw"], abs=1e-12)
+    for c in ("elevator", "aileron", "rudder"):
+        assert mixed.controls_rad[c] == pytest.approx(ref.controls_rad[c], abs=1e-9)
+    assert mixed.sideslip_rad == pytest.approx(ref.sideslip_rad, abs=1e-9)
+    assert abs(ax["yaw"] - ref.trim_axes["yaw"]) > 1e-3 * abs(ref.trim_axes["yaw"])  # the axes did change
+    one = trim(conventional, bank_angle=mu, trim_controls={"pitch": "elevator", "roll": "aileron"})
+    assert set(one.trim_axes) == {"pitch", "roll"} and one.controls_rad["rudder"] == 0.0
+    assert np.max(np.abs(one.lateral_residual)) < 1e-8
+    assert one.turn_rate_rad_s == pytest.approx(G * np.tan(mu) / U, rel=1e-9)
+
+
+def test_trim_axes_from_the_caller_are_checked(conventional):
+    """An unknown control or a malformed value is a ConfigError naming the key; trim_controls
+    with a System (whose data hold the file's axes) is refused with the way out."""
+    import flexbeam as fb
+
+    with pytest.raises(ConfigError) as err:
+        trim(conventional, trim_controls={"pitch": "elevator", "roll": "flaperon"})
+    assert "flaperon" in str(err.value) and err.value.key.startswith("flight.trim_controls")
+    with pytest.raises(ConfigError) as err:
+        fb.with_trim_controls(conventional, {"roll": "aileron"}, source="command line")
+    assert "pitch" in str(err.value) and err.value.source == "command line"
+    with pytest.raises(ConfigError) as err:
+        trim(fb.System.of(conventional), trim_controls=["elevator"])
+    assert "with_trim_controls" in str(err.value)
+
+
 # ----------------------------------------------------------------------------- what cannot be trimmed
 
 def test_flying_wing_without_lateral_controls_refuses_turns():
