@@ -4,7 +4,8 @@ trim, and the maneuver envelope of the campaign example.
 Writes docs/figures/maneuvers_turn.png (the flying wing with elevons in its largest turns at zero
 sideslip and coordinated: deformed shapes seen from behind, spanwise bending, the elevons),
 maneuvers_pullup.png (the seed flying wing in pull-ups and push-overs up to the flap's limit:
-shapes and spanwise bending), maneuvers_capability.png (the largest bank angle and load factor
+shapes and spanwise bending), maneuvers_turn30_pullup2g.png (the flying wing with elevons at
+25 m/s in a 30 deg zero-sideslip turn and a 2 g pull-up: shapes, spanwise bending and torsion), maneuvers_capability.png (the largest bank angle and load factor
 against the airspeed) and maneuvers.json (the numbers the page quotes); with ``--campaign`` also
 runs examples/campaigns/flying_wing_maneuvers.toml (about 2 minutes on 2 cores) and copies its
 maneuver_envelope.png to docs/figures/maneuvers_campaign_envelope.png.
@@ -95,12 +96,7 @@ def main(campaign: bool):
     ax[2].set_xlabel("bank angle [deg] (zero-sideslip turn, 20 m/s)")
     ax[2].set_ylabel("elevon [deg] / yawing moment [N m]")
     ax[2].set_title("lateral trim", fontsize=9)
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(FIG / "maneuvers_turn.png", dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, "maneuvers_turn.png")
 
     # --- pull-ups and push-overs of the seed flying wing, up to the flap's limit
     n_top, t_top = _largest(lambda n: _try(fw, load_factor=n, bank_angle=0.0), 1.0, 3.0, 0.01)
@@ -117,12 +113,23 @@ def main(campaign: bool):
                      "cases": {lab: _trim_numbers(tr) for tr, lab in cases}}
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     _shapes(ax, cases, "seed flying wing: deformed shapes (20 m/s, 20 km)")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(FIG / "maneuvers_pullup.png", dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, "maneuvers_pullup.png")
+
+    # --- the issue's two figures on one aircraft: a 30 deg turn and a 2 g pull-up (25 m/s, where both trim)
+    V = 25.0
+    big = [(fb.trim(fwe, airspeed=V), "level 1 g"),
+           (fb.trim(fwe, airspeed=V, bank_angle=np.radians(30.0), sideslip=0.0), "zero-sideslip turn, bank 30 deg"),
+           (fb.trim(fwe, airspeed=V, load_factor=2.0, bank_angle=0.0), "pull-up 2 g")]
+    out["turn30_pullup2g"] = {"airspeed_m_s": V, "cases": {lab: _trim_numbers(tr) for tr, lab in big}}
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4))
+    _shapes(ax, big, f"flying wing with elevons, {V:g} m/s: seen from behind")
+    for tr, lab in big:
+        ms = tr.members["wing"]
+        ax[2].plot(-ms.positions[:, 1], ms.moments[:, 0], label=lab)
+    ax[2].set_xlabel("spanwise position, right positive [m]")
+    ax[2].set_ylabel("torsion moment M1 [N m]")
+    ax[2].set_title("spanwise torsion", fontsize=9)
+    _finish(fig, ax, "maneuvers_turn30_pullup2g.png")
 
     # --- capability against the airspeed
     speeds = [16.0, 18.0, 20.0, 22.0, 25.0]
@@ -156,6 +163,10 @@ def main(campaign: bool):
             out["campaign"] = {**res.summary(), "wall_time_s": res.wall_time_s,
                                "envelope": (Path(d) / "out" / "envelope.csv").read_text()}
             shutil.copyfile(Path(d) / "out" / "maneuver_envelope.png", FIG / "maneuvers_campaign_envelope.png")
+    elif (FIG / "maneuvers.json").exists():  # keep the last campaign's numbers
+        old = json.loads((FIG / "maneuvers.json").read_text())
+        if "campaign" in old:
+            out["campaign"] = old["campaign"]
     (FIG / "maneuvers.json").write_text(json.dumps(out, indent=1, default=float))
     print(json.dumps({k: v for k, v in out.items() if k != "campaign"}, indent=1, default=float)[:3000])
 
@@ -172,6 +183,18 @@ def _shapes(ax, cases, title):
     ax[1].set_xlabel("spanwise position, right positive [m]")
     ax[1].set_ylabel("flatwise bending moment M2 [N m]")
     ax[1].set_title("spanwise bending", fontsize=9)
+
+
+def _finish(fig, ax, name):
+    """Grid and legend on every panel; the figure written to docs/figures/``name`` and closed."""
+    import matplotlib.pyplot as plt
+
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(FIG / name, dpi=110)
+    plt.close(fig)
 
 
 def _trim_numbers(tr) -> dict:
