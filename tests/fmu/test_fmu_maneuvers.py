@@ -115,3 +115,35 @@ def test_maneuvers_beyond_the_aircraft_are_errors_with_the_reason(built, version
         assert s.value("trim_q_rad_s") == pytest.approx(9.80665 * 0.2 / 20.0, rel=1e-9)
     finally:
         s.close()
+
+
+def test_linear_model_of_the_fmu_about_a_turn(built, conventional):
+    """flexbeam.linearize_fmu with the maneuver as a parameter (trim_bank_angle_rad = 0.1): the
+    FMU trims the turn at initialisation and the operating point is Python's trim (1e-8); the
+    identified aileron step response (ERA on the FMU's own responses, flexbeam.linear.fmu_linear)
+    equals that of flexbeam.linearize about the same turn over 6 s: roll angle and sideslip within
+    0.5 % of their peaks (measured 0.11 % and 0.017 %: the FMU's BDF2 at 0.01 s against the
+    continuous model), the yaw rate within 5 % (measured 3.8 % at 0.5 s: the reference node's
+    rate carries the wing's chordwise vibration, which the FMU's step damps, as in
+    test_linear_model_about_a_turn_matches_nonlinear_responses)."""
+    pytest.importorskip("control")
+    from flexbeam.linear.fmu_linear import linearize_fmu
+
+    system, tr0 = conventional
+    tr = flexbeam.trim(system, initial=tr0, bank_angle=0.1)
+    names = ["roll_rad", "beta_rad", "r_rad_s"]
+    fmu = linearize_fmu(built.fmu("conventional", 2), ["aileron_rad"], names, duration_s=6.0,
+                        parameters={"trim_bank_angle_rad": 0.1})
+    op = fmu.operating_point
+    assert op["aileron_rad"] == pytest.approx(tr.controls_rad["aileron"], abs=1e-10)
+    assert op["roll_rad"] == pytest.approx(tr.roll_angle_rad, abs=1e-8)
+    assert op["beta_rad"] == pytest.approx(tr.sideslip_rad, abs=1e-8)
+    assert op["r_rad_s"] == pytest.approx(tr.body_rates_rad_s[2], abs=1e-8)
+    T = np.arange(121) * fmu.step_s
+    got = np.squeeze(fmu.step_response(T, input="aileron_rad").outputs)
+    lin = flexbeam.linearize(system, tr, inputs=["aileron_rad"], outputs=names).response(T, {"aileron_rad": 1.0})
+    for i, k in enumerate(names):
+        peak = np.max(np.abs(lin[k]))
+        assert peak > 0
+        tol = 0.05 if k == "r_rad_s" else 0.005
+        assert np.max(np.abs(got[i] - lin[k])) < tol * peak, (k, np.max(np.abs(got[i] - lin[k])) / peak)
