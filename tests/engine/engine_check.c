@@ -37,13 +37,10 @@ int main(int argc, char **argv)
         return 2;
     }
     size_t len;
-    unsigned char *img = slurp(argv[1], &len);
+    unsigned char *img;
     char msg[FB_MSG_LEN];
     fb_data ex;
-    if (!img || fb_data_read(argv[2], &ex, msg)) {
-        printf("cannot read the input files: %s\n", msg);
-        return 2;
-    }
+    if (read_inputs(argv, &img, &len, &ex)) return 2;
     int loops = atoi(argv[3]);
     const fb_entry *ye = fb_data_get(&ex, "y");
     double dt, tol;

@@ -28,14 +28,10 @@ int main(int argc, char **argv)
         return 2;
     }
     size_t len;
-    unsigned char *img = slurp(argv[1], &len);
+    unsigned char *img;
     char msg[FB_MSG_LEN];
     fb_data ex;
-    if (!img || fb_data_read(argv[2], &ex, msg)) {
-        printf("cannot read the input files: %s\n", msg);
-        free(img);
-        return 2;
-    }
+    if (read_inputs(argv, &img, &len, &ex)) return 2;
     const fb_entry *ce = fb_data_get(&ex, "cases");
     double tol;
     if (!ce || ce->ndim != 2 || ce->shape[1] != 8 || fb_data_scalar(&ex, "tol", &tol, msg)) {
