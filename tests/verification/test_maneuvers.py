@@ -467,6 +467,31 @@ def test_stability_and_linear_model_about_a_turn(conventional):
         assert sys_.output_labels[:2] == (outputs or list(lm.output_names))[:2]
 
 
+@pytest.mark.parametrize("args", [{"sideslip": 0.03}, {"bank_angle": 0.1, "sideslip": 0.0}],
+                         ids=["sideslip", "zero-sideslip turn"])
+def test_stability_and_linear_model_about_other_steady_trims(conventional, args):
+    """About a 0.03 rad sideslip and a zero-sideslip 0.1 rad turn (equilibria: the rates are
+    steady in the body axes): the five flight-dynamic roots are labelled once each and within
+    25 % of the level ones (measured: 0.24 % in the sideslip; in the turn 21 % for the slow spiral,
+    0.0230 against 0.0190 1/s, below 2 % for the others), and the linear model's poles are
+    stability's (1e-7 relative below 19 rad/s) but the altitude's zero root."""
+    from flexbeam.analysis.stability import stability
+    from flexbeam.linear.linearize import linearize
+
+    tr = trim(conventional, **args)
+    st = stability(conventional, tr, method="dense", max_frequency=20.0)
+    level = stability(conventional, trim(conventional))
+    for name in ("spiral", "Dutch roll", "phugoid", "short period", "roll"):
+        a, b = st.find(name), level.find(name)
+        assert len(a) == 1 and len(b) == 1, name
+        assert abs(a[0].eigenvalue - b[0].eigenvalue) < 0.25 * abs(b[0].eigenvalue), name
+    lm = linearize(conventional, tr)
+    ref = np.concatenate([st.eigenvalues, np.conj(st.eigenvalues[np.abs(st.eigenvalues.imag) > 0])])
+    p = lm.poles[np.abs(lm.poles) < 19.0]
+    extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+    assert len(extra) <= 1 and all(abs(l) < 1e-8 for l in extra)
+
+
 def test_linear_model_about_a_turn_matches_nonlinear_responses(conventional):
     """A 0.05 deg aileron step about the coordinated turn: the odd part of the nonlinear
     responses, (y(+u) - y(-u)) / 2, against the linear model's over 4 s (BDF2, dt 5 ms): roll
