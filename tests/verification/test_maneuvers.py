@@ -434,6 +434,21 @@ def test_maneuver_arguments_are_checked(conventional, args, key):
 
 # ----------------------------------------------------------------------------- linear models about maneuvers
 
+def _labelled_as_in_level(st, level, rel):
+    """The five flight-dynamic roots once each in ``st`` and ``level``, within ``rel`` of the level ones."""
+    for name in ("spiral", "Dutch roll", "phugoid", "short period", "roll"):
+        a, b = st.find(name), level.find(name)
+        assert len(a) == 1 and len(b) == 1, name
+        assert abs(a[0].eigenvalue - b[0].eigenvalue) < rel * abs(b[0].eigenvalue), name
+
+
+def _extra_poles(lm, eigenvalues):
+    """The linear model's poles below 19 rad/s that are not stability's ``eigenvalues`` (upper
+    half-plane) or their conjugates to 1e-7 relative."""
+    ref = np.concatenate([eigenvalues, np.conj(eigenvalues[np.abs(eigenvalues.imag) > 0])])
+    return [l for l in lm.poles[np.abs(lm.poles) < 19.0] if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+
+
 def test_stability_and_linear_model_about_a_turn(conventional):
     """About the coordinated 0.1 rad turn: stability labels the flight-dynamic roots as in level
     flight (spiral, Dutch roll, phugoid, short period, roll), each within 15 % of its level value
@@ -446,19 +461,13 @@ def test_stability_and_linear_model_about_a_turn(conventional):
 
     tr = trim(conventional, bank_angle=0.1)
     st = stability(conventional, tr, method="dense", max_frequency=20.0)
-    level = stability(conventional, trim(conventional))
-    for name in ("spiral", "Dutch roll", "phugoid", "short period", "roll"):
-        a, b = st.find(name), level.find(name)
-        assert len(a) == 1 and len(b) == 1, name
-        assert abs(a[0].eigenvalue - b[0].eigenvalue) < 0.15 * abs(b[0].eigenvalue), name
+    _labelled_as_in_level(st, stability(conventional, trim(conventional)), 0.15)
     for outputs in (None, ["roll_rad", "yaw_rad", "r_rad_s", "beta_rad", "load_factor"]):
         lm = linearize(conventional, tr, outputs=outputs)
         # (with the inertial axes the system also carries the gust-lag states: its own stability)
         ref = st.eigenvalues if lm.trim is tr else \
             stability(lm.trim.system, lm.trim, method="dense", max_frequency=20.0).eigenvalues
-        ref = np.concatenate([ref, np.conj(ref[np.abs(ref.imag) > 0])])
-        p = lm.poles[np.abs(lm.poles) < 19.0]
-        extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+        extra = _extra_poles(lm, ref)
         assert all(abs(l) < 1e-8 for l in extra) and len(extra) <= 2  # altitude, heading
         labels = [lab for _, lab in lm.describe_poles(1.0)]
         assert {"spiral", "Dutch roll", "phugoid"} <= set(labels)
@@ -480,15 +489,8 @@ def test_stability_and_linear_model_about_other_steady_trims(conventional, args)
 
     tr = trim(conventional, **args)
     st = stability(conventional, tr, method="dense", max_frequency=20.0)
-    level = stability(conventional, trim(conventional))
-    for name in ("spiral", "Dutch roll", "phugoid", "short period", "roll"):
-        a, b = st.find(name), level.find(name)
-        assert len(a) == 1 and len(b) == 1, name
-        assert abs(a[0].eigenvalue - b[0].eigenvalue) < 0.25 * abs(b[0].eigenvalue), name
-    lm = linearize(conventional, tr)
-    ref = np.concatenate([st.eigenvalues, np.conj(st.eigenvalues[np.abs(st.eigenvalues.imag) > 0])])
-    p = lm.poles[np.abs(lm.poles) < 19.0]
-    extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+    _labelled_as_in_level(st, stability(conventional, trim(conventional)), 0.25)
+    extra = _extra_poles(linearize(conventional, tr), st.eigenvalues)
     assert len(extra) <= 1 and all(abs(l) < 1e-8 for l in extra)
 
 
@@ -527,9 +529,5 @@ def test_linear_model_about_a_pull_up_is_the_instant():
     tr = trim(ac, load_factor=1.2, bank_angle=0.0)
     assert np.any(tr.rates() != 0)
     st = stability(ac, tr, method="dense", max_frequency=20.0)
-    ref = st.eigenvalues
-    ref = np.concatenate([ref, np.conj(ref[np.abs(ref.imag) > 0])])
-    lm = linearize(ac, tr)
-    p = lm.poles[np.abs(lm.poles) < 19.0]
-    extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+    extra = _extra_poles(linearize(ac, tr), st.eigenvalues)
     assert len(extra) <= 1 and all(abs(l) < 1e-8 for l in extra)
