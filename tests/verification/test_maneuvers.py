@@ -297,6 +297,21 @@ def test_trims_hold_in_simulate(conventional, args):
     assert o["beta_rad"][-1] == pytest.approx(tr.sideslip_rad, abs=1e-9)
 
 
+def test_flying_wing_turn_of_the_docs_holds_in_simulate():
+    """The flexible flying wing with elevons in the 30 deg zero-sideslip turn at 25 m/s of
+    docs/maneuvers.md (roll by the elevons, yaw by differential thrust; the tips 1.0 and 1.2 m
+    above the root) is held by 10 s of the nonlinear march like the conventional aircraft's trims
+    (1e-7 of every unknown's scale, measured 8e-14); the heading turns at the trim's rate (1e-9
+    relative)."""
+    ac = load_aircraft(EX / "flying_wing_elevons.toml")
+    tr = trim(ac, airspeed=25.0, bank_angle=np.radians(30.0), sideslip=0.0)
+    assert tr.thrust_per_engine_N[0] > tr.thrust_per_engine_N[1] > 0  # the outer (left) motor pulls harder
+    drift, h = _hold(ac, tr)
+    assert drift < 1e-7, drift
+    rate = np.polyfit(h.time_s, np.unwrap(h.outputs["yaw_rad"]), 1)[0]
+    assert rate == pytest.approx(tr.turn_rate_rad_s, rel=1e-9)
+
+
 def test_turn_by_load_factor_is_the_turn_at_its_bank(conventional):
     """trim(load_factor=n) is trim(bank_angle=arccos(1 / n)) (level flight): same unknowns to 1e-9."""
     n = 1.02
