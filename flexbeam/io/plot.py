@@ -214,7 +214,7 @@ def time_history_figure(fig, time_s, inputs, outputs, title: str, flat_note: boo
         fig.text(0.01, 0.005, "constant over the run: " + ", ".join(flat), fontsize=7, ha="left", va="bottom",
                  wrap=True)
     if not drawn:
-        axes[0].set_title("no signal varies over the run", fontsize=9)
+        axes[0].set_title("none of the plotted signals varies over the run", fontsize=9)
     fig.tight_layout(rect=(0, note / height, 1, 1))
     return {d[1]: ax for d, ax in zip(drawn, axes)} if drawn else {"": axes[0]}
 

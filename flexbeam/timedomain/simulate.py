@@ -334,9 +334,9 @@ class TimeHistory:
         """Plot the run: the inputs that vary (a gust or wind at the reference node, controls,
         thrust), then the outputs that vary, one panel each, angles in degrees.
 
-        Default outputs: airspeed, angle of attack, pitch, roll, load factor, each member's tip
-        deflection and root bending (``root_M2``) and torsion (``root_M1``) moments; a signal
-        that stays flat gets no panel but its value under the plot.
+        Default outputs: airspeed, angle of attack, pitch, roll, heading (yaw: it turns in a turn),
+        load factor, each member's tip deflection and root bending (``root_M2``) and torsion
+        (``root_M1``) moments; a signal that stays flat gets no panel but its value under the plot.
 
         Parameters
         ----------
@@ -356,7 +356,8 @@ class TimeHistory:
 
         plt = _pyplot()
         o = self.outputs
-        names = names or ([n for n in ("airspeed_m_s", "alpha_rad", "pitch_rad", "roll_rad", "load_factor") if n in o]
+        names = names or ([n for n in ("airspeed_m_s", "alpha_rad", "pitch_rad", "roll_rad", "yaw_rad", "load_factor")
+                           if n in o]
                           + [n for n in o if n.startswith("tip_dz")]
                           + [n for n in o if n.startswith("root_M2_")] + [n for n in o if n.startswith("root_M1_")])
         fig = plt.figure()
