@@ -100,6 +100,33 @@ def test_maneuver_cases_run_and_their_loads_enter_the_envelope(run):
     assert (out / "maneuver_envelope.png").stat().st_size > 10000 and (out / "envelope.png").exists()
 
 
+def test_campaign_plots_read_without_a_legend_hunt(run, tmp_path):
+    """The gust envelope, correlated-loads and maneuver plots are titled with the campaign, label
+    their loads in words with the unit drawn (a rate in deg/s, its data in rad/s), carry no offset
+    on any axis, and the envelope's legend of many curves sits under the panels."""
+    from flexbeam.campaign.outputs import _results, envelope
+    from flexbeam.campaign.plots import plot_correlated, plot_envelope, plot_maneuvers
+
+    path, out, _ = run
+    results = _results(load_campaign(path).cases(), out)
+    gusts = [(c, r) for c, r in results if r.get("kind") == "gust"]
+    figs = {"gust envelope": plot_envelope(gusts, tmp_path / "e.png", title="conventional maneuvers"),
+            "correlated loads": plot_correlated(gusts, envelope(gusts), tmp_path / "c.png",
+                                                title="conventional maneuvers"),
+            "maneuver loads": plot_maneuvers(results, tmp_path / "m.png", title="conventional maneuvers")}
+    for what, fig in figs.items():
+        assert fig._suptitle.get_text().startswith(f"conventional maneuvers: {what}")
+        labels = [ax.get_ylabel() for ax in fig.axes if ax.get_ylabel()]
+        assert labels and not [lb for lb in labels if "rad" in lb or "_" in lb.split("[")[0]], labels
+        fig.canvas.draw()
+        assert all(f.get_offset() == "" for ax in fig.axes for f in (ax.xaxis.get_major_formatter(),
+                                                                       ax.yaxis.get_major_formatter()))
+    ylabels = [ax.get_ylabel() for ax in figs["maneuver loads"].axes]
+    assert "pitch rate\n[deg/s]" in ylabels and "root bending M2, wing\n[N.m]" in ylabels, ylabels
+    env = figs["gust envelope"]
+    assert env.legends and env.axes[0].get_legend() is None  # under the panels, not on the first
+
+
 def test_steady_maneuver_loads_are_the_trims(run):
     """The 1.5 g pull-up case's root bending and load factor are those of flexbeam.trim's
     pull-up (to 1e-9)."""

@@ -29,6 +29,13 @@ def _suptitle(fig, text: str) -> None:
     fig.suptitle("\n".join(textwrap.wrap(text, width=max(int(13 * fig.get_figwidth()), 40))), fontsize=10)
 
 
+def _label(name: str, unit: str) -> str:
+    """An axis label: the load in words (as the time-history plots), its unit drawn."""
+    from ..io.plot import signal_words
+
+    return f"{signal_words(name)} [{unit}]"
+
+
 def _plain(ax) -> None:
     from ..io.plot import plain_axis
 
@@ -46,7 +53,7 @@ def _varying(results) -> list:
             if max(max(abs(r["loads"][n]["max"]), abs(r["loads"][n]["min"])) for _, r in results) > 1e-10]
 
 
-def plot_envelope(results, path, loads=None, title: str = "") -> None:
+def plot_envelope(results, path, loads=None, title: str = ""):
     """Peak loads of the gust cases: against the gradient length H (a line per airspeed,
     direction and mass case: solid the maximum, dashed the minimum) and, over every H,
     against the airspeed.
@@ -60,6 +67,11 @@ def plot_envelope(results, path, loads=None, title: str = "") -> None:
         Default: every monitored load.
     title : str
         The campaign: its name and what it flies (and the aircraft).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        The figure written (closed), None when there is nothing to draw.
     """
     plt = _pyplot()
     g = _gusts(results)
@@ -86,7 +98,7 @@ def plot_envelope(results, path, loads=None, title: str = "") -> None:
             hi = max(t[1]["loads"][name]["max"] for t in items)
             lo = min(t[1]["loads"][name]["min"] for t in items)
             s[v] = (max(hi, s.get(v, (hi, lo))[0]), min(lo, s.get(v, (hi, lo))[1]))
-        ax.set_ylabel(f"{name}\n[{unit}]", fontsize=8)
+        ax.set_ylabel(_label(name, unit).replace(" [", "\n["), fontsize=8)
         ax.grid(True, alpha=0.3)
         for (mass, rho), s in speeds[name].items():
             V = sorted(s)
@@ -95,7 +107,11 @@ def plot_envelope(results, path, loads=None, title: str = "") -> None:
         ax2.grid(True, alpha=0.3)
         _plain(ax)
         _plain(ax2)
-    axes[0, 0].legend(fontsize=6, ncol=2)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    rows = -(-len(labels) // 4)
+    legend_in = 0.14 * rows + 0.1  # inches under the panels
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=6, frameon=False,
+               title="solid max, dashed min", title_fontsize=6)
     axes[0, 1].legend(fontsize=6)
     axes[-1, 0].set_xlabel("gust gradient length H [m]")
     axes[-1, 1].set_xlabel("airspeed [m/s] (envelope over H and direction)")
@@ -103,9 +119,10 @@ def plot_envelope(results, path, loads=None, title: str = "") -> None:
     axes[0, 1].set_title("envelope against airspeed", fontsize=9)
     if title:
         _suptitle(fig, f"{title}: gust envelope ({len(g)} gust cases)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, (legend_in + 0.15) / fig.get_figheight(), 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return fig
 
 
 def _pairs(names, ranges):
@@ -124,7 +141,7 @@ def _pairs(names, ranges):
     return pairs or ([tuple(names[:2])] if len(names) >= 2 else [])
 
 
-def plot_correlated(results, env, path, title: str = "") -> None:
+def plot_correlated(results, env, path, title: str = ""):
     """Correlated loads: the simultaneous values of two loads (bending and torsion, see :func:`_pairs`) over every gust case's time
     history (grey), with the cases giving the envelope's extremes of either marked.
 
@@ -137,6 +154,11 @@ def plot_correlated(results, env, path, title: str = "") -> None:
         PNG file.
     title : str
         The campaign: its name and what it flies (and the aircraft).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        The figure written (closed), None when there is nothing to draw.
     """
     plt = _pyplot()
     g = _gusts(results)
@@ -162,8 +184,8 @@ def plot_correlated(results, env, path, title: str = "") -> None:
             i = int(np.argmin(np.abs(np.asarray(r["t_s"]) - t)))
             ax.plot(fa * r["series"][a][i], fb * r["series"][b][i], "os^v"[k], ms=7,
                     label=f"{lab}: {cid}")
-        ax.set_xlabel(f"{a} [{ua}]")
-        ax.set_ylabel(f"{b} [{ub}]")
+        ax.set_xlabel(_label(a, ua))
+        ax.set_ylabel(_label(b, ub))
         ax.grid(True, alpha=0.3)
         _plain(ax)
         ax.legend(fontsize=6)
@@ -173,9 +195,10 @@ def plot_correlated(results, env, path, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return fig
 
 
-def plot_maneuvers(results, path, loads=None, title: str = "") -> None:
+def plot_maneuvers(results, path, loads=None, title: str = ""):
     """The maneuver loads: every monitored load at the steady pull-ups and push-overs against
     their load factor (a line per airspeed and mass case), the turns (triangles at their load
     factor), and the extremes of the checked pitch maneuvers and rolls (their largest and
@@ -190,6 +213,11 @@ def plot_maneuvers(results, path, loads=None, title: str = "") -> None:
         Default: every monitored load that varies.
     title : str
         The campaign: its name and what it flies (and the aircraft).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        The figure written (closed), None when there is nothing to draw.
     """
     plt = _pyplot()
     m = [(c, r) for c, r in results if r.get("kind") in ("maneuver", "checked_pitch", "roll")
@@ -219,7 +247,7 @@ def plot_maneuvers(results, path, loads=None, title: str = "") -> None:
             elif c.kind == "roll":
                 n = c.params["load_factor"]
                 ax.plot([n, n], [f * v["min"], f * v["max"]], "D-", ms=4, color="tab:green", alpha=0.7)
-        ax.set_ylabel(f"{name}\n[{unit}]", fontsize=8)
+        ax.set_ylabel(_label(name, unit).replace(" [", "\n["), fontsize=8)
         ax.grid(True, alpha=0.3)
         _plain(ax)
     axes[0, 0].plot([], [], "^", color="k", label="steady turns")
@@ -233,3 +261,4 @@ def plot_maneuvers(results, path, loads=None, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return fig

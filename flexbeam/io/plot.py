@@ -111,7 +111,8 @@ _WORDS = {"airspeed": "airspeed", "alpha": "angle of attack", "beta": "sideslip"
           "w": "vertical speed w"}
 _MEMBER_WORDS = (("tip_dz_", "tip deflection (up), "), ("root_M1_", "root torsion M1, "),
                  ("root_M2_", "root bending M2, "), ("root_M3_", "root chordwise bending M3, "),
-                 ("max_alpha_", "largest angle of attack, "), ("thrust_", "thrust, "))
+                 ("root_F1_", "root axial force F1, "), ("root_F2_", "root chordwise shear F2, "),
+                 ("root_F3_", "root shear F3, "), ("max_alpha_", "largest angle of attack, "), ("thrust_", "thrust, "))
 
 
 def signal_words(name: str) -> str:
