@@ -11,9 +11,13 @@ needs nothing beyond libc and libm.  Its parts:
   (:func:`flexbeam.engine.data.engine_arrays` at the build-time trim) plus the wrapper's
   ``fmu.*`` variable table (names, kinds, limits, start values, the GUID); the aircraft file
   goes next to it as ``aircraft.toml`` for reference.
-* ``sources/``: the C sources of the binary (``engine/``, ``fmi/``), listed in the model
+* ``sources/``: the C sources of the binary (``engine/``, ``fmi/``, ``include/`` with the
+  contract header and the standard FMI headers of the version), listed in the model
   description's ``SourceFiles`` (FMI 2.0) or ``sources/buildDescription.xml`` (FMI 3.0), so an
-  importer on another platform can compile the FMU with the standard FMI headers.
+  importer on another platform can compile the FMU.  ``include/fb_prefix.h`` defines the model
+  identifier as the prefix of every external name (the FMI functions' too), so the sources of
+  several FMUs link into one program; a shared library is built with
+  ``FMI2_OVERRIDE_FUNCTION_PREFIX`` / ``FMI3_OVERRIDE_FUNCTION_PREFIX`` (the standard names).
 * ``binaries/<platform>/``: only the binary built (and loadable) here.
 
 Parameters: ``internal_step_s`` (largest internal step), ``initial_altitude_m`` (offsets the
@@ -51,6 +55,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ENGINE_DIR = HERE / "engine"
 FMI_DIR = HERE / "fmi"
+INCLUDE_DIR = HERE / "include"
 DATA_FILE = "flexbeam_model.fbd"
 AIRCRAFT_FILE = "aircraft.toml"
 FMU_FORMAT = 1  # FB_FMU_FORMAT of fmi_common.h
@@ -62,8 +67,14 @@ TRIM_REPORT = {"alpha": 0, "pitch": 1, "thrust": 2, "control": 3, "flight_path_a
 PARAM_IDS = {"internal_step_s": 0, "initial_altitude_m": 1, "trim_airspeed_m_s": 2, "trim_density_kg_m3": 3,
              "trim_flight_path_angle_rad": 4}
 
-# SI base-unit exponents of the units used (BaseUnit attributes, FMI 2.0 and 3.0)
+# limits of fmu_src/include/fb_engine.h the model description declares (FB_INTERNAL_STEP_MIN,
+# FB_INTERNAL_STEP_MAX, FB_MAX_INTERNAL_STEPS, FB_TRIM_AIRSPEED_MIN, FB_TRIM_DENSITY_MIN)
+LIMITS = {"internal_step_min": 1e-9, "internal_step_max": 1.0, "max_internal_steps": 100000,
+          "trim_airspeed_min": 0.1, "trim_density_min": 1e-6}
+
+# SI base-unit exponents of the units used (BaseUnit attributes, FMI 2.0 and 3.0); "1": dimensionless
 UNITS = {
+    "1": {},
     "m": {"m": 1},
     "s": {"s": 1},
     "m/s": {"m": 1, "s": -1},
@@ -77,11 +88,10 @@ LOG_CATEGORIES = (("logStatusWarning", "Warnings"), ("logStatusError", "Errors (
                   ("logAll", "Everything else, with logging on"))
 
 
-def fmi_headers() -> Path:
-    """FMPy's folder of the standard FMI 2.0 / 3.0 headers (fmi2Functions.h, fmi3Functions.h)."""
-    import fmpy
-
-    return Path(fmpy.__file__).resolve().parent / "c-code"
+def fmi_headers(fmi_version: int) -> Path:
+    """The folder of the standard FMI headers of ``fmi_version`` (2 or 3), vendored unchanged
+    from modelica/fmi-standard with their license (``fmu_src/include/fmi2``, ``fmi3``)."""
+    return INCLUDE_DIR / f"fmi{fmi_version}"
 
 
 def platform_folder(fmi_version: int) -> tuple[str, str]:
@@ -108,12 +118,24 @@ def source_files(fmi_version: int) -> list[str]:
     return engine + ["fmi/fmi_common.c", f"fmi/fmi{fmi_version}Functions.c"]
 
 
-def _stage_sources(dest: Path) -> None:
-    for sub, src in (("engine", ENGINE_DIR), ("fmi", FMI_DIR)):
+def _stage_sources(dest: Path, fmi_version: int, model_identifier: str) -> None:
+    """The C tree of the binary into ``dest`` (an FMU's ``sources``): engine/, fmi/, include/
+    with the FMI headers of this version, and ``include/fb_prefix.h`` naming the prefix."""
+    folders = (("engine", ENGINE_DIR), ("fmi", FMI_DIR), ("include", INCLUDE_DIR),
+               (f"include/fmi{fmi_version}", fmi_headers(fmi_version)))
+    for sub, src in folders:
         (dest / sub).mkdir(parents=True, exist_ok=True)
         for f in sorted(src.iterdir()):
-            if f.suffix in (".c", ".h"):
+            if f.is_file() and (f.suffix in (".c", ".h") or f.name == "LICENSE.txt"):
                 shutil.copy2(f, dest / sub / f.name)
+    prefix = f"{model_identifier}_"
+    (dest / "include" / "fb_prefix.h").write_text(
+        "/* fb_prefix.h of this source FMU (written by the FMU builder; see fmu_src/include/fb_prefix.h):\n"
+        " * every external name gets the model identifier as its prefix. */\n"
+        "#ifndef FB_PREFIX_H\n#define FB_PREFIX_H\n"
+        f"#define FB_PREFIX {prefix}\n"
+        f"#if !defined(FMI{fmi_version}_FUNCTION_PREFIX)\n#define FMI{fmi_version}_FUNCTION_PREFIX {prefix}\n#endif\n"
+        "#endif\n")
 
 
 def variables(system, tr, internal_step_s: float) -> list[dict]:
@@ -140,20 +162,22 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
 
     ac = system.aircraft
     inf = float("inf")
-    step = dict(name="internal_step_s", causality="parameter", unit="s", start=float(internal_step_s), min=1e-9,
-                max=inf, description="Largest internal time step; a communication step is split evenly into such steps")
+    step = dict(name="internal_step_s", causality="parameter", unit="s", start=float(internal_step_s),
+                min=LIMITS["internal_step_min"], max=LIMITS["internal_step_max"],
+                description="Largest internal time step; a communication step is split evenly into such steps "
+                            f"(at most {LIMITS['max_internal_steps']} per doStep: a longer doStep is discarded)")
     if isinstance(tr, StaticResult):
         return _tunnel_variables(system, tr, step)
     v = [
         step,
         dict(name="initial_altitude_m", causality="parameter", unit="m", start=0.0, min=-inf, max=inf,
              description="Altitude at the start (offsets the altitude_m output only)"),
-        dict(name="trim_airspeed_m_s", causality="parameter", unit="m/s", start=float(tr.airspeed_m_s), min=0.0,
-             max=inf, description="Airspeed of the trim the run starts from: at initialisation the FMU trims at "
+        dict(name="trim_airspeed_m_s", causality="parameter", unit="m/s", start=float(tr.airspeed_m_s),
+             min=LIMITS["trim_airspeed_min"], max=inf, description="Airspeed of the trim the run starts from: at initialisation the FMU trims at "
                                   "this airspeed, trim_density_kg_m3 and trim_flight_path_angle_rad, starting from "
                                   "the trim computed at build time (the default); a trim that fails is an error"),
-        dict(name="trim_density_kg_m3", causality="parameter", unit="kg/m3", start=float(tr.density_kg_m3), min=0.0,
-             max=inf, description="Air density of the trim the run starts from (trimmed at initialisation); the "
+        dict(name="trim_density_kg_m3", causality="parameter", unit="kg/m3", start=float(tr.density_kg_m3),
+             min=LIMITS["trim_density_min"], max=inf, description="Air density of the trim the run starts from (trimmed at initialisation); the "
                                   "density_kg_m3 input starts at it unless set"),
     ]
     glide = system.layout.n_engines == 0
@@ -173,7 +197,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
                       description=s["description"]))
     for o in output_signals(system) + validity_signals(system):
-        v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
+        v.append(dict(name=o["name"], causality="output", unit=o["unit"] or "1", description=o["description"],
                       start=0.0, min=-inf, max=inf))
     # the trim's values: calculated parameters (the trim at initialisation), other controls 0
     trim_ctl = ac.flight.trim_controls[0]
@@ -205,7 +229,8 @@ def _tunnel_variables(system, st, step: dict) -> list[dict]:
     inf = float("inf")
     airspeed = float(np.linalg.norm(st.u[system.layout.u_wind]))
     v = [step,
-         dict(name="tunnel_airspeed_m_s", causality="parameter", unit="m/s", start=airspeed, min=0.0, max=inf,
+         dict(name="tunnel_airspeed_m_s", causality="parameter", unit="m/s", start=airspeed,
+              min=LIMITS["trim_airspeed_min"], max=inf,
               description="Tunnel flow speed (along -x of the file frame) of the static aeroelastic equilibrium "
                           "the run starts from: at initialisation the FMU re-solves it at this speed, starting "
                           "from the one computed at build time (the default); a solve that fails is an error",
@@ -215,7 +240,7 @@ def _tunnel_variables(system, st, step: dict) -> list[dict]:
         v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
                       description=s["description"]))
     for o in output_signals(system) + validity_signals(system):  # (a clamped root's pose stays constant)
-        v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
+        v.append(dict(name=o["name"], causality="output", unit=o["unit"] or "1", description=o["description"],
                       start=0.0, min=-inf, max=inf))
     return v
 
@@ -269,7 +294,7 @@ def model_description(fmi_version: int, table: list[dict], *, model_identifier: 
                            maxOutputDerivativeOrder="0", canRunAsynchronuously="false",
                            canBeInstantiatedOnlyOncePerProcess="false", canNotUseMemoryManagementFunctions="true",
                            canGetAndSetFMUstate="true", canSerializeFMUstate="true",
-                           providesDirectionalDerivative="true")
+                           providesDirectionalDerivative="false")
         files = ET.SubElement(cs, "SourceFiles")
         for f in source_files(2):
             ET.SubElement(files, "File", name=f)
@@ -279,7 +304,7 @@ def model_description(fmi_version: int, table: list[dict], *, model_identifier: 
                           version=version, variableNamingConvention="flat")
         ET.SubElement(root, "CoSimulation", modelIdentifier=model_identifier, needsExecutionTool="false",
                       canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="true",
-                      canSerializeFMUState="true", providesDirectionalDerivatives="true",
+                      canSerializeFMUState="true", providesDirectionalDerivatives="false",
                       providesAdjointDerivatives="false", canHandleVariableCommunicationStepSize="true",
                       hasEventMode="false", providesIntermediateUpdate="false",
                       canReturnEarlyAfterIntermediateUpdate="false", maxOutputDerivativeOrder="0")
@@ -366,6 +391,11 @@ def build_description(model_identifier: str) -> bytes:
     sfs = ET.SubElement(bc, "SourceFileSet", language="C99")
     for f in source_files(3):
         ET.SubElement(sfs, "SourceFile", name=f)
+    ET.SubElement(sfs, "PreprocessorDefinition", name="FMI3_OVERRIDE_FUNCTION_PREFIX", optional="true",
+                  description="Define to build a shared library exporting the standard names; without it every "
+                              f"external name has the prefix {model_identifier}_ (sources/include/fb_prefix.h), so "
+                              "several FMUs link into one program")
+    ET.SubElement(sfs, "IncludeDirectory", name="include/fmi3")
     ET.SubElement(bc, "Library", name="m", description="the C maths library (not needed on Windows)")
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
@@ -384,7 +414,8 @@ def compile_binary(sources_dir: Path, fmi_version: int, out: Path, extra=()) -> 
 
     files = [str(sources_dir / f) for f in source_files(fmi_version)]
     cmd = [*compiler().split(), "-shared", "-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra",
-           *extra, f"-I{fmi_headers()}", *files, "-o", str(out), "-lm"]
+           f"-DFMI{fmi_version}_OVERRIDE_FUNCTION_PREFIX", *extra,
+           f"-I{sources_dir / 'include' / f'fmi{fmi_version}'}", *files, "-o", str(out), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"compiling the FMU binary failed ({' '.join(cmd)}):\n{proc.stderr}")
@@ -483,7 +514,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     with tempfile.TemporaryDirectory(prefix="flexbeam_fmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "sources"
-        _stage_sources(src)
+        _stage_sources(src, fmi_version, ident)
         binary = compile_binary(src, fmi_version, tmp / f"{ident}{suffix}")
         part = out.with_name(out.name + ".part")
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:

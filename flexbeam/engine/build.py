@@ -15,6 +15,8 @@ import tempfile
 from pathlib import Path
 
 ENGINE_DIR = Path(__file__).resolve().parents[1].parent / "fmu_src" / "engine"
+#: The public contract header and the namespace header the sources include (fmu_src/include).
+INCLUDE_DIR = ENGINE_DIR.parent / "include"
 #: Flags of the cached library (optimised, warnings on; tests add -Werror and sanitizers).
 DEFAULT_FLAGS = ("-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra")
 
@@ -97,7 +99,7 @@ def library(extra: tuple[str, ...] = ()) -> Path:
     Path
     """
     h = hashlib.sha256()
-    for src in sources() + sorted(ENGINE_DIR.glob("*.h")):
+    for src in sources() + sorted(ENGINE_DIR.glob("*.h")) + sorted(INCLUDE_DIR.glob("*.h")):
         h.update(src.name.encode())
         h.update(src.read_bytes())
     h.update(" ".join((*DEFAULT_FLAGS, *extra, os.environ.get("CC", ""))).encode())

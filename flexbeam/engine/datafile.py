@@ -1,6 +1,7 @@
 """The engine's model data file: named float64/int32 arrays in a versioned, checksummed binary.
 
-The format is documented in ``fmu_src/engine/fb_data.h`` (version :data:`VERSION`).  Python
+The format is documented in ``fmu_src/include/fb_engine.h`` ("model data image", version
+:data:`VERSION` = FB_DATA_VERSION).  Python
 writes it from a :class:`flexbeam.System`; the C engine reads it and makes no modelling choices
 of its own.
 """
@@ -12,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 MAGIC = b"FBMODEL\0"
-VERSION = 1
+VERSION = 2  # FB_DATA_VERSION: 2 has the FNV-1a offset basis of the standard (1 had a digit dropped)
 
 
 class ModelDataError(ValueError):
@@ -20,8 +21,9 @@ class ModelDataError(ValueError):
 
 
 def fnv1a(data: bytes) -> int:
-    """FNV-1a 64-bit hash (the file's checksum)."""
-    h = 1469598103934665603
+    """FNV-1a 64-bit hash (the file's checksum; offset basis and prime FB_FNV_OFFSET, FB_FNV_PRIME of
+    fb_engine.h, the standard's: Fowler, Noll, Vo, IETF draft-eastlake-fnv)."""
+    h = 14695981039346656037
     for b in data:
         h ^= b
         h = (h * 1099511628211) & 0xFFFFFFFFFFFFFFFF

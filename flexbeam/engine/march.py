@@ -67,13 +67,13 @@ def engine_library(extra: tuple[str, ...] = ()) -> C.CDLL:
     vp = C.c_void_p
     sigs = {
         "fb_lu_create": (C.c_int, [C.c_int, _ip, _ip, C.POINTER(vp), C.c_char_p]),
-        "fb_lu_destroy": (None, [vp]),
+        "fb_lu_free": (None, [vp]),
         "fb_lu_factor": (C.c_int, [vp, _dp]),
         "fb_lu_solve": (C.c_int, [vp, _dp]),
         "fb_lu_bandwidth": (None, [vp, _ip, _ip]),
         "fb_lu_memory": (C.c_size_t, [vp]),
         "fb_march_create": (C.c_int, [C.POINTER(FbDae), C.POINTER(MarchOptions), C.POINTER(vp), C.c_char_p]),
-        "fb_march_destroy": (None, [vp]),
+        "fb_march_free": (None, [vp]),
         "fb_march_init": (C.c_int, [vp, C.c_double, _dp, _dp, _dp, _dp, _dp]),
         "fb_march_step": (C.c_int, [vp, _dp, C.c_double, C.c_int]),
         "fb_march_state_len": (C.c_size_t, [vp]),
@@ -128,7 +128,7 @@ class BandLU:
     def __del__(self):
         h = getattr(self, "_h", None)
         if h:
-            self._lib.fb_lu_destroy(h)
+            self._lib.fb_lu_free(h)
             self._h = C.c_void_p()
 
     @property
@@ -311,7 +311,7 @@ class NativeStepper:
     def __del__(self):
         h = getattr(self, "_h", None)
         if h:
-            self._lib.fb_march_destroy(h)
+            self._lib.fb_march_free(h)
             self._h = C.c_void_p()
 
     # ---------------------------------------------------------------- state

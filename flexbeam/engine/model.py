@@ -32,8 +32,8 @@ def load_library(extra: tuple[str, ...] = ()) -> ctypes.CDLL:
     lib.fb_data_parse.restype = ip
     lib.fb_data_free.argtypes = [ctypes.POINTER(FbData)]
     lib.fb_data_free.restype = None
-    lib.fb_model_open.argtypes = [ctypes.POINTER(FbData), ctypes.POINTER(vp), cp]
-    lib.fb_model_open.restype = ip
+    lib.fb_model_create.argtypes = [ctypes.POINTER(FbData), ctypes.POINTER(vp), cp]
+    lib.fb_model_create.restype = ip
     lib.fb_model_free.argtypes = [vp]
     lib.fb_model_free.restype = None
     lib.fb_model_f.argtypes = [vp, dp, dp, dp]
@@ -87,7 +87,7 @@ class NativeModel:
             raise EngineError(rc, msg.value.decode(errors="replace"))
         handle = ctypes.c_void_p()
         try:
-            rc = self._lib.fb_model_open(ctypes.byref(d), ctypes.byref(handle), msg)
+            rc = self._lib.fb_model_create(ctypes.byref(d), ctypes.byref(handle), msg)
         finally:
             self._lib.fb_data_free(ctypes.byref(d))  # the model keeps copies of what it needs
         if rc:

@@ -36,7 +36,7 @@ def lib():
         L = ct.CDLL(str(build.library()))
         vp, i, d, s = ct.c_void_p, ct.c_int, ct.c_double, ct.c_char_p
         sig = {
-            "fb_engine_create": ([ct.c_char_p, ct.c_size_t, s], vp),
+            "fb_engine_create": ([ct.c_char_p, ct.c_size_t, ct.POINTER(vp), s], i),
             "fb_engine_free": ([vp], None),
             "fb_engine_message": ([vp], s),
             "fb_engine_n_inputs": ([vp], i), "fb_engine_n_outputs": ([vp], i),
@@ -47,7 +47,7 @@ def lib():
             "fb_engine_set_input": ([vp, i, d], i), "fb_engine_get_input": ([vp, i], d),
             "fb_engine_set_gust": ([vp, d, d, d, F64], i),
             "fb_engine_set_gust_field": ([vp, d, d, d, F64], i),
-            "fb_engine_clear_gust": ([vp], None),
+            "fb_engine_clear_gust": ([vp], i),
             "fb_engine_step": ([vp, d, i], i), "fb_engine_time": ([vp], d),
             "fb_engine_outputs": ([vp, F64], i),
             "fb_engine_n_unknowns": ([vp], i), "fb_engine_x": ([vp], F64), "fb_engine_xdot": ([vp], F64),
@@ -130,9 +130,11 @@ class NativeEngine:
             extra = static_arrays(system, trim) if isinstance(trim, StaticResult) else trim_arrays(system, trim)
             self.image = datafile.to_bytes({**engine_arrays(system, x0, u0, **kwargs), **extra})
         msg = ct.create_string_buffer(MSG_LEN)
-        self._e = self._lib.fb_engine_create(self.image, len(self.image), msg)
-        if not self._e:
-            raise EngineError(2, f"the engine could not be created: {msg.value.decode()}")
+        e = ct.c_void_p()
+        rc = self._lib.fb_engine_create(self.image, len(self.image), ct.byref(e), msg)
+        if rc:
+            raise EngineError(rc, f"the engine could not be created: {msg.value.decode()}")
+        self._e = e.value
         L = self._lib
         self.input_names = [L.fb_engine_input_name(self._e, k).decode() for k in range(L.fb_engine_n_inputs(self._e))]
         self.output_names = [L.fb_engine_output_name(self._e, k).decode()
@@ -185,7 +187,7 @@ class NativeEngine:
 
     def clear_gust(self):
         """No gust."""
-        self._lib.fb_engine_clear_gust(self._e)
+        self._check(self._lib.fb_engine_clear_gust(self._e), "clear_gust")
 
     def step(self, dt: float, restart: bool = False):
         """Advance by ``dt`` (fb_engine_step)."""

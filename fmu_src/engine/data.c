@@ -1,4 +1,4 @@
-/* Model data files: see fb_data.h for the format. */
+/* Model data images: see ../include/fb_engine.h ("model data image") for the format. */
 #include "fb_data.h"
 #include "fb_dae.h"
 
@@ -8,10 +8,10 @@
 
 uint64_t fb_fnv1a(const unsigned char *p, size_t n)
 {
-    uint64_t h = 1469598103934665603ULL;
+    uint64_t h = (uint64_t)FB_FNV_OFFSET;
     for (size_t i = 0; i < n; i++) {
         h ^= p[i];
-        h *= 1099511628211ULL;
+        h *= (uint64_t)FB_FNV_PRIME;
     }
     return h;
 }
@@ -26,7 +26,7 @@ static uint64_t rd_u(const unsigned char *p, int nbytes)
 int fb_data_parse(const unsigned char *bytes, size_t len, fb_data *out, char *msg)
 {
     memset(out, 0, sizeof *out);
-    if (len < 24 || memcmp(bytes, "FBMODEL\0", 8) != 0) {
+    if (!bytes || len < 24 || memcmp(bytes, FB_DATA_MAGIC, 8) != 0) {
         snprintf(msg, FB_MSG_LEN, "not a flexbeam model file (bad magic or too short: %zu bytes)", len);
         return FB_ERR_DATA;
     }
@@ -41,8 +41,12 @@ int fb_data_parse(const unsigned char *bytes, size_t len, fb_data *out, char *ms
         snprintf(msg, FB_MSG_LEN, "model file checksum mismatch: the file is truncated or corrupted");
         return FB_ERR_DATA;
     }
-    unsigned char *buf = malloc(len);
     uint32_t count = (uint32_t)rd_u(bytes + 12, 4);
+    if (count > (len - 24) / 5 || count > INT32_MAX) { /* an entry takes 5 bytes at least */
+        snprintf(msg, FB_MSG_LEN, "model file is malformed (%u arrays announced in %zu bytes)", count, len);
+        return FB_ERR_DATA;
+    }
+    unsigned char *buf = malloc(len);
     fb_entry *e = calloc(count ? count : 1, sizeof *e);
     if (!buf || !e) {
         free(buf);
@@ -65,17 +69,23 @@ int fb_data_parse(const unsigned char *bytes, size_t len, fb_data *out, char *ms
         pos += 2;
         if ((e[i].dtype != FB_F64 && e[i].dtype != FB_I32) || e[i].ndim > 4 || pos + 8 * (size_t)e[i].ndim > end)
             goto truncated;
+        /* every size checked before it is used: each dimension below the image's length, the
+         * running product of them within the bytes left (checked before each multiplication: no
+         * int64 overflow), then the data */
         int64_t size = 1;
+        const int64_t elem = e[i].dtype == FB_F64 ? 8 : 4;
         for (int k = 0; k < e[i].ndim; k++) {
-            e[i].shape[k] = (int64_t)rd_u(buf + pos, 8);
+            uint64_t dim = rd_u(buf + pos, 8);
             pos += 8;
-            if (e[i].shape[k] < 0 || e[i].shape[k] > (int64_t)len) goto truncated;
+            if (dim > (uint64_t)len) goto truncated;
+            e[i].shape[k] = (int64_t)dim;
+            if (e[i].shape[k] != 0 && size > (int64_t)(end - pos) / e[i].shape[k]) goto truncated;
             size *= e[i].shape[k];
         }
         e[i].size = size;
         pos = (pos + 7) & ~(size_t)7;
-        size_t nbytes = (size_t)size * (e[i].dtype == FB_F64 ? 8 : 4);
-        if (pos + nbytes > end) goto truncated;
+        if (pos > end || size > (int64_t)((end - pos) / (size_t)elem)) goto truncated;
+        size_t nbytes = (size_t)size * (size_t)elem;
         e[i].data = buf + pos;
         pos += nbytes;
     }

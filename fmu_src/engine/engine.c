@@ -10,7 +10,7 @@
  * nothing (changing one of the stepper's options rebuilds the stepper: see fb_engine.h).
  * C99, libc and libm only.
  */
-#include "fb_engine.h"
+#include "../include/fb_engine.h"
 
 #include "fb_dae.h"
 #include "fb_data.h"
@@ -26,16 +26,45 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define ENGINE_FORMAT 1
-#define STATE_MAGIC "FBSTATE"
-#define STATE_VERSION 3 /* 3: the stepper keeps two Newton factors */
-#define MAX_HALVINGS_CAP 40
-#define N_OPTIONS 6
+#define N_OPTIONS FB_N_OPTIONS
 #define MS_HEAD 7 /* march state layout (march.h): magic, version, n, nu, t, dt_prev, has_prev, ... */
 
-enum { OPT_DT = 0, OPT_METHOD, OPT_TOL, OPT_MAXIT, OPT_HALV, OPT_ALT };
-static const char *OPTION_NAMES[N_OPTIONS] = {"internal_step_s", "method", "tol", "max_iter", "max_halvings",
-                                              "initial_altitude_m"};
+enum {
+    OPT_DT = FB_OPT_INTERNAL_STEP, OPT_METHOD = FB_OPT_METHOD, OPT_TOL = FB_OPT_TOL, OPT_MAXIT = FB_OPT_MAX_ITER,
+    OPT_HALV = FB_OPT_MAX_HALVINGS, OPT_ALT = FB_OPT_INITIAL_ALTITUDE
+};
+static const char *const OPTION_NAMES[N_OPTIONS] = {
+    [OPT_DT] = FB_OPT_INTERNAL_STEP_NAME, [OPT_METHOD] = FB_OPT_METHOD_NAME, [OPT_TOL] = FB_OPT_TOL_NAME,
+    [OPT_MAXIT] = FB_OPT_MAX_ITER_NAME, [OPT_HALV] = FB_OPT_MAX_HALVINGS_NAME,
+    [OPT_ALT] = FB_OPT_INITIAL_ALTITUDE_NAME};
+
+/* 1 if value is in option k's range (fb_engine.h) */
+static int option_ok(int k, double value)
+{
+    switch (k) {
+    case OPT_DT: return value >= FB_INTERNAL_STEP_MIN && value <= FB_INTERNAL_STEP_MAX;
+    case OPT_METHOD: return value == FB_METHOD_BDF2 || value == FB_METHOD_TRAPEZOID;
+    case OPT_TOL: return value > 0 && value <= FB_TOL_MAX;
+    case OPT_MAXIT: return fb_is_int_in(value, FB_MAX_ITER_MIN, FB_MAX_ITER_MAX);
+    case OPT_HALV: return fb_is_int_in(value, FB_MAX_HALVINGS_MIN, FB_MAX_HALVINGS_MAX);
+    default: return isfinite(value);
+    }
+}
+
+static int options_ok(const double *opt)
+{
+    for (int k = 0; k < N_OPTIONS; k++)
+        if (!option_ok(k, opt[k])) return 0;
+    return 1;
+}
+
+/* the stepper's options of the engine's (checked by options_ok) */
+static int march_options(const double *opt, int *method, int *max_iter, int *max_halvings)
+{
+    *method = opt[OPT_METHOD] != 0.0 ? FB_METHOD_TRAPEZOID : FB_METHOD_BDF2;
+    return fb_d2i(opt[OPT_MAXIT], FB_MAX_ITER_MIN, FB_MAX_ITER_MAX, max_iter) ||
+           fb_d2i(opt[OPT_HALV], FB_MAX_HALVINGS_MIN, FB_MAX_HALVINGS_MAX, max_halvings);
+}
 
 struct fb_engine {
     char msg[FB_MSG_LEN];
@@ -70,7 +99,8 @@ struct fb_engine {
     double gust_par[6];           /* amplitude, length, front, direction */
     fb_gust gust;
     /* scratch */
-    double *save;                 /* save_len: fb_march_save buffer */
+    double *save, *save_old;      /* save_len: fb_march_save buffers (scratch; the stepper's image
+                                   * before a restore, to go back to if the stepper fails on it) */
     double *ustep, *du, *y;
     /* Kuessner gust-lag states (sys.n_gust > 0): a wind input goes to every station's wind
      * (flexbeam.simulate._input_schedule), the outputs see it as the uniform wind */
@@ -111,21 +141,21 @@ static int all_finite(const double *a, int n)
 }
 
 /* Refresh the mirror of the stepper's state. */
-static void mirror(fb_engine *e)
+static int mirror(fb_engine *e)
 {
-    fb_march_get_state(e->march, e->ms, e->ms_len);
+    if (fb_march_get_state(e->march, e->ms, e->ms_len))
+        return fail(e, FB_ERR_STATE, "%s", "the stepper has no state to mirror (internal error)");
+    return FB_OK;
 }
 
-/* A stepper for the current options (replacing any previous one, whose state and caches it
- * takes over). */
+/* The stepper, for the current options (at creation only: later options are set into it). */
 static int build_march(fb_engine *e)
 {
     fb_march_options o;
     memset(&o, 0, sizeof o);
-    o.method = e->opt[OPT_METHOD] != 0.0 ? FB_METHOD_TRAPEZOID : FB_METHOD_BDF2;
+    if (march_options(e->opt, &o.method, &o.max_iter, &o.max_halvings))
+        return fail(e, FB_ERR_DATA, "%s", "model data: 'engine.options' out of range");
     o.tol = e->opt[OPT_TOL];
-    o.max_iter = (int)e->opt[OPT_MAXIT];
-    o.max_halvings = (int)e->opt[OPT_HALV];
     o.reuse = 1;
     o.x_scale = e->x_scale;
     o.n_rate_keys = 4;
@@ -140,14 +170,17 @@ static int build_march(fb_engine *e)
         o.kin.axes[k] = e->dir_axes[k];
     }
     o.kin.project = e->project;
-    fb_march *m = NULL;
-    int rc = fb_march_create(fb_model_dae(e->model), &o, &m, e->msg);
-    if (rc) return rc;
-    if (e->march) { /* carry the state and caches over (the work counters restart) */
-        if (fb_march_save(e->march, e->save, e->save_len) == FB_OK) fb_march_restore(m, e->save, e->save_len);
-        fb_march_destroy(e->march);
-    }
-    e->march = m;
+    return fb_march_create(fb_model_dae(e->model), &o, &e->march, e->msg);
+}
+
+/* The stepper's options set to opt (no allocation; checked by options_ok). */
+static int configure_march(fb_engine *e, const double *opt)
+{
+    int method, max_iter, max_halvings;
+    if (march_options(opt, &method, &max_iter, &max_halvings))
+        return fail(e, FB_ERR_INPUT, "%s", "stepper options out of range");
+    int rc = fb_march_configure(e->march, method, opt[OPT_TOL], max_iter, max_halvings);
+    if (rc) return fail(e, rc, "%s", fb_march_message(e->march));
     return FB_OK;
 }
 
@@ -247,12 +280,12 @@ static int build(fb_engine *e, const fb_data *d)
 {
     int rc = FB_OK, fmt;
     if (fb_data_int(d, "engine.format", &fmt, e->msg)) return FB_ERR_DATA;
-    if (fmt != ENGINE_FORMAT) {
+    if (fmt != FB_DATA_ENGINE_FORMAT) {
         snprintf(e->msg, FB_MSG_LEN, "model data 'engine.format' = %d, this engine reads %d: write the data again with "
-                 "this version of flexbeam", fmt, ENGINE_FORMAT);
+                 "this version of flexbeam", fmt, FB_DATA_ENGINE_FORMAT);
         return FB_ERR_DATA;
     }
-    if ((rc = fb_model_open(d, &e->model, e->msg))) return rc;
+    if ((rc = fb_model_create(d, &e->model, e->msg))) return rc;
     e->n = fb_model_n(e->model);
     e->nu = fb_model_nu(e->model);
     if ((rc = fb_outputs_init(&e->out, d, e->msg))) return rc;
@@ -288,6 +321,10 @@ static int build(fb_engine *e, const fb_data *d)
     if (!(fabs(qn - 1.0) < 1e-6)) return fail(e, FB_ERR_DATA, "%s", "model array 'engine.quaternion0' is not a unit quaternion");
     for (int i = 0; i < 3; i++) e->pos0[i] = p0[i];
     for (int i = 0; i < N_OPTIONS; i++) e->opt_default[i] = opt[i];
+    if (!options_ok(e->opt_default))
+        return fail(e, FB_ERR_DATA, "%s", "model array 'engine.options' has a value out of its range (fb_engine.h)");
+    if (!(fabs(p0[0]) <= FB_POSITION_MAX && fabs(p0[1]) <= FB_POSITION_MAX && fabs(p0[2]) <= FB_POSITION_MAX))
+        return fail(e, FB_ERR_DATA, "%s", "model array 'engine.position0' is not finite or beyond FB_POSITION_MAX");
     for (int i = 0; i < 6; i++) {
         if (rc6[i] < 0 || rc6[i] >= n) return fail(e, FB_ERR_DATA, "%s", "model array 'engine.ref_cols' is out of range");
         e->ref_cols[i] = rc6[i];
@@ -324,6 +361,7 @@ static int build(fb_engine *e, const fb_data *d)
     e->save_len = fb_march_save_len(e->march);
     e->ms = zalloc(e, e->ms_len, &rc);
     e->save = zalloc(e, e->save_len, &rc);
+    e->save_old = zalloc(e, e->save_len, &rc);
     e->inval = zalloc(e, e->n_in, &rc);
     e->du_prev = zalloc(e, nu, &rc);
     e->ustep = zalloc(e, nu, &rc);
@@ -365,19 +403,24 @@ static int build(fb_engine *e, const fb_data *d)
     return fb_engine_reset(e);
 }
 
-fb_engine *fb_engine_create(const unsigned char *data, size_t len, char *msg)
+int fb_engine_create(const unsigned char *data, size_t len, fb_engine **out, char *msg)
 {
     char local[FB_MSG_LEN];
     if (!msg) msg = local;
     msg[0] = '\0';
+    if (!out) {
+        snprintf(msg, FB_MSG_LEN, "fb_engine_create: no place for the engine (out is NULL)");
+        return FB_ERR_INPUT;
+    }
+    *out = NULL;
     if (!data || len == 0) {
         snprintf(msg, FB_MSG_LEN, "fb_engine_create: no model data given");
-        return NULL;
+        return FB_ERR_INPUT;
     }
     fb_engine *e = calloc(1, sizeof *e);
     if (!e) {
         snprintf(msg, FB_MSG_LEN, "out of memory creating the engine");
-        return NULL;
+        return FB_ERR_MEMORY;
     }
     fb_data d;
     memset(&d, 0, sizeof d);
@@ -390,21 +433,22 @@ fb_engine *fb_engine_create(const unsigned char *data, size_t len, char *msg)
     if (rc) {
         snprintf(msg, FB_MSG_LEN, "%s", e->msg[0] ? e->msg : "the engine could not be created");
         fb_engine_free(e);
-        return NULL;
+        return rc;
     }
     e->msg[0] = '\0';
-    return e;
+    *out = e;
+    return FB_OK;
 }
 
 void fb_engine_free(fb_engine *e)
 {
     if (!e) return;
-    fb_march_destroy(e->march);
+    fb_march_free(e->march);
     fb_trim_free(e->trim);
     if (e->model) fb_model_free(e->model);
     if (e->stations_ready) fb_stations_free(&e->stations);
     if (e->out_ready) fb_outputs_free(&e->out);
-    double *bufs[] = {e->x0, e->u0, e->x_scale, e->dir_axes, e->in_sign, e->in_start, e->ms, e->save, e->inval,
+    double *bufs[] = {e->x0, e->u0, e->x_scale, e->dir_axes, e->in_sign, e->in_start, e->ms, e->save, e->save_old, e->inval,
                       e->du_prev, e->ustep, e->du, e->y, e->ufield, e->uout, e->alpha_s, e->alpha_r, e->val,
                       e->x0b, e->u0b, e->in_start_b, e->tx, e->tu};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
@@ -459,36 +503,32 @@ int fb_engine_set_option(fb_engine *e, const char *name, double value)
         snprintf(e->msg, FB_MSG_LEN, "option '%s' = %g is not finite", name, value);
         return FB_ERR_INPUT;
     }
-    if (strcmp(name, "auto_restart") == 0) {
+    if (strcmp(name, FB_OPT_AUTO_RESTART_NAME) == 0) {
+        if (value != 0.0 && value != 1.0) {
+            snprintf(e->msg, FB_MSG_LEN, "option '%s' = %g must be 0 or 1", name, value);
+            return FB_ERR_INPUT;
+        }
         e->auto_restart = value != 0.0;
         return FB_OK;
     }
     for (int k = 0; k < N_OPTIONS; k++) {
         if (strcmp(name, OPTION_NAMES[k]) != 0) continue;
-        int ok = 1;
-        switch (k) {
-        case OPT_DT: ok = value > 0; break;
-        case OPT_METHOD: ok = value == 0.0 || value == 1.0; break;
-        case OPT_TOL: ok = value > 0; break;
-        case OPT_MAXIT: ok = value >= 1 && value <= 1000 && value == floor(value); break;
-        case OPT_HALV: ok = value >= 0 && value <= MAX_HALVINGS_CAP && value == floor(value); break;
-        default: break;
-        }
-        if (!ok) {
-            snprintf(e->msg, FB_MSG_LEN, "option '%s' = %g is out of range (internal_step_s > 0, method 0 or 1, tol > 0, "
-                     "max_iter 1..1000, max_halvings 0..%d)", name, value, MAX_HALVINGS_CAP);
+        if (!option_ok(k, value)) {
+            snprintf(e->msg, FB_MSG_LEN, "option '%s' = %g is out of range (internal_step_s %g..%g s, method 0 or 1, "
+                     "tol in (0, %g], max_iter %d..%d, max_halvings %d..%d)", name, value, FB_INTERNAL_STEP_MIN,
+                     FB_INTERNAL_STEP_MAX, FB_TOL_MAX, FB_MAX_ITER_MIN, FB_MAX_ITER_MAX, FB_MAX_HALVINGS_MIN,
+                     FB_MAX_HALVINGS_MAX);
             return FB_ERR_INPUT;
         }
-        double old = e->opt[k];
+        double opt[N_OPTIONS];
+        memcpy(opt, e->opt, sizeof opt);
+        opt[k] = value;
+        if (k == OPT_METHOD || k == OPT_TOL || k == OPT_MAXIT || k == OPT_HALV) {
+            int rc = configure_march(e, opt); /* no allocation: the stepper takes them at its next step */
+            if (rc) return rc;
+        }
         e->opt[k] = value;
         if (k == OPT_ALT) fb_outputs_set_altitude(&e->out, value);
-        if ((k == OPT_METHOD || k == OPT_TOL || k == OPT_MAXIT || k == OPT_HALV) && value != old) {
-            int rc = build_march(e); /* the stepper's options are fixed at its creation */
-            if (rc) {
-                e->opt[k] = old;
-                return rc;
-            }
-        }
         return FB_OK;
     }
     snprintf(e->msg, FB_MSG_LEN, "unknown option '%s' (internal_step_s, method, tol, max_iter, max_halvings, "
@@ -550,13 +590,13 @@ int fb_engine_reset(fb_engine *e)
     memcpy(e->quat, e->q0, sizeof(double) * 4);
     int rc = compose_inputs(e, e->ustep);
     if (rc) return rc;
-    if ((rc = fb_march_init(e->march, 0.0, e->x0, NULL, e->ustep, e->pos0, e->q0)))
+    if ((rc = fb_march_init(e->march, 0.0, e->x0, NULL, e->ustep, e->pos0, e->q0)) ||
+        (rc = fb_march_save(e->march, e->save, e->save_len)))
         return fail(e, rc, "%s", fb_march_message(e->march));
-    fb_march_save(e->march, e->save, e->save_len);
     fb_march_forget_caches(e->march, e->save);
     if ((rc = fb_march_restore(e->march, e->save, e->save_len))) return fail(e, rc, "%s", fb_march_message(e->march));
     fb_march_reset_stats(e->march);
-    mirror(e);
+    if ((rc = mirror(e))) return rc;
     validity_reset(e);
     return FB_OK;
 }
@@ -617,11 +657,11 @@ int fb_engine_set_gust(fb_engine *e, double amplitude_m_s, double length_m, doub
     return fb_engine_set_gust_field(e, amplitude_m_s, length_m, e->pos[0] + v[0] * (start_s - e->ms[4]), dir);
 }
 
-void fb_engine_clear_gust(fb_engine *e)
+int fb_engine_clear_gust(fb_engine *e)
 {
-    if (!e) return;
+    if (!e) return FB_ERR_INPUT;
     e->gust_on = 0;
-    if (e->fresh) refresh_start_inputs(e);
+    return e->fresh ? refresh_start_inputs(e) : FB_OK;
 }
 
 /* ------------------------------------------------------------------ stepping */
@@ -635,8 +675,7 @@ static int substep(fb_engine *e, double h, int restart)
         snprintf(e->msg, FB_MSG_LEN, "%s", fb_march_message(e->march));
         return rc;
     }
-    mirror(e);
-    return FB_OK;
+    return mirror(e);
 }
 
 int fb_engine_step(fb_engine *e, double dt, int restart)
@@ -646,10 +685,14 @@ int fb_engine_step(fb_engine *e, double dt, int restart)
         snprintf(e->msg, FB_MSG_LEN, "step size %g s must be positive and finite", dt);
         return FB_ERR_INPUT;
     }
-    double ratio = dt / e->opt[OPT_DT];
-    int m = (int)ceil(ratio - 1e-9);
-    if (m < 1) m = 1;
-    if (ratio > 1e8) return fail(e, FB_ERR_INPUT, "%s", "step too large for internal_step_s (over 1e8 sub-steps)");
+    /* the count of internal steps is bounded (and checked) before it becomes an integer */
+    double ratio = dt / e->opt[OPT_DT], mc = ceil(ratio - 1e-9);
+    int m;
+    if (fb_d2i(mc < 1.0 ? 1.0 : mc, 1, FB_MAX_INTERNAL_STEPS, &m)) {
+        snprintf(e->msg, FB_MSG_LEN, "step of %g s is %.3g internal steps of %g s, more than the %d one call takes; "
+                 "nothing computed", dt, ratio, e->opt[OPT_DT], FB_MAX_INTERNAL_STEPS);
+        return FB_ERR_INPUT;
+    }
     double sub = dt / m, t_end = e->ms[4] + dt;
     for (int k = 0; k < m; k++) {
         int rc = compose_inputs_at(e, e->ustep, k == m - 1 ? t_end : e->ms[4] + sub);
@@ -796,8 +839,8 @@ static int write_state(const fb_engine *e, unsigned char *buf, size_t len)
     size_t size = fb_engine_state_size(e);
     if (len < size) return FB_ERR_INPUT;
     if (fb_march_save(e->march, e->save, e->save_len)) return FB_ERR_STATE;
-    memcpy(buf, STATE_MAGIC, 8);
-    put_u32(buf + 8, STATE_VERSION);
+    memcpy(buf, FB_STATE_MAGIC, 8);
+    put_u32(buf + 8, FB_STATE_VERSION);
     put_u32(buf + 12, (uint32_t)e->n);
     put_u32(buf + 16, (uint32_t)e->nu);
     put_u32(buf + 20, (uint32_t)e->n_in);
@@ -835,7 +878,83 @@ void fb_engine_seal_state(unsigned char *buf, size_t len)
     if (buf && len >= 8) put_u64(buf + len - 8, fb_fnv1a(buf, len - 8));
 }
 
-static int read_state(fb_engine *e, const unsigned char *buf, size_t len, int verify);
+/* Why buf is not a state of this engine, or NULL: its size, magic, version, model, checksum (with
+ * verify) and every field checked, nothing changed (the stepper's image by fb_march_check). */
+static const char *invalid_state(const fb_engine *e, const unsigned char *buf, size_t len, int verify)
+{
+    size_t size = fb_engine_state_size(e);
+    if (!buf || len != size) return "a size other than this engine's";
+    if (memcmp(buf, FB_STATE_MAGIC, 8) != 0) return "not an engine state";
+    if (get_u32(buf + 8) != FB_STATE_VERSION) return "written by another engine version";
+    if (get_u32(buf + 12) != (uint32_t)e->n || get_u32(buf + 16) != (uint32_t)e->nu ||
+        get_u32(buf + 20) != (uint32_t)e->n_in || get_u64(buf + 24) != e->model_hash)
+        return "written for another model";
+    if (verify && get_u64(buf + size - 8) != fb_fnv1a(buf, size - 8)) return "checksum mismatch (corrupted)";
+    const unsigned char *p = buf + HEAD_BYTES;
+    double sc[3], opt[N_OPTIONS], gp[6], stv[5], v;
+    get_arr(&p, sc, 3);
+    get_arr(&p, opt, N_OPTIONS);
+    get_arr(&p, gp, 6);
+    for (int k = 0; k < 3; k++)
+        if (sc[k] != 0.0 && sc[k] != 1.0) return "a flag (fresh, gust, auto_restart) other than 0 or 1";
+    if (!options_ok(opt)) return "an option out of its range";
+    if (!all_finite(gp, 6)) return "a gust parameter not finite";
+    fb_gust g;
+    char msg[FB_MSG_LEN];
+    if (sc[1] != 0.0 && fb_gust_discrete(&g, gp[0], gp[1], gp[2], gp + 3, msg)) return "invalid gust parameters";
+    for (size_t i = 0; i < (size_t)e->n_in + (size_t)e->nu; i++) {
+        get_arr(&p, &v, 1);
+        if (!isfinite(v)) return "an input or input change not finite";
+    }
+    get_arr(&p, stv, 5);
+    if (!all_finite(stv, 5)) return "a work counter not finite";
+    /* the stepper's image, read into the scratch buffer (not part of the engine's state) */
+    get_arr(&p, e->save, e->save_len);
+    return fb_march_check(e->march, e->save, e->save_len);
+}
+
+/* fb_engine_set_state; without verify the checksum is not checked (a copy of this process's).
+ * All or nothing: a state refused, or a stepper that cannot take it, leaves the engine as it was. */
+static int read_state(fb_engine *e, const unsigned char *buf, size_t len, int verify)
+{
+    if (!e) return FB_ERR_INPUT;
+    const char *why = invalid_state(e, buf, len, verify);
+    if (why) {
+        snprintf(e->msg, FB_MSG_LEN, "serialised state refused: %s (%lu bytes given, %lu expected)", why,
+                 (unsigned long)(buf ? len : 0), (unsigned long)fb_engine_state_size(e));
+        return FB_ERR_STATE;
+    }
+    const unsigned char *p = buf + HEAD_BYTES;
+    double sc[3], opt[N_OPTIONS], gp[6];
+    get_arr(&p, sc, 3);
+    get_arr(&p, opt, N_OPTIONS);
+    get_arr(&p, gp, 6);
+    const unsigned char *inputs = p;
+    p += 8 * ((size_t)e->n_in + (size_t)e->nu + 5);
+    /* the stepper: its options, then its image; on a failure both go back (e->save_old) */
+    int rc = fb_march_save(e->march, e->save_old, e->save_len);
+    if (!rc) rc = configure_march(e, opt);
+    if (rc) return fail(e, FB_ERR_STATE, "%s", "serialised state: the stepper could not be configured");
+    get_arr(&p, e->save, e->save_len);
+    if ((rc = fb_march_restore(e->march, e->save, e->save_len))) {
+        snprintf(e->msg, FB_MSG_LEN, "serialised state: %s", fb_march_message(e->march));
+        if (configure_march(e, e->opt) || fb_march_restore(e->march, e->save_old, e->save_len) || mirror(e))
+            return fail(e, FB_ERR_STATE, "%s", "serialised state: the stepper failed on it and could not go back");
+        return FB_ERR_STATE;
+    }
+    if ((rc = mirror(e))) return rc;
+    memcpy(e->opt, opt, sizeof opt);
+    e->fresh = sc[0] != 0.0;
+    e->gust_on = sc[1] != 0.0;
+    e->auto_restart = sc[2] != 0.0;
+    fb_outputs_set_altitude(&e->out, e->opt[OPT_ALT]);
+    memcpy(e->gust_par, gp, sizeof gp);
+    if (e->gust_on && (rc = fb_gust_discrete(&e->gust, gp[0], gp[1], gp[2], gp + 3, e->msg))) return rc;
+    get_arr(&inputs, e->inval, (size_t)e->n_in);
+    get_arr(&inputs, e->du_prev, (size_t)e->nu);
+    e->msg[0] = '\0'; /* (the saved work counters are for information: the stepper keeps counting its own) */
+    return FB_OK;
+}
 
 int fb_engine_set_state(fb_engine *e, const unsigned char *buf, size_t len)
 {
@@ -847,67 +966,13 @@ int fb_engine_restore_copy(fb_engine *e, const unsigned char *buf, size_t len)
     return read_state(e, buf, len, 0);
 }
 
-/* fb_engine_set_state; without verify the checksum is not checked (a copy of this process's). */
-static int read_state(fb_engine *e, const unsigned char *buf, size_t len, int verify)
+int fb_engine_check_state(fb_engine *e, const unsigned char *buf, size_t len)
 {
     if (!e) return FB_ERR_INPUT;
-    size_t size = fb_engine_state_size(e);
-    if (!buf || len != size) {
-        snprintf(e->msg, FB_MSG_LEN, "serialised state has %lu bytes, this engine's has %lu",
-                 (unsigned long)(buf ? len : 0), (unsigned long)size);
-        return FB_ERR_STATE;
-    }
-    if (memcmp(buf, STATE_MAGIC, 8) != 0) return fail(e, FB_ERR_STATE, "%s", "serialised state: not an engine state");
-    if (verify && get_u64(buf + size - 8) != fb_fnv1a(buf, size - 8))
-        return fail(e, FB_ERR_STATE, "%s", "serialised state: checksum mismatch (corrupted)");
-    if (get_u32(buf + 8) != STATE_VERSION)
-        return fail(e, FB_ERR_STATE, "%s", "serialised state: written by another engine version");
-    if (get_u32(buf + 12) != (uint32_t)e->n || get_u32(buf + 16) != (uint32_t)e->nu ||
-        get_u32(buf + 20) != (uint32_t)e->n_in || get_u64(buf + 24) != e->model_hash)
-        return fail(e, FB_ERR_STATE, "%s", "serialised state: written for another model");
-    const unsigned char *p = buf + HEAD_BYTES;
-    double sc[3], opt[N_OPTIONS], gp[6], stv[5];
-    get_arr(&p, sc, 3);
-    get_arr(&p, opt, N_OPTIONS);
-    get_arr(&p, gp, 6);
-    const unsigned char *inputs = p;
-    p += 8 * ((size_t)e->n_in + (size_t)e->nu);
-    get_arr(&p, stv, 5);
-    if (!all_finite(sc, 3) || !all_finite(opt, N_OPTIONS) || !all_finite(gp, 6) || !(opt[OPT_DT] > 0) ||
-        !(opt[OPT_TOL] > 0) || !(opt[OPT_METHOD] == 0.0 || opt[OPT_METHOD] == 1.0) || opt[OPT_MAXIT] < 1 ||
-        opt[OPT_MAXIT] > 1000 || opt[OPT_MAXIT] != floor(opt[OPT_MAXIT]) || opt[OPT_HALV] < 0 ||
-        opt[OPT_HALV] > MAX_HALVINGS_CAP || opt[OPT_HALV] != floor(opt[OPT_HALV]))
-        return fail(e, FB_ERR_STATE, "%s", "serialised state: invalid values");
-    fb_gust g;
-    if (sc[1] != 0.0 && fb_gust_discrete(&g, gp[0], gp[1], gp[2], gp + 3, e->msg)) return FB_ERR_STATE;
-    /* the stepper's options first (a rebuild keeps the current state), then its saved image */
-    int rebuild = opt[OPT_METHOD] != e->opt[OPT_METHOD] || opt[OPT_TOL] != e->opt[OPT_TOL] ||
-                  opt[OPT_MAXIT] != e->opt[OPT_MAXIT] || opt[OPT_HALV] != e->opt[OPT_HALV];
-    double saved_opt[N_OPTIONS];
-    memcpy(saved_opt, e->opt, sizeof saved_opt);
-    memcpy(e->opt, opt, sizeof opt);
-    if (rebuild && build_march(e)) {
-        memcpy(e->opt, saved_opt, sizeof saved_opt);
-        return FB_ERR_STATE;
-    }
-    get_arr(&p, e->save, e->save_len);
-    if (fb_march_restore(e->march, e->save, e->save_len)) {
-        snprintf(e->msg, FB_MSG_LEN, "serialised state: %s", fb_march_message(e->march));
-        mirror(e); /* the stepper refused it before changing anything but its caches */
-        return FB_ERR_STATE;
-    }
-    mirror(e);
-    e->fresh = sc[0] != 0.0;
-    e->gust_on = sc[1] != 0.0;
-    e->auto_restart = sc[2] != 0.0;
-    fb_outputs_set_altitude(&e->out, e->opt[OPT_ALT]);
-    memcpy(e->gust_par, gp, sizeof gp);
-    if (e->gust_on) e->gust = g;
-    get_arr(&inputs, e->inval, (size_t)e->n_in);
-    get_arr(&inputs, e->du_prev, (size_t)e->nu);
-    (void)stv; /* the saved work counters are for information: the stepper keeps counting its own */
-    e->msg[0] = '\0';
-    return FB_OK;
+    const char *why = invalid_state(e, buf, len, 1);
+    if (!why) return FB_OK;
+    snprintf(e->msg, FB_MSG_LEN, "engine state refused: %s", why);
+    return FB_ERR_STATE;
 }
 
 /* ------------------------------------------------------------------ additions (see fb_engine.h) */
@@ -976,9 +1041,8 @@ int fb_engine_set_march_state(fb_engine *e, double t, const double *x, const dou
     memcpy(p + 3 * n + e->nu, position, sizeof(double) * 3);
     memcpy(p + 3 * n + e->nu + 3, quaternion, sizeof(double) * 4);
     if (fb_march_set_state(e->march, s, e->ms_len)) return fail(e, FB_ERR_INPUT, "%s", fb_march_message(e->march));
-    mirror(e);
     e->fresh = 0;
-    return FB_OK;
+    return mirror(e);
 }
 
 int fb_engine_march_state(const fb_engine *e, double *t_dtprev, double *x, double *xdot, double *x_prev, double *u,
@@ -1000,7 +1064,6 @@ int fb_engine_march_state(const fb_engine *e, double *t_dtprev, double *x, doubl
 
 /* ------------------------------------------------------------------ re-trim (trim.c) */
 
-typedef char fb_trim_report_size_check[FB_TRIM_REPORT_LEN == FB_ENGINE_TRIM_REPORT ? 1 : -1];
 
 /* (x, u, q) as the start: the named inputs' start values follow u, the stations the shape;
  * then a reset */

@@ -7,24 +7,16 @@
  *
  * The model side (model.c) fills an fb_dae from model data written by Python; the stepper side
  * (march.c) only calls through it, so it can be tested with any DAE, including one whose callbacks
- * are Python functions.  Every callback returns 0 on success or a nonzero FB_ERR_* code.
+ * are Python functions.  Every callback returns 0 on success or a nonzero FB_ERR_* code
+ * (../include/fb_engine.h).
  * C99, libc and libm only.
  */
 #ifndef FB_DAE_H
 #define FB_DAE_H
 
+#include "fb_base.h" /* first: the contract's codes (FB_OK, FB_ERR_*, FB_MSG_LEN), the namespace */
+
 #include <stddef.h>
-
-#define FB_OK 0
-#define FB_ERR_INPUT 1      /* bad argument or non-finite input */
-#define FB_ERR_DATA 2       /* model data unreadable, wrong version, inconsistent sizes */
-#define FB_ERR_MEMORY 3     /* allocation failed (at creation only) */
-#define FB_ERR_SINGULAR 4   /* the Newton matrix could not be factorised */
-#define FB_ERR_NEWTON 5     /* Newton failed after all step halvings */
-#define FB_ERR_NONFINITE 6  /* a residual or state became NaN or infinite */
-#define FB_ERR_STATE 7      /* call in the wrong state, or unreadable serialised state */
-
-#define FB_MSG_LEN 512
 
 typedef struct fb_dae {
     int n;                 /* unknowns = equations */

@@ -1,27 +1,19 @@
-/* Model data: a table of named arrays (float64 or int32), read from the versioned file that
- * flexbeam.engine.datafile writes, or assembled in memory by a caller (tests).
- *
- * File format, version 1 (all little-endian):
- *   8 bytes  magic "FBMODEL\0"
- *   uint32   format version (1)
- *   uint32   number of arrays
- *   per array:
- *     uint16 name length L, L bytes of name (no terminator), uint8 dtype (0 float64, 1 int32),
- *     uint8 ndim (0..4), int64 shape[ndim], zero padding to a multiple of 8 bytes from the
- *     file start, then the data (C order)
- *   uint64   FNV-1a 64-bit hash of every byte before it
- * Scalars are arrays of ndim 0.  Names are dotted paths ("mesh.T", "aero.strip_b").
+/* Model data: a table of named arrays (float64 or int32), read from the versioned image that
+ * flexbeam.engine.datafile writes (its format: ../include/fb_engine.h, "model data image"), or
+ * assembled in memory by a caller (tests).  Every size in an image is checked before use: the
+ * shape products for overflow, every array within the image.
  */
 #ifndef FB_DATA_H
 #define FB_DATA_H
 
+#include "fb_base.h" /* first: the contract, the namespace */
+
 #include <stddef.h>
 #include <stdint.h>
 
-#define FB_F64 0
-#define FB_I32 1
-#define FB_NAME_LEN 64
-#define FB_DATA_VERSION 1
+#define FB_F64 FB_DTYPE_F64
+#define FB_I32 FB_DTYPE_I32
+#define FB_NAME_LEN FB_DATA_NAME_LEN
 
 typedef struct fb_entry {
     char name[FB_NAME_LEN];
@@ -39,9 +31,9 @@ typedef struct fb_data {
 } fb_data;
 
 /* Read a model file; 0 or FB_ERR_DATA/FB_ERR_MEMORY with a message in msg (FB_MSG_LEN). */
-int fb_data_read(const char *path, fb_data *out, char *msg);
+FB_NODISCARD int fb_data_read(const char *path, fb_data *out, char *msg);
 /* Parse a model image held in memory (the bytes are copied). */
-int fb_data_parse(const unsigned char *bytes, size_t len, fb_data *out, char *msg);
+FB_NODISCARD int fb_data_parse(const unsigned char *bytes, size_t len, fb_data *out, char *msg);
 void fb_data_free(fb_data *d);
 
 /* Look up an array by name: NULL if absent. */
@@ -51,8 +43,8 @@ const fb_entry *fb_data_get(const fb_data *d, const char *name);
 const double *fb_data_f64(const fb_data *d, const char *name, int64_t expected, char *msg);
 const int32_t *fb_data_i32(const fb_data *d, const char *name, int64_t expected, char *msg);
 /* A scalar (ndim 0 or size 1) as double / int; returns 0 on success. */
-int fb_data_scalar(const fb_data *d, const char *name, double *value, char *msg);
-int fb_data_int(const fb_data *d, const char *name, int *value, char *msg);
+FB_NODISCARD int fb_data_scalar(const fb_data *d, const char *name, double *value, char *msg);
+FB_NODISCARD int fb_data_int(const fb_data *d, const char *name, int *value, char *msg);
 
 uint64_t fb_fnv1a(const unsigned char *p, size_t n);
 

@@ -32,20 +32,20 @@ typedef struct fb_gust {
 
 /* A DiscreteGust(amplitude, length, front, direction); 0 or FB_ERR_INPUT (length <= 0,
  * zero direction, non-finite values) with a message. */
-int fb_gust_discrete(fb_gust *g, double amplitude, double length, double front, const double *direction,
+FB_NODISCARD int fb_gust_discrete(fb_gust *g, double amplitude, double length, double front, const double *direction,
                      char *msg);
 /* The same field placed by time, for hosts that give a start time instead of a front (the FMU,
  * fb_engine_set_gust): the reference node, at x_now (inertial x, m) at time t_now (s) and
  * flying at `airspeed` (m/s) along +x, meets the front at start_s; i.e.
  * front = x_now + airspeed (start_s - t_now), fixed from then on (DiscreteGust with that front). */
-int fb_gust_discrete_timed(fb_gust *g, double amplitude, double length, double airspeed, double start_s,
+FB_NODISCARD int fb_gust_discrete_timed(fb_gust *g, double amplitude, double length, double airspeed, double start_s,
                            double t_now, double x_now, const double *direction, char *msg);
 /* The wind (3, m/s) of a discrete gust at the inertial position X (3, m). */
 void fb_gust_eval(const fb_gust *g, const double *X, double *w);
 
 /* A one_minus_cosine_gust(amplitude, length, airspeed, start, direction); FB_ERR_INPUT if the
  * length or airspeed is not positive. */
-int fb_gust_uniform(fb_gust *g, double amplitude, double length, double airspeed, double start,
+FB_NODISCARD int fb_gust_uniform(fb_gust *g, double amplitude, double length, double airspeed, double start,
                     const double *direction, char *msg);
 /* The uniform wind (3, m/s) of such a gust at time t (s). */
 void fb_gust_uniform_eval(const fb_gust *g, double t, double *w);
@@ -69,10 +69,10 @@ typedef struct fb_stations {
 } fb_stations;
 
 /* Read the "gust.*" arrays (the mesh size from o, an initialised fb_outputs of the same data). */
-int fb_stations_init(fb_stations *s, const fb_data *d, const fb_outputs *o, char *msg);
+FB_NODISCARD int fb_stations_init(fb_stations *s, const fb_data *d, const fb_outputs *o, char *msg);
 void fb_stations_free(fb_stations *s);
 /* Station positions from the deformed shape of state x (flexbeam.simulate._station_positions). */
-int fb_stations_set_from_state(fb_stations *s, const fb_outputs *o, const double *x);
+FB_NODISCARD int fb_stations_set_from_state(fb_stations *s, const fb_outputs *o, const double *x);
 /* Station positions given directly (n x 3, relative to the reference node, file frame). */
 void fb_stations_set_positions(fb_stations *s, const double *pos);
 /* The station positions in use (n x 3). */
@@ -80,7 +80,7 @@ const double *fb_stations_positions(const fb_stations *s);
 /* Write the gust wind of every station, at reference-node position (3) and quaternion (4), into
  * u[u_offset .. u_offset + 3 n) (replacing it, as simulate's with_gust).  FB_ERR_STATE if the
  * positions were never set, FB_ERR_INPUT for a NULL argument. */
-int fb_stations_wind(const fb_stations *s, const fb_gust *g, const double *position, const double *quaternion,
+FB_NODISCARD int fb_stations_wind(const fb_stations *s, const fb_gust *g, const double *position, const double *quaternion,
                      double *u);
 
 /* sizeof(fb_stations) and sizeof(fb_gust), for bindings that allocate them opaquely. */

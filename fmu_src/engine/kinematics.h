@@ -7,6 +7,8 @@
 #ifndef FB_KINEMATICS_H
 #define FB_KINEMATICS_H
 
+#include "fb_base.h" /* first: the contract, the namespace */
+
 #define FB_KIN_MAX_DIR 3
 
 typedef struct fb_kinematics {
@@ -26,7 +28,7 @@ void fb_matrix_quat(const double C[9], double q[4]);
 
 /* Check a specification against n unknowns: FB_OK or FB_ERR_INPUT (message in msg, FB_MSG_LEN
  * bytes, may be NULL). */
-int fb_kinematics_check(const fb_kinematics *k, int n, char *msg);
+FB_NODISCARD int fb_kinematics_check(const fb_kinematics *k, int n, char *msg);
 
 /* One step: from (q0, pos0) with the unknowns x0 at the start and x1 at the end of a step dt,
  * the rotation increment dt (w Omega0 + (1 - w) Omega1) (w = 0.5: trapezoid; w = 0: the new
@@ -36,7 +38,7 @@ int fb_kinematics_check(const fb_kinematics *k, int n, char *msg);
  * that maps the axis onto the carried direction); the position by the same weights on
  * C(q) V.  q and pos may not alias the inputs.  Returns FB_OK, or FB_ERR_NONFINITE when the
  * directions are degenerate (no polar factor). */
-int fb_kinematics_step(const fb_kinematics *k, const double q0[4], const double pos0[3], const double *x0,
+FB_NODISCARD int fb_kinematics_step(const fb_kinematics *k, const double q0[4], const double pos0[3], const double *x0,
                        const double *x1, double dt, double w, double q[4], double pos[3]);
 
 #endif

@@ -334,13 +334,13 @@ int fb_lu_create(int n, const int *colptr, const int *rowidx, fb_lu **out, char 
     lu->work = malloc(sizeof(double) * (size_t)n);
     lu->slot = malloc(sizeof(size_t) * (size_t)(lu->nnz > 0 ? lu->nnz : 1));
     if (!lu->rpos || !lu->cpos || !lu->ipiv || !lu->lnz || !lu->utop || !lu->work || !lu->slot) {
-        fb_lu_destroy(lu);
+        fb_lu_free(lu);
         set_msg(msg, "lu: out of memory");
         return FB_ERR_MEMORY;
     }
     rc = order_pattern(lu, colptr, rowidx, msg);
     if (rc) {
-        fb_lu_destroy(lu);
+        fb_lu_free(lu);
         return rc;
     }
     for (j = 0; j < n; j++) {
@@ -358,7 +358,7 @@ int fb_lu_create(int n, const int *colptr, const int *rowidx, fb_lu **out, char 
     lu->ld = 2 * lu->kl + lu->ku + 1;
     lu->ab = malloc(sizeof(double) * (size_t)lu->ld * (size_t)n);
     if (!lu->ab) {
-        fb_lu_destroy(lu);
+        fb_lu_free(lu);
         set_msg(msg, "lu: out of memory for the band factor");
         return FB_ERR_MEMORY;
     }
@@ -374,7 +374,7 @@ int fb_lu_create(int n, const int *colptr, const int *rowidx, fb_lu **out, char 
     return FB_OK;
 }
 
-void fb_lu_destroy(fb_lu *lu)
+void fb_lu_free(fb_lu *lu)
 {
     if (!lu) {
         return;

@@ -16,6 +16,8 @@
 #ifndef FB_LU_H
 #define FB_LU_H
 
+#include "fb_base.h" /* first: the contract, the namespace */
+
 #include <stddef.h>
 
 typedef struct fb_lu fb_lu;
@@ -24,18 +26,18 @@ typedef struct fb_lu fb_lu;
  * column) and allocate the band factor.  Returns FB_OK, FB_ERR_INPUT (malformed pattern),
  * FB_ERR_SINGULAR (structurally singular: no transversal) or FB_ERR_MEMORY; msg (FB_MSG_LEN
  * bytes, may be NULL) says why. */
-int fb_lu_create(int n, const int *colptr, const int *rowidx, fb_lu **out, char *msg);
+FB_NODISCARD int fb_lu_create(int n, const int *colptr, const int *rowidx, fb_lu **out, char *msg);
 
 /* Free everything (NULL is allowed). */
-void fb_lu_destroy(fb_lu *lu);
+void fb_lu_free(fb_lu *lu);
 
 /* Factorise the matrix whose values are vals[nnz] in pattern order.  Returns FB_OK or
  * FB_ERR_SINGULAR (an exactly zero pivot: the factor is then invalid). */
-int fb_lu_factor(fb_lu *lu, const double *vals);
+FB_NODISCARD int fb_lu_factor(fb_lu *lu, const double *vals);
 
 /* Solve A x = b in place (b[n] becomes x) with the last successful factor.  Returns FB_OK or
  * FB_ERR_STATE (no valid factor). */
-int fb_lu_solve(fb_lu *lu, double *b);
+FB_NODISCARD int fb_lu_solve(fb_lu *lu, double *b);
 
 /* Lower and upper bandwidth of the ordered matrix (before pivoting). */
 void fb_lu_bandwidth(const fb_lu *lu, int *kl, int *ku);

@@ -218,7 +218,7 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     alloc_state(&m->s, n, nu, &ok);
     alloc_state(&m->backup, n, nu, &ok);
     if (!ok) {
-        fb_march_destroy(m);
+        fb_march_free(m);
         set_msg(msg, "march: out of memory");
         return FB_ERR_MEMORY;
     }
@@ -231,7 +231,7 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     for (int k = 0; k < N_FACTORS; k++) {
         rc = fb_lu_create(n, m->colptr, m->rowidx, &m->fac[k].lu, msg);
         if (rc) {
-            fb_march_destroy(m);
+            fb_march_free(m);
             return rc;
         }
     }
@@ -239,13 +239,25 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     return FB_OK;
 }
 
-void fb_march_destroy(fb_march *m)
+int fb_march_configure(fb_march *m, int method, double tol, int max_iter, int max_halvings)
+{
+    if (!m) return FB_ERR_INPUT;
+    if ((method != FB_METHOD_BDF2 && method != FB_METHOD_TRAPEZOID) || !(tol > 0) || !isfinite(tol) || max_iter < 1 ||
+        max_halvings < 0 || max_halvings > 60) {
+        set_msg(m->msg, "march: need method 0 or 1, tol > 0, max_iter >= 1 and 0 <= max_halvings <= 60");
+        return FB_ERR_INPUT;
+    }
+    m->method = method, m->tol = tol, m->max_iter = max_iter, m->max_halvings = max_halvings;
+    return FB_OK;
+}
+
+void fb_march_free(fb_march *m)
 {
     if (!m) {
         return;
     }
     for (int k = 0; k < N_FACTORS; k++) {
-        fb_lu_destroy(m->fac[k].lu);
+        fb_lu_free(m->fac[k].lu);
         free(m->fac[k].x_jac);
         free(m->fac[k].u_jac);
         free(m->fac[k].uE_fac);
@@ -478,7 +490,10 @@ static int solve_step(fb_march *m, const double *u, double dt, int first, double
         for (i = 0; i < n; i++) {
             m->r[i] = -m->r[i];
         }
-        fb_lu_solve(m->fac[m->cur].lu, m->r);
+        if ((rc = fb_lu_solve(m->fac[m->cur].lu, m->r))) {
+            *res = INFINITY;
+            return rc;
+        }
         for (i = 0; i < n; i++) {
             x[i] = x[i] + m->r[i];
         }
@@ -637,14 +652,47 @@ int fb_march_get_state(const fb_march *m, double *buf, size_t len)
     return FB_OK;
 }
 
-/* Check the header and values of a serialised march state. */
+/* Why a march state image is not one this stepper can be in, or NULL: header, sizes, finite
+ * values, |t| <= FB_TIME_MAX, dt_prev >= 0, |position| <= FB_POSITION_MAX, a unit quaternion
+ * (to FB_QUATERNION_TOL); with the caches (len = fb_march_save_len), their flags 0 or 1, finite
+ * values and a positive coefficient of every factor. */
+static const char *invalid_image(const fb_march *m, const double *buf, size_t len)
+{
+    const size_t body = fb_march_state_len(m), n = (size_t)m->n, nu = (size_t)m->nu;
+    if (!buf || (len != body && len != fb_march_save_len(m))) return "a length other than this stepper's";
+    if (buf[0] != FB_MARCH_MAGIC || buf[1] != FB_MARCH_VERSION || buf[2] != m->n || buf[3] != m->nu)
+        return "a wrong magic, version or sizes";
+    if (!all_finite(buf + 4, (int)(body - 4))) return "non-finite values";
+    if (buf[6] != 0.0 && buf[6] != 1.0) return "a history flag other than 0 or 1";
+    if (!(fabs(buf[4]) <= FB_TIME_MAX) || !(buf[5] >= 0.0)) return "a time beyond FB_TIME_MAX or a negative previous step";
+    const double *pos = buf + HEADER + 3 * n + nu, *q = pos + 3;
+    if (!(fabs(pos[0]) <= FB_POSITION_MAX && fabs(pos[1]) <= FB_POSITION_MAX && fabs(pos[2]) <= FB_POSITION_MAX))
+        return "a position beyond FB_POSITION_MAX";
+    if (!(fabs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] - 1.0) <= FB_QUATERNION_TOL))
+        return "a quaternion that is not of unit length";
+    if (len == body) return NULL;
+    const double *p = buf + body;
+    const size_t slot = 2 + n + 2 * nu;
+    if (!all_finite(p, (int)(len - body))) return "non-finite cache values";
+    if (p[0] != 0.0 && p[0] != 1.0) return "a cache flag other than 0 or 1";
+    for (int k = 0; k < N_FACTORS; k++) {
+        const double *f = p + 1 + nu + k * slot;
+        if ((f[0] != 0.0 && f[0] != 1.0) || (f[0] != 0.0 && !(f[1] > 0.0))) return "an invalid Newton factor record";
+    }
+    return NULL;
+}
+
+const char *fb_march_check(const fb_march *m, const double *buf, size_t len)
+{
+    return invalid_image(m, buf, len);
+}
+
 static int check_state_buffer(fb_march *m, const double *buf, size_t len, size_t need)
 {
-    size_t body = fb_march_state_len(m);
-    if (!buf || len != need || buf[0] != FB_MARCH_MAGIC || buf[1] != FB_MARCH_VERSION || buf[2] != m->n
-        || buf[3] != m->nu || (buf[6] != 0.0 && buf[6] != 1.0) || !all_finite(buf + 4, (int)(body - 4))) {
-        snprintf(m->msg, FB_MSG_LEN, "march: unreadable state (length %lu, expected %lu; wrong magic, sizes, or "
-                 "non-finite values)", (unsigned long)len, (unsigned long)need);
+    const char *why = len == need ? invalid_image(m, buf, len) : "a length other than this stepper's";
+    if (why) {
+        snprintf(m->msg, FB_MSG_LEN, "march: unreadable state (length %lu, expected %lu): %s", (unsigned long)len,
+                 (unsigned long)need, why);
         return FB_ERR_STATE;
     }
     return FB_OK;
@@ -723,10 +771,6 @@ int fb_march_restore(fb_march *m, const double *buf, size_t len)
         return rc;
     }
     has_E = p[0] != 0.0, uE = p + 1;
-    if (!all_finite(p, (int)(len - fb_march_state_len(m)))) {
-        set_msg(m->msg, "march: unreadable saved caches (non-finite values)");
-        return FB_ERR_STATE;
-    }
     for (k = 0; k < N_FACTORS; k++) {
         saved[k] = p + 1 + nu + k * slot;
     }

@@ -25,8 +25,7 @@
 #include "fb_dae.h"
 #include "kinematics.h"
 
-#define FB_METHOD_BDF2 0
-#define FB_METHOD_TRAPEZOID 1
+/* methods: FB_METHOD_BDF2, FB_METHOD_TRAPEZOID (../include/fb_engine.h) */
 
 typedef struct fb_march_options {
     int method;              /* FB_METHOD_BDF2 or FB_METHOD_TRAPEZOID */
@@ -54,15 +53,19 @@ typedef struct fb_march fb_march;
  * callbacks must outlive the stepper).  Returns FB_OK, FB_ERR_INPUT, FB_ERR_SINGULAR
  * (structurally singular pattern) or FB_ERR_MEMORY, with the reason in msg (FB_MSG_LEN bytes,
  * may be NULL). */
-int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **out, char *msg);
+FB_NODISCARD int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **out, char *msg);
 
 /* Free everything (NULL is allowed). */
-void fb_march_destroy(fb_march *m);
+void fb_march_free(fb_march *m);
+
+/* Change the method, tolerance and limits (the options' checks of fb_march_create); no
+ * allocation, the caches kept (the next step chooses its factor by its coefficient). */
+FB_NODISCARD int fb_march_configure(fb_march *m, int method, double tol, int max_iter, int max_halvings);
 
 /* Start a march at rest in the scheme's history: time t, unknowns x, rates xdot (NULL:
  * zeros), inputs u, position (NULL: origin), quaternion (NULL: identity).  The caches are kept.
  * Returns FB_OK or FB_ERR_INPUT (non-finite value). */
-int fb_march_init(fb_march *m, double t, const double *x, const double *xdot, const double *u,
+FB_NODISCARD int fb_march_init(fb_march *m, double t, const double *x, const double *xdot, const double *u,
                   const double position[3], const double quaternion[4]);
 
 /* Advance the march state by dt with inputs u (their values at the end of the step);
@@ -70,26 +73,31 @@ int fb_march_init(fb_march *m, double t, const double *x, const double *xdot, co
  * state is left as it was.  Returns FB_OK, FB_ERR_INPUT (non-finite u, dt not > 0),
  * FB_ERR_STATE (no state yet), FB_ERR_NEWTON (after all halvings), FB_ERR_NONFINITE
  * (degenerate directions in the kinematics) or a callback's code; see fb_march_message. */
-int fb_march_step(fb_march *m, const double *u, double dt, int restart);
+FB_NODISCARD int fb_march_step(fb_march *m, const double *u, double dt, int restart);
 
 /* The march state as doubles: [magic, version, n, nu, t, dt_prev, has_prev, x (n), xdot (n),
  * x_prev (n), u (nu), position (3), quaternion (4)]. */
 size_t fb_march_state_len(const fb_march *m);
-int fb_march_get_state(const fb_march *m, double *buf, size_t len);
+FB_NODISCARD int fb_march_get_state(const fb_march *m, double *buf, size_t len);
 /* Write the march state (the caches are kept, as when a MarchState is passed to
- * Stepper.step).  FB_ERR_STATE: wrong length, magic, sizes or non-finite values. */
-int fb_march_set_state(fb_march *m, const double *buf, size_t len);
+ * Stepper.step).  FB_ERR_STATE: wrong length, magic, sizes, non-finite values, |t| beyond
+ * FB_TIME_MAX, a negative dt_prev, |position| beyond FB_POSITION_MAX or a quaternion off unit
+ * length by more than FB_QUATERNION_TOL; nothing changed then. */
+FB_NODISCARD int fb_march_set_state(fb_march *m, const double *buf, size_t len);
 
 /* The march state followed by what the caches were computed from ([has_E, u_E (nu), then for
  * each of the two Newton factors, the one in use first: has_factor, a, x_jac (n), u_jac (nu),
  * u_E of the factor (nu)]): restoring rebuilds any cache that differs (evaluations counted in
  * the stats), so the next steps repeat the saved run. */
 size_t fb_march_save_len(const fb_march *m);
-int fb_march_save(const fb_march *m, double *buf, size_t len);
-int fb_march_restore(fb_march *m, const double *buf, size_t len);
+FB_NODISCARD int fb_march_save(const fb_march *m, double *buf, size_t len);
+FB_NODISCARD int fb_march_restore(fb_march *m, const double *buf, size_t len);
 /* Mark the caches of a fb_march_save image absent (no E, no factor): restoring it then starts
  * with fresh caches, as a new stepper. */
 void fb_march_forget_caches(const fb_march *m, double *buf);
+/* Why buf (len doubles: a march state, or a fb_march_save image) would be refused by
+ * fb_march_set_state / fb_march_restore, or NULL; nothing changed. */
+const char *fb_march_check(const fb_march *m, const double *buf, size_t len);
 
 /* Message of the last error ("" after success). */
 const char *fb_march_message(const fb_march *m);

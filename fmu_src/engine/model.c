@@ -217,7 +217,7 @@ static void split_nodes(fb_model *m, const double *x)
         if (!(ptr)) goto fail;             \
     } while (0)
 
-int fb_model_open(const fb_data *d, fb_model **out, char *msg)
+int fb_model_create(const fb_data *d, fb_model **out, char *msg)
 {
     int rc = FB_OK;
     *out = NULL;
@@ -394,13 +394,6 @@ fail:
     }
     fb_model_free(m);
     return rc;
-}
-
-fb_model *fb_model_create(const fb_data *d, char *msg)
-{
-    fb_model *m = NULL;
-    fb_model_open(d, &m, msg);
-    return m;
 }
 
 void fb_model_free(fb_model *m)

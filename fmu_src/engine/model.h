@@ -24,18 +24,17 @@
 
 typedef struct fb_model fb_model;
 
-/* Create a model from data: NULL on failure, with the reason in msg (FB_MSG_LEN). */
-fb_model *fb_model_create(const fb_data *d, char *msg);
-/* Same, returning the FB_ERR_* code (FB_ERR_DATA, FB_ERR_MEMORY) and the model in *out. */
-int fb_model_open(const fb_data *d, fb_model **out, char *msg);
+/* Create a model from data: FB_OK and the model in *out, or the FB_ERR_* code (FB_ERR_DATA,
+ * FB_ERR_MEMORY) with *out NULL and the reason in msg (FB_MSG_LEN). */
+FB_NODISCARD int fb_model_create(const fb_data *d, fb_model **out, char *msg);
 void fb_model_free(fb_model *m);
 
 /* f(x, u) -> out[n]. */
-int fb_model_f(fb_model *m, const double *x, const double *u, double *out);
+FB_NODISCARD int fb_model_f(fb_model *m, const double *x, const double *u, double *out);
 /* dR/dx at (x, u) -> vals[nnz] in the CSC pattern (independent of xdot). */
-int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals);
+FB_NODISCARD int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals);
 /* E(u) = dR/dxdot -> vals[nnz] in the CSC pattern. */
-int fb_model_rate(fb_model *m, const double *u, double *vals);
+FB_NODISCARD int fb_model_rate(fb_model *m, const double *u, double *vals);
 
 /* The model as the stepper's DAE (points into the model; valid while it lives). */
 fb_dae *fb_model_dae(fb_model *m);
@@ -54,6 +53,6 @@ const char *fb_model_message(const fb_model *m);
  * Nothing without aerodynamics.  FB_OK or an FB_ERR_* code (fb_model_message). */
 int fb_model_n_strips(const fb_model *m);
 int fb_model_n_rigid(const fb_model *m);
-int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha_strips, double *alpha_rigid);
+FB_NODISCARD int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha_strips, double *alpha_rigid);
 
 #endif

@@ -487,7 +487,8 @@ int fb_outputs_eval(const fb_outputs *o, const double *x, const double *xdot, co
     }
     Q[16] = airspeed; Q[17] = alpha; Q[18] = beta; Q[19] = load;
     if (o->n_members > 0) {
-        fb_shape_recover(o, x, o->pos, o->frame, NULL, NULL);
+        int rc = fb_shape_recover(o, x, o->pos, o->frame, NULL, NULL);
+        if (rc) return rc;
         const double *r0 = o->pos + 3 * o->root;
         for (int m = 0; m < o->n_members; m++) {
             const double *rt = o->pos + 3 * o->tip_node[m];

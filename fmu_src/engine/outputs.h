@@ -78,7 +78,7 @@ typedef struct fb_outputs {
 } fb_outputs;
 
 /* Read the "out.*" arrays; 0 or FB_ERR_DATA / FB_ERR_MEMORY with a message in msg. */
-int fb_outputs_init(fb_outputs *o, const fb_data *d, char *msg);
+FB_NODISCARD int fb_outputs_init(fb_outputs *o, const fb_data *d, char *msg);
 void fb_outputs_free(fb_outputs *o);
 
 /* Set the initial altitude parameter (offsets the outputs flagged with it, e.g. altitude_m). */
@@ -88,7 +88,7 @@ void fb_outputs_set_altitude(fb_outputs *o, double initial_altitude_m);
  * quaternion (4, w x y z), inputs u; gust_wind_at_ref (3, inertial, m/s) is the gust wind at
  * the reference node added to the uniform wind for the airspeed and angles (NULL: none).
  * Returns 0 or FB_ERR_INPUT (NULL argument) / FB_ERR_NONFINITE (a non-finite output). */
-int fb_outputs_eval(const fb_outputs *o, const double *x, const double *xdot, const double *position,
+FB_NODISCARD int fb_outputs_eval(const fb_outputs *o, const double *x, const double *xdot, const double *position,
                     const double *quaternion, const double *u, const double *gust_wind_at_ref, double *y);
 
 /* The quantity vector of the last fb_outputs_eval (n_quantities entries; see the top). */
@@ -98,7 +98,7 @@ const double *fb_outputs_quantities(const fb_outputs *o);
  * frames frame[N x 9] (C^{iB}, row-major), element start/end frames es, ee [E x 9] (either may
  * be NULL), file frame; the boundary node keeps its undeformed position and frame.
  * Returns 0 or FB_ERR_INPUT. */
-int fb_shape_recover(const fb_outputs *o, const double *x, double *pos, double *frame, double *es, double *ee);
+FB_NODISCARD int fb_shape_recover(const fb_outputs *o, const double *x, double *pos, double *frame, double *es, double *ee);
 
 /* Rotation matrix (row-major) of the quaternion q = [w, x, y, z], normalised first (the formula
  * of flexbeam.kernels.quat_matrix). */

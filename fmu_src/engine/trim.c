@@ -81,7 +81,7 @@ static double *dalloc(size_t n, int *ok)
 void fb_trim_free(fb_trim *t)
 {
     if (!t) return;
-    fb_lu_destroy(t->lu);
+    fb_lu_free(t->lu);
     double *bufs[] = {t->x0, t->xs_c, t->xs_a, t->xs_b, t->rs_c, t->rs_a, t->rs_b, t->jv, t->mv, t->z, t->zacc,
                       t->r, t->dz, t->zs, t->rs, t->Y, t->u, t->up_, t->um, t->f1, t->f2};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
@@ -158,10 +158,11 @@ static int read_common(fb_trim *t, const fb_data *d, double *newton, char *msg)
     if (!rc) rc = read_f64(d, "trim.force", 2, t->force, msg);
     if (rc) return rc;
     t->tol = newton[0];
-    t->max_iter = (int)newton[1];
     t->divergence = newton[2];
     t->min_step = newton[3];
-    if (!(t->tol > 0) || t->max_iter < 1 || t->max_iter > 1000 || !(t->min_step > 0)) return bad(msg, "trim.newton");
+    if (!(t->tol > 0) || !isfinite(t->tol) || !isfinite(t->divergence) || !(t->min_step > 0) ||
+        fb_d2i(newton[1], 1, 1000, &t->max_iter))
+        return bad(msg, "trim.newton");
     int ok = 1;
     t->x0 = dalloc((size_t)n, &ok);
     t->xs_c = dalloc((size_t)n, &ok); t->xs_a = dalloc((size_t)n, &ok); t->xs_b = dalloc((size_t)n, &ok);
@@ -464,7 +465,8 @@ static int newton_step(fb_trim *t, const double *u_base, const double *z, const 
     }
     if ((rc = input_column(t, z, t->u_ctrl, 1, 1.0, 1e-6, Yc))) return rc;
     for (int i = 0; i < m; i++) y0[i] = -r[i];
-    for (int j = 0; j < NB + 1; j++) fb_lu_solve(t->lu, t->Y + (size_t)j * m);
+    for (int j = 0; j < NB + 1; j++)
+        if ((rc = fb_lu_solve(t->lu, t->Y + (size_t)j * m))) return rc;
     /* Schur complement S p = g: S = -C Y, g = -r_border - C y0 */
     double S[NB][NB], g[NB], row[6];
     for (int i = 0; i < NB; i++) {
@@ -601,8 +603,15 @@ static int newton(fb_trim *t, const double *u_base, int *iterations, double *rno
     return FB_ERR_NEWTON;
 }
 
+/* The condition a fraction s of the way from the start's to (U, rho, gamma); exactly the target
+ * at s = 1 (start + (U - start) rounds to 0 for U below an ulp of the start's airspeed: a trim
+ * at rest would then pass for one at U). */
 static void set_condition(fb_trim *t, double s, double U, double rho, double gamma)
 {
+    if (s >= 1.0) {
+        t->U = U, t->rho = rho, t->gamma = gamma;
+        return;
+    }
     t->U = t->start[0] + s * (U - t->start[0]);
     t->rho = t->start[1] + s * (rho - t->start[1]);
     t->gamma = t->start[2] + s * (gamma - t->start[2]);
@@ -637,8 +646,9 @@ int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double
         if (msg) snprintf(msg, FB_MSG_LEN, "fb_trim_solve: NULL argument");
         return FB_ERR_INPUT;
     }
-    if (!(isfinite(U) && U > 0) || !(isfinite(rho) && rho > 0)) {
-        snprintf(msg, FB_MSG_LEN, "trim: airspeed %g m/s and density %g kg/m^3 must be positive and finite", U, rho);
+    if (!(isfinite(U) && U >= FB_TRIM_AIRSPEED_MIN) || !(isfinite(rho) && rho >= FB_TRIM_DENSITY_MIN)) {
+        snprintf(msg, FB_MSG_LEN, "trim: airspeed %g m/s and density %g kg/m^3 must be finite and at least %g m/s and "
+                 "%g kg/m^3", U, rho, FB_TRIM_AIRSPEED_MIN, FB_TRIM_DENSITY_MIN);
         return FB_ERR_INPUT;
     }
     if (!(isfinite(gamma) && fabs(gamma) < 0.5 * 3.14159265358979323846)) {

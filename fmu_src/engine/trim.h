@@ -32,20 +32,17 @@
 #include "model.h"
 
 /* Version of the "trim.*" array set this engine reads. */
-#define FB_TRIM_FORMAT 1
+#define FB_TRIM_FORMAT FB_DATA_TRIM_FORMAT
 
-/* Report of a trim (fb_trim_solve, fb_trim_start_report), doubles:
- *   0 angle of attack rad, 1 pitch angle rad, 2 total thrust N, 3 trim control rad,
- *   4 flight-path angle rad, 5 airspeed m/s, 6 density kg/m^3, 7 scaled residual norm,
- *   8 Newton iterations, 9 accepted continuation steps (1: the restart converged directly). */
-#define FB_TRIM_REPORT_LEN 10
+/* Report of a trim (fb_trim_solve, fb_trim_start_report): FB_TRIM_REPORT_LEN doubles, the
+ * entries FB_TRIM_* of ../include/fb_engine.h. */
 
 typedef struct fb_trim fb_trim;
 
 /* Read the "trim.*" arrays for the model (whose f and dR/dx the solve uses; it must outlive
  * the trim).  Data without "trim.*" arrays give FB_OK and *out = NULL (a model that cannot be
  * re-trimmed: clamped, or written without them); inconsistent arrays give FB_ERR_DATA. */
-int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg);
+FB_NODISCARD int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg);
 void fb_trim_free(fb_trim *t);
 
 /* Trim at airspeed U (m/s), density rho (kg/m^3) and flight-path angle gamma (rad, climb
@@ -56,7 +53,7 @@ void fb_trim_free(fb_trim *t);
  * report[FB_TRIM_REPORT_LEN].  Errors: FB_ERR_INPUT (a condition out of range), FB_ERR_NEWTON
  * (no convergence, a control beyond its limits, too large an angle of attack), with the reason
  * in msg (FB_MSG_LEN); the outputs are then unchanged. */
-int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
+FB_NODISCARD int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
                   double q[4], double *report, char *msg);
 
 /* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL; q is not

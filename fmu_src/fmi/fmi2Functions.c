@@ -2,9 +2,9 @@
  * Each function checks that it may be called in the instance's state (FMI 2.0.4, section
  * 4.2.4, state machine of a co-simulation slave) and returns fmi2Error with a logged message
  * otherwise.  Model Exchange functions exist (importers resolve every symbol) and refuse. */
-#include "fmi2Functions.h"
+#include "fmi_common.h" /* first: its fb_prefix.h defines FMI2_FUNCTION_PREFIX in a source FMU */
 
-#include "fmi_common.h"
+#include "fmi2Functions.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -34,6 +34,12 @@ static void fmi2_log(void *env, const char *instance, int status, const char *ca
 #define GETTABLE (FBM_INIT | FBM_STEP | FBM_STEP_FAILED | FBM_TERMINATED | FBM_ERROR)
 #define SETTABLE (FBM_INSTANTIATED | FBM_INIT | FBM_STEP)
 #define STATEFUL (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_STEP_FAILED | FBM_TERMINATED | FBM_ERROR)
+/* providesDirectionalDerivative is false: the standard partials of the declared model structure
+ * are zero in step mode (dependencies="": no output depends directly on an input), and the
+ * response after a step is another quantity, the step sensitivity of flexbeam.fmu_linear */
+#define DD_REFUSED "providesDirectionalDerivative is false (no output depends directly on an input in step mode: " \
+    "the partials are zero); the response of the outputs to the inputs over a step is what " \
+    "flexbeam.fmu_linear.linearize_fmu measures"
 
 static fmi2Status ret(fmi2Component c, int status) { return (fmi2Status)fb_status(INST, status); }
 
@@ -74,7 +80,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     char path[4096];
-    if (!fmuResourceLocation || fb_uri_to_path(fmuResourceLocation, path, sizeof path)) {
+    if (!fmuResourceLocation || fb_resource_path(2, fmuResourceLocation, path, sizeof path)) {
         fb_log(&tmp, FBS_ERROR, "fmi2Instantiate: the resource location '%s' is not a local file URI",
                fmuResourceLocation ? fmuResourceLocation : "(null)");
         free(f);
@@ -223,8 +229,8 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2ValueReference vKnown_ref[], size_t nKnown,
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[])
 {
-    CHECK("fmi2GetDirectionalDerivative", GETTABLE);
-    return ret(c, fb_directional(INST, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown));
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return refuse(c, "fmi2GetDirectionalDerivative", GETTABLE, DD_REFUSED);
 }
 
 /* ------------------------------------------------------------------ co-simulation */

@@ -3,9 +3,9 @@
  * Initialization Mode -> Step Mode -> Terminated) and returns fmi3Error with a logged message in
  * a wrong one.  Value reference 0 is the independent variable time.  Functions of Model
  * Exchange, Scheduled Execution, clocks and configuration mode exist and refuse. */
-#include "fmi3Functions.h"
+#include "fmi_common.h" /* first: its fb_prefix.h defines FMI3_FUNCTION_PREFIX in a source FMU */
 
-#include "fmi_common.h"
+#include "fmi3Functions.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -25,7 +25,8 @@ static void fmi3_log(void *env, const char *instance, int status, const char *ca
 #define INST ((fb_instance *)c)
 #define CHECK(fn, states) \
     do { if (!c) return fmi3Error; if (!fb_allowed(INST, fn, states)) return fmi3Error; } while (0)
-#define GETTABLE (FBM_INIT | FBM_STEP | FBM_TERMINATED | FBM_ERROR)
+/* (FMI 3.0.2 allows the getters in Instantiated: start values, and here what they give) */
+#define GETTABLE (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_TERMINATED | FBM_ERROR)
 #define SETTABLE (FBM_INSTANTIATED | FBM_INIT | FBM_STEP)
 #define STATEFUL (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_TERMINATED | FBM_ERROR)
 
@@ -102,9 +103,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         free(f);
         return NULL;
     }
-    /* FMI 3.0 gives a path (with a trailing separator); accept a file URI as well */
+    /* FMI 3.0 gives a path (with a trailing separator), taken as it is; a file URI is decoded */
     char path[4096];
-    if (!resourcePath || fb_uri_to_path(resourcePath, path, sizeof path)) {
+    if (!resourcePath || fb_resource_path(3, resourcePath, path, sizeof path)) {
         fb_log(&tmp, FBS_ERROR, "fmi3InstantiateCoSimulation: the resource path '%s' is not usable",
                resourcePath ? resourcePath : "(null)");
         free(f);
@@ -311,13 +312,13 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference
                                         const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                         size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity)
 {
-    CHECK("fmi3GetDirectionalDerivative", GETTABLE);
-    if (nSeed != nKnowns || nSensitivity != nUnknowns) {
-        fb_log(INST, FBS_ERROR, "fmi3GetDirectionalDerivative: nSeed must equal nKnowns and nSensitivity nUnknowns "
-               "(scalar variables)");
-        return ret(c, FBS_ERROR);
-    }
-    return ret(c, fb_directional(INST, unknowns, nUnknowns, knowns, nKnowns, seed, sensitivity));
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
+    (void)nSensitivity;
+    /* the standard partials of the declared model structure are zero in step mode
+     * (dependencies=""); the response after a step is flexbeam.fmu_linear's step sensitivity */
+    return refuse(c, "fmi3GetDirectionalDerivative", GETTABLE, "providesDirectionalDerivatives is false (no output "
+                  "depends directly on an input in step mode: the partials are zero); the response of the outputs to "
+                  "the inputs over a step is what flexbeam.fmu_linear.linearize_fmu measures");
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference unknowns[], size_t nUnknowns,

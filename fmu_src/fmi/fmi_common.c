@@ -11,27 +11,20 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define STATE_MAGIC "FBFMUST"
-#define STATE_VERSION 1u
-/* a step shorter than this fraction of the internal step only advances time (state held) */
+/* a step shorter than this fraction of the internal step only advances time (state held):
+ * with internal_step_s <= FB_INTERNAL_STEP_MAX, steps under 1e-9 s (a master's round-off at
+ * the end of a run, OMSimulator's ~6e-14 s) */
 #define TINY_STEP 1e-9
 
-/* The first word of every live FMU state: not a valid address on 64-bit platforms (on x86-64
- * and AArch64 its top bits make it non-canonical), so a state is never mistaken for the address
- * of the importer's variable holding one, and the reverse (fb_state_release). */
-#define LIVE_STATE UINT64_C(0x8BADF00D5EED57A7)
-
+/* An FMU state: a node of its instance's list of live states (fb_instance.states). */
 struct fb_fmu_state {
-    uint64_t live;   /* LIVE_STATE while allocated */
+    fb_fmu_state *next, *prev;
     double time, start_time;
     int fmi_state;
-    double last_h;
     double par[FB_N_PARAMS];
     double *in_value, *in_change, *in_last;
     unsigned char *engine;
     int sealed;                   /* engine holds its checksum (deserialised), else a copy */
-    int n_in;
-    size_t engine_size;
 };
 
 /* ------------------------------------------------------------------ logging */
@@ -87,9 +80,9 @@ static int hexval(int ch)
     return -1;
 }
 
-int fb_uri_to_path(const char *uri, char *out, size_t outlen)
+/* A file URI to a path: decoded, a %00 refused (it would end the path early). */
+static int uri_to_path(const char *uri, char *out, size_t outlen)
 {
-    if (!uri || !out || outlen == 0) return 1;
     const char *p = uri;
     if (strncmp(p, "file:", 5) == 0) {
         p += 5;
@@ -111,11 +104,27 @@ int fb_uri_to_path(const char *uri, char *out, size_t outlen)
             int hi = hexval((unsigned char)p[1]), lo = hi < 0 ? -1 : hexval((unsigned char)p[2]);
             if (hi < 0 || lo < 0) return 1;
             ch = 16 * hi + lo;
+            if (ch == 0) return 1;
             p += 2;
         }
         if (k + 1 >= outlen) return 1;
         out[k++] = (char)ch;
     }
+    out[k] = '\0';
+    return 0;
+}
+
+int fb_resource_path(int fmi_version, const char *location, char *out, size_t outlen)
+{
+    if (!location || !out || outlen == 0) return 1;
+    if (fmi_version == 3 && strncmp(location, "file:", 5) != 0) {
+        size_t n = strlen(location);
+        if (n + 1 > outlen) return 1;
+        memcpy(out, location, n + 1);
+    } else if (uri_to_path(location, out, outlen)) {
+        return 1;
+    }
+    size_t k = strlen(out);
     while (k > 1 && (out[k - 1] == '/' || out[k - 1] == '\\')) k--;
     out[k] = '\0';
     return k == 0;
@@ -216,7 +225,7 @@ static int load_tables(fb_instance *c, const fb_data *d, const char *token, char
         v->max = hi[k];
         v->start = start[k];
         int bound = v->kind == FB_VAR_PARAMETER ? FB_N_PARAMS : v->kind == FB_VAR_INPUT ? c->n_in
-                    : v->kind == FB_VAR_OUTPUT ? c->n_out : v->kind == FB_VAR_TRIM ? FB_ENGINE_TRIM_REPORT : 1;
+                    : v->kind == FB_VAR_OUTPUT ? c->n_out : v->kind == FB_VAR_TRIM ? FB_TRIM_REPORT_LEN : 1;
         if (v->kind == FB_VAR_TRIM && !fb_engine_can_trim(c->eng)) bound = 0;
         if (v->kind < 0 || v->kind > FB_VAR_TRIM || (v->kind != FB_VAR_CONSTANT && (v->index < 0 || v->index >= bound))) {
             snprintf(msg, FB_MSG_LEN, "variable '%s' of the model data has kind %d index %d, outside the engine's tables",
@@ -241,7 +250,6 @@ static void set_defaults(fb_instance *c)
     }
     c->time = c->start_time = 0.0;
     c->y_valid = 0;
-    c->last_h = c->par[FB_PAR_INTERNAL_STEP];
 }
 
 fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const char *resource_dir, const char *token,
@@ -278,8 +286,7 @@ fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const ch
     fb_data d = {0};
     int rc = fb_data_parse(bytes, len, &d, msg);
     if (!rc) {
-        c->eng = fb_engine_create(bytes, len, msg);
-        rc = c->eng == NULL;
+        rc = fb_engine_create(bytes, len, &c->eng, msg);
     }
     free(bytes);
     if (!rc) {
@@ -299,9 +306,7 @@ fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const ch
         c->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
         c->in_set = calloc((size_t)c->n_in + 1, sizeof(int));
         c->y = calloc((size_t)c->n_out + 1, sizeof(double));
-        c->y_pert = calloc((size_t)c->n_out + (size_t)c->n_in + 1, sizeof(double));
-        c->dd_state = malloc(c->state_size + 1);
-        if (!c->in_value || !c->in_change || !c->in_last || !c->in_set || !c->y || !c->y_pert || !c->dd_state) {
+        if (!c->in_value || !c->in_change || !c->in_last || !c->in_set || !c->y) {
             snprintf(msg, FB_MSG_LEN, "out of memory");
             rc = 1;
         }
@@ -315,9 +320,12 @@ fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const ch
     return c;
 }
 
+static void state_free(fb_instance *c, fb_fmu_state *s);
+
 void fb_free_instance(fb_instance *c)
 {
     if (!c) return;
+    while (c->states) state_free(c, c->states);  /* the states the importer did not free */
     fb_engine_free(c->eng);
     free(c->name);
     free(c->names_buf);
@@ -327,8 +335,6 @@ void fb_free_instance(fb_instance *c)
     free(c->in_last);
     free(c->in_set);
     free(c->y);
-    free(c->y_pert);
-    free(c->dd_state);
     free(c->front);
     free(c);
 }
@@ -337,8 +343,9 @@ void fb_free_instance(fb_instance *c)
 
 int fb_setup(fb_instance *c, double start_time)
 {
-    if (!isfinite(start_time)) {
-        fb_log(c, FBS_ERROR, "the start time %g is not finite", start_time);
+    if (!(fabs(start_time) <= FB_TIME_MAX)) {
+        fb_log(c, FBS_ERROR, "the start time %g s is not finite or beyond +-%g s (the time resolution of a double "
+               "there is too coarse for the steps)", start_time, FB_TIME_MAX);
         return FBS_ERROR;
     }
     c->start_time = c->time = start_time;
@@ -394,7 +401,7 @@ static int push_inputs(fb_instance *c)
  * trim's values (density, thrust, trim control). */
 static int ensure_trim(fb_instance *c)
 {
-    double rep[FB_ENGINE_TRIM_REPORT];
+    double rep[FB_TRIM_REPORT_LEN];
     if (!fb_engine_can_trim(c->eng) || fb_engine_trim_report(c->eng, rep)) return FBS_OK;
     double U = c->par[FB_PAR_TRIM_AIRSPEED], rho = c->par[FB_PAR_TRIM_DENSITY];
     double gamma = c->has_gamma ? c->par[FB_PAR_TRIM_GAMMA] : rep[4];
@@ -436,7 +443,6 @@ int fb_exit_init(fb_instance *c)
     if (rc) return rc;
     for (int i = 0; i < c->n_in; i++) c->in_last[i] = c->in_value[i];
     c->time = c->start_time;
-    c->last_h = c->par[FB_PAR_INTERNAL_STEP];
     c->y_valid = 0;
     return FBS_OK;
 }
@@ -483,10 +489,12 @@ static int advance(fb_instance *c, double h, int n_sub, int restart)
     return rc;
 }
 
-static int substeps(const fb_instance *c, double h)
+/* The internal steps of a communication step h (> 0): ceil(h / internal_step_s), at least 1;
+ * 1 (and *n unset) if more than FB_MAX_INTERNAL_STEPS, checked before any conversion. */
+static int substeps(const fb_instance *c, double h, int *n)
 {
-    double ratio = h / c->par[FB_PAR_INTERNAL_STEP];
-    return ratio < 1.0 ? 1 : (int)ceil(ratio - 1e-9);
+    double ratio = h / c->par[FB_PAR_INTERNAL_STEP], m = ceil(ratio - 1e-9);
+    return fb_d2i(m < 1.0 ? 1.0 : m, 1, FB_MAX_INTERNAL_STEPS, n);
 }
 
 /* Validity monitoring (fb_engine.h): the outputs at the end of every step (cached for getReal)
@@ -525,13 +533,18 @@ int fb_do_step(fb_instance *c, double current, double h)
         c->time = current + h;
         return FBS_OK;
     }
+    int n_sub = 0;
+    if (substeps(c, h, &n_sub)) {
+        fb_log(c, FBS_DISCARD, "doStep from t = %g s over %g s: that is %.3g internal steps of internal_step_s = %g s, "
+               "more than the %d one doStep takes (it would block for long); nothing was computed: take shorter "
+               "communication steps or a larger internal_step_s", current, h, h / hint, hint, FB_MAX_INTERNAL_STEPS);
+        return FBS_DISCARD;
+    }
     int rc = push_inputs(c);
     if (rc) return rc;
-    int n_sub = substeps(c, h);
     int restart = jump_rule(c, c->in_value);
     record_changes(c, n_sub);
     double t_engine = fb_engine_time(c->eng);
-    c->last_h = h;
     c->y_valid = 0;
     rc = advance(c, h, n_sub, restart);
     if (rc) {
@@ -590,7 +603,7 @@ int fb_get_real(fb_instance *c, const uint32_t *vr, size_t n, double *value)
         case FB_VAR_INPUT: value[j] = c->in_value[v->index]; break;
         case FB_VAR_CONSTANT: value[j] = v->start; break;
         case FB_VAR_TRIM: {
-            double rep[FB_ENGINE_TRIM_REPORT];
+            double rep[FB_TRIM_REPORT_LEN];
             if ((c->state & (FBM_INSTANTIATED | FBM_INIT)) && ensure_trim(c)) return FBS_ERROR;
             if (fb_engine_trim_report(c->eng, rep)) return engine_fail(c, "getReal");
             value[j] = rep[v->index];
@@ -604,29 +617,37 @@ int fb_get_real(fb_instance *c, const uint32_t *vr, size_t n, double *value)
     return FBS_OK;
 }
 
+/* 0 if x is a value parameter v may take: finite, within its declared range and the engine's
+ * (an FMU built before its model description declared them), [*lo, *hi] together; 1 if outside
+ * them; 2 if it is an operating point that this FMU cannot solve again (a clamped wing's). */
+static int param_range(const fb_instance *c, const fb_var *v, double x, double *lo, double *hi)
+{
+    *lo = fmax(v->min, v->index == FB_PAR_INTERNAL_STEP ? FB_INTERNAL_STEP_MIN : v->index == FB_PAR_TRIM_AIRSPEED ?
+               FB_TRIM_AIRSPEED_MIN : v->index == FB_PAR_TRIM_DENSITY ? FB_TRIM_DENSITY_MIN : -INFINITY);
+    *hi = fmin(v->max, v->index == FB_PAR_INTERNAL_STEP ? FB_INTERNAL_STEP_MAX : INFINITY);
+    if (!(x >= *lo && x <= *hi)) return 1;
+    if (v->index >= FB_PAR_TRIM_AIRSPEED && !fb_engine_can_trim(c->eng) && fabs(x - v->start) > 1e-12 * fabs(v->start))
+        return 2;
+    return 0;
+}
+
 static int set_parameter(fb_instance *c, const fb_var *v, double x)
 {
     if (!(c->state & (FBM_INSTANTIATED | FBM_INIT))) {
         fb_log(c, FBS_ERROR, "parameter '%s' is fixed: it can be set only before exitInitializationMode", v->name);
         return FBS_ERROR;
     }
-    if (!isfinite(x) || x < v->min || x > v->max) {
-        fb_log(c, FBS_ERROR, "parameter '%s' = %g is outside [%g, %g]", v->name, x, v->min, v->max);
+    double lo, hi;
+    int rc = param_range(c, v, x, &lo, &hi);
+    if (rc == 1) {
+        fb_log(c, FBS_ERROR, "parameter '%s' = %g is outside [%g, %g]", v->name, x, lo, hi);
         return FBS_ERROR;
     }
-    if (v->index >= FB_PAR_TRIM_AIRSPEED && !fb_engine_can_trim(c->eng) && fabs(x - v->start) > 1e-12 * fabs(v->start)) {
+    if (rc == 2) {
         fb_log(c, FBS_ERROR, "parameter '%s' = %g: this FMU starts from the operating point computed at build time "
                "(the static aeroelastic equilibrium of a clamped wing, %s = %g); re-solving it at another tunnel "
                "flow at initialisation is not implemented in the compiled FMU: change the [flight] table of "
                "the aircraft file and rebuild it (flexbeam fmu build)", v->name, x, v->name, v->start);
-        return FBS_ERROR;
-    }
-    if ((v->index == FB_PAR_TRIM_AIRSPEED || v->index == FB_PAR_TRIM_DENSITY) && !(x > 0)) {
-        fb_log(c, FBS_ERROR, "parameter '%s' = %g must be > 0", v->name, x);
-        return FBS_ERROR;
-    }
-    if (v->index == FB_PAR_INTERNAL_STEP && !(x > 0)) {
-        fb_log(c, FBS_ERROR, "parameter internal_step_s = %g must be > 0", x);
         return FBS_ERROR;
     }
     c->par[v->index] = x;
@@ -656,7 +677,10 @@ int fb_set_real(fb_instance *c, const uint32_t *vr, size_t n, const double *valu
             c->in_set[v->index] = value[j] != v->start;
             c->y_valid = 0;
         } else {
-            fb_log(c, FBS_ERROR, "variable '%s' is an output: it cannot be set", v->name);
+            fb_log(c, FBS_ERROR, "variable '%s' is %s: it cannot be set", v->name,
+                   v->kind == FB_VAR_TRIM ? "a calculated parameter (a value of the trim computed at initialisation "
+                                            "from the trim_* parameters)"
+                   : v->kind == FB_VAR_CONSTANT ? "a constant" : "an output");
             return FBS_ERROR;
         }
     }
@@ -665,18 +689,22 @@ int fb_set_real(fb_instance *c, const uint32_t *vr, size_t n, const double *valu
 
 /* ------------------------------------------------------------------ FMU state */
 
-static int is_state(const void *p)
+/* 1 if p is one of the instance's live states: compared by address, never read before found
+ * (a freed or foreign pointer is not dereferenced, whatever the allocator did with it). */
+static int is_live(const fb_instance *c, const void *p)
 {
-    uint64_t w;
     if (!p) return 0;
-    memcpy(&w, p, sizeof w);
-    return w == LIVE_STATE;
+    for (const fb_fmu_state *s = c->states; s; s = s->next)
+        if ((const void *)s == p) return 1;
+    return 0;
 }
 
-void fb_state_free(fb_fmu_state *s)
+static void state_free(fb_instance *c, fb_fmu_state *s)
 {
     if (!s) return;
-    s->live = 0;
+    if (s->prev) s->prev->next = s->next;
+    else c->states = s->next;
+    if (s->next) s->next->prev = s->prev;
     free(s->in_value);
     free(s->in_change);
     free(s->in_last);
@@ -684,45 +712,47 @@ void fb_state_free(fb_fmu_state *s)
     free(s);
 }
 
+/* a new state, registered (its contents unset) */
+static fb_fmu_state *state_new(fb_instance *c)
+{
+    fb_fmu_state *s = calloc(1, sizeof *s);
+    if (!s) return NULL;
+    s->next = c->states;
+    if (c->states) c->states->prev = s;
+    c->states = s;
+    s->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
+    s->in_change = calloc((size_t)c->n_in + 1, sizeof(double));
+    s->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
+    s->engine = malloc(c->state_size + 1);
+    if (!s->in_value || !s->in_change || !s->in_last || !s->engine) {
+        state_free(c, s);
+        return NULL;
+    }
+    return s;
+}
+
 int fb_state_release(fb_instance *c, void **ps, const char *fn)
 {
     if (!ps) return FBS_OK;
-    /* (only where a pointer is 8 bytes: elsewhere reading 8 bytes at ps would overrun it) */
-    if (sizeof(void *) >= sizeof(uint64_t) && is_state(ps)) {
+    if (is_live(c, ps)) {
         /* the state itself where the address of the variable holding it belongs (fmusim
          * 0.0.39 does this): freeing *ps would free the state's first word.  Free the state,
          * say so, and return OK: what the importer asked for is done (fmusim stops at any
          * status but OK), only its variable cannot be set to NULL */
         fb_log(c, FBS_WARNING, "%s: given the FMU state itself instead of the address of the variable holding "
                "it; the state is freed, but that variable cannot be set to NULL", fn);
-        fb_state_free((fb_fmu_state *)ps);
+        state_free(c, (fb_fmu_state *)ps);
         return FBS_OK;
     }
-    if (*ps && !is_state(*ps)) {
-        fb_log(c, FBS_ERROR, "%s: *FMUState is not a live FMU state (freed already?); nothing freed", fn);
+    if (!*ps) return FBS_OK;
+    if (!is_live(c, *ps)) {
+        fb_log(c, FBS_ERROR, "%s: *FMUState is not a live FMU state of this instance (freed already, or another "
+               "instance's); nothing freed", fn);
         return FBS_ERROR;
     }
-    fb_state_free((fb_fmu_state *)*ps);
+    state_free(c, (fb_fmu_state *)*ps);
     *ps = NULL;
     return FBS_OK;
-}
-
-static fb_fmu_state *state_new(const fb_instance *c)
-{
-    fb_fmu_state *s = calloc(1, sizeof *s);
-    if (!s) return NULL;
-    s->live = LIVE_STATE;
-    s->n_in = c->n_in;
-    s->engine_size = c->state_size;
-    s->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
-    s->in_change = calloc((size_t)c->n_in + 1, sizeof(double));
-    s->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
-    s->engine = malloc(c->state_size + 1);
-    if (!s->in_value || !s->in_change || !s->in_last || !s->engine) {
-        fb_state_free(s);
-        return NULL;
-    }
-    return s;
 }
 
 int fb_state_get(fb_instance *c, fb_fmu_state **ps)
@@ -732,24 +762,25 @@ int fb_state_get(fb_instance *c, fb_fmu_state **ps)
         return FBS_ERROR;
     }
     fb_fmu_state *s = *ps;
-    if (s && (!is_state(s) || s->n_in != c->n_in || s->engine_size != c->state_size)) {
-        fb_log(c, FBS_ERROR, "getFMUState: the state given is not a live state of this FMU (freed, or another FMU's)");
+    if (s && !is_live(c, s)) {
+        fb_log(c, FBS_ERROR, "getFMUState: the state given is not a live state of this instance (freed, or another "
+               "instance's)");
         return FBS_ERROR;
     }
-    if (!s && !(s = state_new(c))) {
+    int fresh = s == NULL;
+    if (fresh && !(s = state_new(c))) {
         fb_log(c, FBS_ERROR, "getFMUState: out of memory");
         return FBS_ERROR;
     }
     /* an in-memory copy without the checksum (a master saves one every step to roll back) */
     s->sealed = 0;
     if (fb_engine_copy_state(c->eng, s->engine, c->state_size)) {
-        if (!*ps) fb_state_free(s);
+        if (fresh) state_free(c, s);
         return engine_fail(c, "getFMUState");
     }
     s->time = c->time;
     s->start_time = c->start_time;
     s->fmi_state = c->state == FBM_STEP_FAILED ? FBM_STEP : c->state;
-    s->last_h = c->last_h;
     memcpy(s->par, c->par, sizeof s->par);
     memcpy(s->in_value, c->in_value, sizeof(double) * (size_t)c->n_in);
     memcpy(s->in_change, c->in_change, sizeof(double) * (size_t)c->n_in);
@@ -760,8 +791,8 @@ int fb_state_get(fb_instance *c, fb_fmu_state **ps)
 
 int fb_state_set(fb_instance *c, const fb_fmu_state *s)
 {
-    if (!is_state(s) || s->n_in != c->n_in || s->engine_size != c->state_size) {
-        fb_log(c, FBS_ERROR, "setFMUState: no state, a freed one, or a state of another FMU");
+    if (!is_live(c, s)) {
+        fb_log(c, FBS_ERROR, "setFMUState: no state, a freed one, or another instance's");
         return FBS_ERROR;
     }
     if ((s->sealed ? fb_engine_set_state(c->eng, s->engine, c->state_size)
@@ -769,29 +800,29 @@ int fb_state_set(fb_instance *c, const fb_fmu_state *s)
         return engine_fail(c, "setFMUState");
     c->time = s->time;
     c->start_time = s->start_time;
-    c->last_h = s->last_h;
     memcpy(c->par, s->par, sizeof c->par);
     memcpy(c->in_value, s->in_value, sizeof(double) * (size_t)c->n_in);
     memcpy(c->in_change, s->in_change, sizeof(double) * (size_t)c->n_in);
     memcpy(c->in_last, s->in_last, sizeof(double) * (size_t)c->n_in);
     c->y_valid = 0;
     /* the parameters that configure the engine, as exitInitializationMode applies them */
-    if (fb_engine_set_option(c->eng, "internal_step_s", c->par[FB_PAR_INTERNAL_STEP]) ||
-        fb_engine_set_option(c->eng, "initial_altitude_m", c->par[FB_PAR_INITIAL_ALTITUDE]))
+    if (fb_engine_set_option(c->eng, FB_OPT_INTERNAL_STEP_NAME, c->par[FB_PAR_INTERNAL_STEP]) ||
+        fb_engine_set_option(c->eng, FB_OPT_INITIAL_ALTITUDE_NAME, c->par[FB_PAR_INITIAL_ALTITUDE]))
         return engine_fail(c, "setFMUState");
     /* the mode is part of the state: a state saved in step mode makes a fresh instance (or one
      * after reset, a discarded step or an error) continue from it, as fmusim's
-     * --initial-fmu-state-file does (instantiate, deserialise, set, doStep) */
+     * --initial-fmu-state-file does (instantiate, deserialise, set, doStep); a state saved in
+     * the error mode leaves the mode as it is (but a stepFailed one goes back to step mode) */
     if (s->fmi_state & (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_TERMINATED)) c->state = s->fmi_state;
-    else if (c->state == FBM_STEP_FAILED) c->state = FBM_STEP;  /* (a state got in error mode) */
+    else if (c->state == FBM_STEP_FAILED) c->state = FBM_STEP;
     return FBS_OK;
 }
 
-/* image: magic[8], u32 version, u32 n_in, u64 engine size, u64 total size, doubles (time,
- * start time, fmi state, last valid, last restart, last h, parameters, in_value, in_change,
- * in_last), engine state, u64 FNV-1a of all before */
+/* image (../include/fb_engine.h, "the FMU state image"): magic[8], u32 version, u32 n_in,
+ * u64 engine size, u64 total size, doubles (time, start time, mode, parameters, in_value,
+ * in_change, in_last), engine state, u64 FNV-1a of all before */
 #define HEADER_BYTES 32u
-#define N_SCALARS (4 + FB_N_PARAMS)
+#define N_SCALARS (3 + FB_N_PARAMS)
 
 size_t fb_state_image_size(const fb_instance *c)
 {
@@ -808,139 +839,93 @@ static double getd(const unsigned char **p) { uint64_t b = get64(*p); double x; 
 int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf, size_t len)
 {
     size_t need = fb_state_image_size(c);
-    if (!is_state(s) || !buf || len < need || s->n_in != c->n_in || s->engine_size != c->state_size) {
-        fb_log(c, FBS_ERROR, "serializeFMUState: no state, a state of another FMU, or a buffer under %zu bytes", need);
+    if (!is_live(c, s) || !buf || len < need) {
+        fb_log(c, FBS_ERROR, "serializeFMUState: not a live state of this instance, or a buffer under %zu bytes", need);
         return FBS_ERROR;
     }
-    memcpy(buf, STATE_MAGIC, 8);
-    put32(buf + 8, STATE_VERSION);
+    memcpy(buf, FB_FMU_STATE_MAGIC, 8);
+    put32(buf + 8, FB_FMU_STATE_VERSION);
     put32(buf + 12, (uint32_t)c->n_in);
     put64(buf + 16, (uint64_t)c->state_size);
     put64(buf + 24, (uint64_t)need);
     unsigned char *p = buf + HEADER_BYTES;
-    double scal[N_SCALARS] = {s->time, s->start_time, (double)s->fmi_state, s->last_h};
-    for (int k = 0; k < FB_N_PARAMS; k++) scal[4 + k] = s->par[k];
+    double scal[N_SCALARS] = {s->time, s->start_time, (double)s->fmi_state};
+    for (int k = 0; k < FB_N_PARAMS; k++) scal[3 + k] = s->par[k];
     for (int k = 0; k < N_SCALARS; k++) putd(&p, scal[k]);
-    for (int i = 0; i < s->n_in; i++) putd(&p, s->in_value[i]);
-    for (int i = 0; i < s->n_in; i++) putd(&p, s->in_change[i]);
-    for (int i = 0; i < s->n_in; i++) putd(&p, s->in_last[i]);
-    memcpy(p, s->engine, s->engine_size);
-    if (!s->sealed) fb_engine_seal_state(p, s->engine_size);
-    p += s->engine_size;
+    for (int i = 0; i < c->n_in; i++) putd(&p, s->in_value[i]);
+    for (int i = 0; i < c->n_in; i++) putd(&p, s->in_change[i]);
+    for (int i = 0; i < c->n_in; i++) putd(&p, s->in_last[i]);
+    memcpy(p, s->engine, c->state_size);
+    if (!s->sealed) fb_engine_seal_state(p, c->state_size);
+    p += c->state_size;
     put64(p, fb_fnv1a(buf, (size_t)(p - buf)));
     return FBS_OK;
+}
+
+/* Why the fields of a state image are not a state this FMU can be in, or NULL: every field is
+ * checked before use (a forged image with a valid checksum included). */
+static const char *invalid_fields(const fb_instance *c, const double *scal, const unsigned char *inputs, int *mode)
+{
+    static const int modes[] = {FBM_INSTANTIATED, FBM_INIT, FBM_STEP, FBM_TERMINATED, FBM_ERROR};
+    if (!(fabs(scal[0]) <= FB_TIME_MAX) || !(fabs(scal[1]) <= FB_TIME_MAX))
+        return "a time not finite or beyond FB_TIME_MAX";
+    *mode = 0;
+    for (size_t k = 0; k < sizeof modes / sizeof modes[0]; k++)
+        if (scal[2] == (double)modes[k]) *mode = modes[k];  /* compared as doubles: no conversion of a NaN */
+    if (!*mode) return "an unknown mode";
+    for (int k = 0; k < FB_N_PARAMS; k++)
+        if (!isfinite(scal[3 + k])) return "a parameter not finite";
+    for (int k = 0; k < c->nvar; k++) {
+        const fb_var *v = &c->vars[k];
+        double lo, hi;
+        if (v->kind == FB_VAR_PARAMETER && param_range(c, v, scal[3 + v->index], &lo, &hi))
+            return "a parameter outside its range";
+    }
+    const unsigned char *p = inputs + 8 * (size_t)c->n_in;  /* (the values themselves: any double setReal took) */
+    for (int i = 0; i < 2 * c->n_in; i++)
+        if (!isfinite(getd(&p))) return "an input change or last input not finite";
+    return NULL;
 }
 
 int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, fb_fmu_state **ps)
 {
     size_t need = fb_state_image_size(c);
     const char *why = NULL;
+    double scal[N_SCALARS];
+    int mode = 0;
+    const unsigned char *p = buf ? buf + HEADER_BYTES : NULL;
     if (!buf || !ps) why = "NULL arguments";
-    else if (len < HEADER_BYTES || memcmp(buf, STATE_MAGIC, 8) != 0) why = "not a flexbeam FMU state";
-    else if (get32(buf + 8) != STATE_VERSION) why = "a state format version this binary does not read";
+    else if (len < HEADER_BYTES || memcmp(buf, FB_FMU_STATE_MAGIC, 8) != 0) why = "not a flexbeam FMU state";
+    else if (get32(buf + 8) != FB_FMU_STATE_VERSION) why = "a state format version this binary does not read";
     else if (get32(buf + 12) != (uint32_t)c->n_in || get64(buf + 16) != (uint64_t)c->state_size)
         why = "a state of another FMU (other sizes)";
     else if (len != need || get64(buf + 24) != (uint64_t)need) why = "truncated or padded bytes (wrong size)";
     else if (get64(buf + need - 8) != fb_fnv1a(buf, need - 8)) why = "corrupted bytes (checksum mismatch)";
-    if (why) {
-        fb_log(c, FBS_ERROR, "deserializeFMUState: %s (%zu bytes given, %zu expected)", why, len, need);
-        return FBS_ERROR;
+    else if (*ps && !is_live(c, *ps)) why = "*FMUState is neither NULL nor a live state of this instance";
+    if (!why) {
+        for (int k = 0; k < N_SCALARS; k++) scal[k] = getd(&p);
+        why = invalid_fields(c, scal, p, &mode);
     }
-    const unsigned char *p = buf + HEADER_BYTES;
-    double scal[N_SCALARS];
-    for (int k = 0; k < N_SCALARS; k++) scal[k] = getd(&p);
-    int st = (int)scal[2];
-    if (!isfinite(scal[0]) || !isfinite(scal[1]) || !(scal[3] > 0) || (st != FBM_INSTANTIATED && st != FBM_INIT && st != FBM_STEP &&
-                                                     st != FBM_TERMINATED)) {
-        fb_log(c, FBS_ERROR, "deserializeFMUState: the state's time or mode is invalid");
+    const unsigned char *engine = p + 3 * 8 * (size_t)c->n_in;
+    if (!why && fb_engine_check_state(c->eng, engine, c->state_size)) why = fb_engine_message(c->eng);
+    if (why) {
+        fb_log(c, FBS_ERROR, "deserializeFMUState: %s (%zu bytes given, %zu expected); nothing changed", why, len, need);
         return FBS_ERROR;
     }
     fb_fmu_state *s = *ps;
-    if (s && (!is_state(s) || s->n_in != c->n_in || s->engine_size != c->state_size)) s = NULL;
-    int fresh = s == NULL;
-    if (fresh && !(s = state_new(c))) {
+    if (!s && !(s = state_new(c))) {
         fb_log(c, FBS_ERROR, "deserializeFMUState: out of memory");
         return FBS_ERROR;
     }
     s->time = scal[0];
     s->start_time = scal[1];
-    s->fmi_state = st;
-    s->last_h = scal[3];
-    for (int k = 0; k < FB_N_PARAMS; k++) s->par[k] = scal[4 + k];
+    s->fmi_state = mode;
+    for (int k = 0; k < FB_N_PARAMS; k++) s->par[k] = scal[3 + k];
     for (int i = 0; i < c->n_in; i++) s->in_value[i] = getd(&p);
     for (int i = 0; i < c->n_in; i++) s->in_change[i] = getd(&p);
     for (int i = 0; i < c->n_in; i++) s->in_last[i] = getd(&p);
-    memcpy(s->engine, p, c->state_size);
+    memcpy(s->engine, engine, c->state_size);
     s->sealed = 1;
     *ps = s;
     return FBS_OK;
-}
-
-/* ------------------------------------------------------------------ directional derivative */
-
-int fb_directional(fb_instance *c, const uint32_t *unknown, size_t nu, const uint32_t *known, size_t nk,
-                   const double *seed, double *sens)
-{
-    if ((nu && (!unknown || !sens)) || (nk && (!known || !seed))) {
-        fb_log(c, FBS_ERROR, "getDirectionalDerivative: NULL arrays");
-        return FBS_ERROR;
-    }
-    double smax = 0.0, umax = 1.0;
-    for (size_t j = 0; j < nk; j++) {
-        const fb_var *v = var_of(c, known[j], "getDirectionalDerivative");
-        if (!v) return FBS_ERROR;
-        if (v->kind != FB_VAR_INPUT) {
-            fb_log(c, FBS_ERROR, "getDirectionalDerivative: '%s' is not an input (derivatives are with respect to "
-                   "inputs)", v->name);
-            return FBS_ERROR;
-        }
-        if (!isfinite(seed[j])) {
-            fb_log(c, FBS_ERROR, "getDirectionalDerivative: the seed is not finite");
-            return FBS_ERROR;
-        }
-        smax = fmax(smax, fabs(seed[j]));
-        umax = fmax(umax, fabs(c->in_value[v->index]));
-    }
-    for (size_t j = 0; j < nu; j++) {
-        const fb_var *v = var_of(c, unknown[j], "getDirectionalDerivative");
-        if (!v) return FBS_ERROR;
-        if (v->kind != FB_VAR_OUTPUT && v->kind != FB_VAR_CONSTANT && v->kind != FB_VAR_TRIM) {
-            fb_log(c, FBS_ERROR, "getDirectionalDerivative: '%s' is not an output", v->name);
-            return FBS_ERROR;
-        }
-        sens[j] = 0.0;
-    }
-    if (smax == 0.0 || nu == 0) return FBS_OK;
-    /* The sensitivity of the outputs after the next communication step (as long as the last
-     * one, or internal_step_s before any) to the inputs held over it: a central difference of
-     * that step from the current state, which is restored afterwards. */
-    int k;
-    if (bad_input(c, &k) >= 0) {
-        log_bad_input(c, FBS_ERROR, k, ": no derivative at inputs the step refuses");
-        return FBS_ERROR;
-    }
-    double eps = 1e-5 * umax / smax;  /* above the Newton tolerance's noise */
-    if (fb_engine_get_state(c->eng, c->dd_state, c->state_size)) return engine_fail(c, "getDirectionalDerivative");
-    double *saved = c->y_pert + c->n_out;  /* the importer's inputs, kept aside */
-    memcpy(saved, c->in_value, sizeof(double) * (size_t)c->n_in);
-    int rc = FBS_OK;
-    fb_engine_validity_pause(c->eng, 1);  /* the perturbed steps are undone: not part of the run */
-    for (int sgn = -1; sgn <= 1 && rc == FBS_OK; sgn += 2) {
-        memcpy(c->in_value, saved, sizeof(double) * (size_t)c->n_in);
-        for (size_t j = 0; j < nk; j++) c->in_value[c->vars[known[j] - 1].index] += sgn * eps * seed[j];
-        int restart = jump_rule(c, c->in_value);  /* as the step with these inputs would */
-        if (push_inputs(c) || advance(c, c->last_h, substeps(c, c->last_h), restart) || fb_engine_outputs(c->eng, c->y_pert)) {
-            rc = engine_fail(c, "getDirectionalDerivative: the perturbed step failed");
-        } else {
-            for (size_t j = 0; j < nu; j++) {
-                const fb_var *v = &c->vars[unknown[j] - 1];
-                if (v->kind == FB_VAR_OUTPUT) sens[j] += sgn * c->y_pert[v->index] / (2.0 * eps);
-            }
-        }
-        if (fb_engine_set_state(c->eng, c->dd_state, c->state_size)) rc = engine_fail(c, "getDirectionalDerivative");
-    }
-    fb_engine_validity_pause(c->eng, 0);
-    memcpy(c->in_value, saved, sizeof(double) * (size_t)c->n_in);
-    c->y_valid = 0;
-    return rc;
 }

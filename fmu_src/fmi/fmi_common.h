@@ -1,20 +1,11 @@
 /* What the FMI 2.0 and FMI 3.0 co-simulation wrappers share: the instance, the state machine,
- * resource-URI decoding, logging, the variable table and the FMU state image.
+ * resource locations, logging, the variable table and the FMU states.
  *
  * One model, two thin front ends (fmi2Functions.c, fmi3Functions.c), as the FMI Reference FMUs
- * are laid out.  The model is the compiled engine (../engine/fb_engine.h) configured by the
+ * are laid out.  The model is the compiled engine (../include/fb_engine.h) configured by the
  * model data file resources/flexbeam_model.fbd, which also holds this wrapper's own "fmu.*"
- * arrays (written by fmu_src/build.py):
- *
- *   fmu.format      int32     FB_FMU_FORMAT
- *   fmu.guid        int32     the GUID / instantiation token, bytes, NUL-terminated
- *   fmu.var_names   int32     variable names, bytes, each NUL-terminated (table order)
- *   fmu.var_kind    int32 nv  FB_VAR_PARAMETER / INPUT / OUTPUT / CONSTANT / TRIM
- *   fmu.var_index   int32 nv  parameter id (FB_PAR_*), engine input or output index, or for
- *                             FB_VAR_TRIM the entry of the engine's trim report (fb_engine_trim)
- *   fmu.var_min     f64 nv    allowed range of a parameter or input (-inf/inf: none)
- *   fmu.var_max     f64 nv
- *   fmu.var_start   f64 nv    start value (a constant's value)
+ * arrays (written by the FMU builder; their layout, the variable kinds FB_VAR_*, the parameter
+ * ids FB_PAR_* and the FMU state image are in ../include/fb_engine.h, "the FMU wrapper").
  *
  * Value references: 0 is time (FMI 3.0 only), variable k of the table is k + 1.
  * C99, libc and libm only; every call returns a status and logs the reason of any failure.
@@ -25,10 +16,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../engine/fb_engine.h"
-
-#define FB_FMU_FORMAT 1
-#define FB_FMU_DATA_FILE "flexbeam_model.fbd"
+#include "../engine/fb_base.h" /* first: the contract, the namespace, portability */
 
 /* status values: those of fmi2Status and fmi3Status (OK .. Fatal) */
 enum { FBS_OK = 0, FBS_WARNING = 1, FBS_DISCARD = 2, FBS_ERROR = 3, FBS_FATAL = 4 };
@@ -46,20 +34,6 @@ enum {
 };
 #define FBM_LIVE (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_STEP_FAILED | FBM_TERMINATED | FBM_ERROR)
 
-/* FB_VAR_TRIM: a calculated parameter, a value of the trim the run starts from (the trim at the
- * trim_* parameters, computed at initialisation) */
-enum { FB_VAR_PARAMETER = 0, FB_VAR_INPUT = 1, FB_VAR_OUTPUT = 2, FB_VAR_CONSTANT = 3, FB_VAR_TRIM = 4 };
-
-/* parameters the wrapper knows */
-enum {
-    FB_PAR_INTERNAL_STEP = 0,   /* internal_step_s -> engine option */
-    FB_PAR_INITIAL_ALTITUDE,    /* initial_altitude_m -> engine option */
-    FB_PAR_TRIM_AIRSPEED,       /* trim_airspeed_m_s: trimmed at initialisation (fb_engine_trim) */
-    FB_PAR_TRIM_DENSITY,        /* trim_density_kg_m3 */
-    FB_PAR_TRIM_GAMMA,          /* trim_flight_path_angle_rad (not a parameter of a glider's FMU) */
-    FB_N_PARAMS
-};
-
 typedef void (*fb_log_fn)(void *env, const char *instance, int status, const char *category,
                           const char *message);
 
@@ -68,6 +42,8 @@ typedef struct fb_var {
     int kind, index;
     double min, max, start;
 } fb_var;
+
+typedef struct fb_fmu_state fb_fmu_state;
 
 typedef struct fb_instance {
     int fmi_version;             /* 2 or 3 */
@@ -88,20 +64,22 @@ typedef struct fb_instance {
                                   * declared start) since instantiation/reset */
     int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
     int has_rho;                 /* trim_density_kg_m3 is a parameter (not a wind-tunnel FMU's) */
-    double *y, *y_pert;          /* outputs at the current time; scratch */
+    double *y;                   /* outputs at the current time */
     int y_valid;
     double par[FB_N_PARAMS];
     double time, start_time;
     size_t state_size;
-    double last_h;               /* the last communication step (internal_step_s before any) */
-    unsigned char *dd_state;     /* scratch of the directional derivative */
+    fb_fmu_state *states;        /* the live FMU states of this instance (a list): the registry
+                                  * every state pointer an importer passes is looked up in, by
+                                  * address only (never read before it is found) */
     void *front;                 /* the front end's data (freed with the instance) */
 } fb_instance;
 
-/* Create an instance from the resources folder (a plain path, decoded); NULL on failure (the
- * reason logged through logger).  token: the GUID / instantiation token to check. */
+/* Create an instance from the resources folder (a path); NULL on failure (the reason logged
+ * through logger).  token: the GUID / instantiation token to check. */
 fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const char *resource_dir, const char *token,
                             void *env, fb_log_fn logger, int logging_on);
+/* Free the instance and every FMU state it still holds. */
 void fb_free_instance(fb_instance *c);
 
 /* Log: errors and warnings always, the rest only with logging on. */
@@ -117,39 +95,38 @@ int fb_allowed(fb_instance *c, const char *fn, int states);
 /* status >= Error puts the instance in the error state; returns status */
 int fb_status(fb_instance *c, int status);
 
-/* Resource URI (file:/, file:///, file://localhost/, percent-encoded) to a path into out
- * (size outlen); 0 on success. */
-int fb_uri_to_path(const char *uri, char *out, size_t outlen);
+/* The resources folder as a path into out (size outlen); 0 on success, 1 if refused.
+ * FMI 2.0 (fmi_version 2): a file URI (file:/path, file:///path, file://localhost/path),
+ * percent-decoded (a %00, which would cut the path, is refused; another host or scheme too).
+ * FMI 3.0: a native path, taken as it is (no decoding: "a%20b" and "50%off" are folder names);
+ * only an argument starting with "file:" (some importers pass FMI 2.0's URI) is read as a URI. */
+FB_NODISCARD int fb_resource_path(int fmi_version, const char *location, char *out, size_t outlen);
 
 /* Life cycle (each checks nothing about the state: the front ends do) */
-int fb_setup(fb_instance *c, double start_time);
-int fb_enter_init(fb_instance *c);
-int fb_exit_init(fb_instance *c);
-int fb_reset(fb_instance *c);
-/* one communication step from `current` of `h`: OK, Discard (inputs refused: nothing done;
- * or the engine failed: the FMU stays at its last converged internal step, c->time) or Error */
-int fb_do_step(fb_instance *c, double current, double h);
+FB_NODISCARD int fb_setup(fb_instance *c, double start_time);
+FB_NODISCARD int fb_enter_init(fb_instance *c);
+FB_NODISCARD int fb_exit_init(fb_instance *c);
+FB_NODISCARD int fb_reset(fb_instance *c);
+/* One communication step from `current` of `h`: OK; Discard (inputs refused, or a step of more
+ * than FB_MAX_INTERNAL_STEPS internal steps: nothing done; or the engine failed: the FMU stays
+ * at its last converged internal step, c->time); or Error (non-finite or negative arguments, a
+ * communication point that is not the FMU's time). */
+FB_NODISCARD int fb_do_step(fb_instance *c, double current, double h);
 
 /* Reals by value reference (time at 0); OK or Error with a message */
-int fb_get_real(fb_instance *c, const uint32_t *vr, size_t n, double *value);
-int fb_set_real(fb_instance *c, const uint32_t *vr, size_t n, const double *value);
+FB_NODISCARD int fb_get_real(fb_instance *c, const uint32_t *vr, size_t n, double *value);
+FB_NODISCARD int fb_set_real(fb_instance *c, const uint32_t *vr, size_t n, const double *value);
 
-/* FMU state: an opaque copy; images are versioned, sized and checksummed */
-typedef struct fb_fmu_state fb_fmu_state;
-int fb_state_get(fb_instance *c, fb_fmu_state **s);   /* *s NULL: new, else overwrite */
-int fb_state_set(fb_instance *c, const fb_fmu_state *s);
-void fb_state_free(fb_fmu_state *s);
+/* FMU states: opaque copies owned by the instance (freed with it at the latest); the image
+ * format is in ../include/fb_engine.h.  A state pointer passed in is used only if it is one of
+ * this instance's live states (else Error, never a read of it). */
+FB_NODISCARD int fb_state_get(fb_instance *c, fb_fmu_state **s);   /* *s NULL: new, else overwrite */
+FB_NODISCARD int fb_state_set(fb_instance *c, const fb_fmu_state *s);
 /* free *ps and set it NULL (the front ends' freeFMUState); ps may also be, wrongly, the state
- * itself: freed with a logged warning (status OK), never a crash; *ps not a live state: error */
-int fb_state_release(fb_instance *c, void **ps, const char *fn);
+ * itself: freed with a logged warning (status OK), never a crash; *ps not a live state: Error */
+FB_NODISCARD int fb_state_release(fb_instance *c, void **ps, const char *fn);
 size_t fb_state_image_size(const fb_instance *c);
-int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf, size_t len);
-int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, fb_fmu_state **s);
-
-/* Directional derivative of outputs `unknown` by inputs `known` held over the next
- * communication step (as long as the last one): central differences of that step, from and
- * back to the current state. */
-int fb_directional(fb_instance *c, const uint32_t *unknown, size_t nu, const uint32_t *known, size_t nk,
-                   const double *seed, double *sensitivity);
+FB_NODISCARD int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf, size_t len);
+FB_NODISCARD int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, fb_fmu_state **s);
 
 #endif

@@ -14,7 +14,7 @@
  */
 #include "fb_data.h"
 #include "fb_dae.h"
-#include "fb_engine.h"
+#include "fb_engine.h"   /* fmu_src/include */
 
 #include <math.h>
 #include <stdio.h>
@@ -84,15 +84,15 @@ int main(int argc, char **argv)
 
     /* create / destroy */
     for (int k = 0; k < loops; k++) {
-        fb_engine *e = fb_engine_create(img, len, msg);
-        CHECK(e != NULL, "create failed: %s", msg);
+        fb_engine *e = NULL;
+        CHECK(fb_engine_create(img, len, &e, msg) == FB_OK && e != NULL, "create failed: %s", msg);
         if (e) {
             CHECK(fb_engine_step(e, dt, 0) == FB_OK, "a step after create: %s", fb_engine_message(e));
             fb_engine_free(e);
         }
     }
-    fb_engine *e = fb_engine_create(img, len, msg);
-    if (!e) {
+    fb_engine *e = NULL;
+    if (fb_engine_create(img, len, &e, msg)) {
         printf("create failed: %s\n", msg);
         return 1;
     }
@@ -106,7 +106,7 @@ int main(int argc, char **argv)
     for (int s = 0; s < steps; s++) {
         int rc = fb_engine_step(e, dt, 0);
         CHECK(rc == FB_OK, "step %d: %s", s, fb_engine_message(e));
-        fb_engine_outputs(e, y);
+        CHECK(fb_engine_outputs(e, y) == FB_OK, "outputs: %s", fb_engine_message(e));
         for (int i = 0; i < nout; i++) {
             double ref = yref[s * nout + i], d = fabs(y[i] - ref) / fmax(fabs(ref), 1.0);
             if (d > worst) worst = d;
@@ -119,17 +119,18 @@ int main(int argc, char **argv)
     size_t sz = fb_engine_state_size(e);
     unsigned char *st = malloc(sz), *bad = malloc(sz);
     CHECK(fb_engine_get_state(e, st, sz) == FB_OK, "get_state");
-    for (int s = 0; s < 5; s++) fb_engine_step(e, dt, 0);
-    fb_engine_outputs(e, y);
+    for (int s = 0; s < 5; s++) CHECK(fb_engine_step(e, dt, 0) == FB_OK, "step");
+    CHECK(fb_engine_outputs(e, y) == FB_OK, "outputs");
     CHECK(fb_engine_set_state(e, st, sz) == FB_OK, "set_state: %s", fb_engine_message(e));
-    for (int s = 0; s < 5; s++) fb_engine_step(e, dt, 0);
-    fb_engine_outputs(e, y2);
+    for (int s = 0; s < 5; s++) CHECK(fb_engine_step(e, dt, 0) == FB_OK, "step");
+    CHECK(fb_engine_outputs(e, y2) == FB_OK, "outputs");
     CHECK(memcmp(y, y2, sizeof(double) * (size_t)nout) == 0, "restored run is not bit-identical");
-    fb_engine *e2 = fb_engine_create(img, len, msg);
-    CHECK(e2 && fb_engine_set_state(e2, st, sz) == FB_OK, "set_state into a new engine");
+    fb_engine *e2 = NULL;
+    CHECK(fb_engine_create(img, len, &e2, msg) == FB_OK && fb_engine_set_state(e2, st, sz) == FB_OK,
+          "set_state into a new engine");
     if (e2) {
-        for (int s = 0; s < 5; s++) fb_engine_step(e2, dt, 0);
-        fb_engine_outputs(e2, y2);
+        for (int s = 0; s < 5; s++) CHECK(fb_engine_step(e2, dt, 0) == FB_OK, "step");
+        CHECK(fb_engine_outputs(e2, y2) == FB_OK, "outputs");
         CHECK(memcmp(y, y2, sizeof(double) * (size_t)nout) == 0, "restored run (new engine) is not bit-identical");
         fb_engine_free(e2);
     }
@@ -163,9 +164,9 @@ int main(int argc, char **argv)
     /* a step that cannot converge: halved max_halvings times, then FB_ERR_NEWTON */
     long before[5], after[5];
     fb_engine_stats(e, before);
-    fb_engine_set_option(e, "tol", 1e-300);
-    fb_engine_set_option(e, "max_iter", 1);
-    fb_engine_set_option(e, "max_halvings", 2);
+    CHECK(fb_engine_set_option(e, "tol", 1e-300) == FB_OK, "tol");
+    CHECK(fb_engine_set_option(e, "max_iter", 1) == FB_OK, "max_iter");
+    CHECK(fb_engine_set_option(e, "max_halvings", 2) == FB_OK, "max_halvings");
     t_before = fb_engine_time(e);
     int rc = fb_engine_step(e, dt, 0);
     fb_engine_stats(e, after);
@@ -175,16 +176,18 @@ int main(int argc, char **argv)
     CHECK(fb_engine_time(e) == t_before, "time moved on a failed step");
     CHECK(finite_all(fb_engine_x(e), n), "non-finite state after a failed step");
     printf("failing step: %s\n", fb_engine_message(e));
-    fb_engine_set_option(e, "tol", 1e-6);
-    fb_engine_set_option(e, "max_iter", 10);
-    fb_engine_set_option(e, "max_halvings", 6);
+    CHECK(fb_engine_set_option(e, "tol", 1e-6) == FB_OK, "tol");
+    CHECK(fb_engine_set_option(e, "max_iter", 10) == FB_OK, "max_iter");
+    CHECK(fb_engine_set_option(e, "max_halvings", 6) == FB_OK, "max_halvings");
     CHECK(fb_engine_step(e, dt, 1) == FB_OK, "step after the failure: %s", fb_engine_message(e));
 
     /* a truncated image */
-    fb_engine *t = fb_engine_create(img, len / 2, msg);
-    CHECK(t == NULL && strlen(msg) > 0, "truncated image accepted");
+    fb_engine *t = NULL;
+    CHECK(fb_engine_create(img, len / 2, &t, msg) == FB_ERR_DATA && t == NULL && strlen(msg) > 0,
+          "truncated image accepted");
     fb_engine_free(t);
-    CHECK(fb_engine_create(NULL, 0, NULL) == NULL, "NULL image accepted");
+    CHECK(fb_engine_create(NULL, 0, &t, NULL) == FB_ERR_INPUT && t == NULL, "NULL image accepted");
+    CHECK(fb_engine_create(img, len, NULL, NULL) == FB_ERR_INPUT, "NULL out accepted");
 
     fb_engine_free(e);
     free(y);

@@ -145,7 +145,7 @@ static double march_error(int method, double dt, double t_end)
         int rc = fb_march_step(m, u, dt, i == 0);
         double t, p, z, *q, *pos;
         CHECK(rc == FB_OK, "step %d: %s", i, fb_march_message(m));
-        fb_march_get_state(m, buf, len);
+        CHECK(fb_march_get_state(m, buf, len) == FB_OK, "fb_march_get_state");
         t = buf[4], p = buf[7], z = buf[9];
         pos = buf + 7 + 12 + 1, q = pos + 3;
         if (fabs(p - exact_p(t)) > worst) {
@@ -156,7 +156,7 @@ static double march_error(int method, double dt, double t_end)
         CHECK(fabs(pos[0] - (p - P0)) < 20 * dt * dt + 1e-9 && pos[1] == pos[0], "position %g vs p - p0 = %g",
               pos[0], p - P0);
     }
-    fb_march_destroy(m);
+    fb_march_free(m);
     return worst;
 }
 
@@ -182,7 +182,7 @@ static void test_failing_step(void)
     int rc;
     rc = fb_march_step(m, u, 0.01, 1);
     CHECK(rc == FB_OK, "first step");
-    fb_march_get_state(m, before, len);
+    CHECK(fb_march_get_state(m, before, len) == FB_OK, "fb_march_get_state");
     k.poison = 1;
     rc = fb_march_step(m, u, 0.01, 0);
     CHECK(rc == FB_ERR_NEWTON, "poisoned step returned %d", rc);
@@ -191,7 +191,7 @@ static void test_failing_step(void)
     CHECK(t == 0.01 && dt == 0.01 / 8 && isinf(res), "failure details t %g dt %g res %g", t, dt, res);
     fb_march_get_stats(m, &s);
     CHECK(s.rejected == 4 && s.steps == 1, "rejected %ld steps %ld", s.rejected, s.steps);
-    fb_march_get_state(m, after, len);
+    CHECK(fb_march_get_state(m, after, len) == FB_OK, "fb_march_get_state");
     CHECK(memcmp(before, after, len * sizeof(double)) == 0, "state changed by a failed step");
     k.poison = 0;
     rc = fb_march_step(m, u, 0.01, 0);
@@ -199,7 +199,7 @@ static void test_failing_step(void)
     k.jac_fail = FB_ERR_DATA;
     rc = fb_march_step(m, u, 0.01, 1); /* the factor was dropped: a Jacobian is needed */
     CHECK(rc == FB_ERR_DATA, "callback code not propagated: %d", rc);
-    fb_march_destroy(m);
+    fb_march_free(m);
 }
 
 static void test_bad_inputs(void)
@@ -209,7 +209,7 @@ static void test_bad_inputs(void)
     fb_march *m = start(&k, &d, FB_METHOD_BDF2);
     double u[1] = {NAN}, before[64], after[64];
     size_t len = fb_march_state_len(m);
-    fb_march_get_state(m, before, len);
+    CHECK(fb_march_get_state(m, before, len) == FB_OK, "fb_march_get_state");
     CHECK(fb_march_step(m, u, 0.01, 0) == FB_ERR_INPUT, "NaN input accepted");
     CHECK(strstr(fb_march_message(m), "not finite") != NULL, "message: %s", fb_march_message(m));
     u[0] = INFINITY;
@@ -217,12 +217,12 @@ static void test_bad_inputs(void)
     u[0] = 0.0;
     CHECK(fb_march_step(m, u, NAN, 0) == FB_ERR_INPUT, "NaN dt accepted");
     CHECK(fb_march_step(m, u, -1.0, 0) == FB_ERR_INPUT, "negative dt accepted");
-    fb_march_get_state(m, after, len);
+    CHECK(fb_march_get_state(m, after, len) == FB_OK, "fb_march_get_state");
     CHECK(memcmp(before, after, len * sizeof(double)) == 0, "state changed by refused steps");
     before[7] = NAN;
     CHECK(fb_march_set_state(m, before, len) == FB_ERR_STATE, "NaN state accepted");
     CHECK(fb_march_set_state(m, before, len - 1) == FB_ERR_STATE, "short state accepted");
-    fb_march_destroy(m);
+    fb_march_free(m);
 }
 
 static void test_save_restore(void)
@@ -235,27 +235,27 @@ static void test_save_restore(void)
     int i;
     CHECK(slen <= 128, "save length %lu", (unsigned long)slen);
     for (i = 0; i < 20; i++) {
-        fb_march_step(m, u, 0.01, i == 0);
+        CHECK(fb_march_step(m, u, 0.01, i == 0) == FB_OK, "fb_march_step");
     }
     CHECK(fb_march_save(m, saved, slen) == FB_OK, "save");
     for (i = 0; i < 15; i++) {
         u[0] = 0.1 * i;
-        fb_march_step(m, u, i < 7 ? 0.01 : 0.004, i == 3);
+        CHECK(fb_march_step(m, u, i < 7 ? 0.01 : 0.004, i == 3) == FB_OK, "fb_march_step");
     }
-    fb_march_get_state(m, a, len);
+    CHECK(fb_march_get_state(m, a, len) == FB_OK, "fb_march_get_state");
     u[0] = 0.0;
-    fb_march_step(other, u, 0.05, 1); /* other caches */
+    CHECK(fb_march_step(other, u, 0.05, 1) == FB_OK, "fb_march_step"); /* other caches */
     CHECK(fb_march_restore(other, saved, slen) == FB_OK, "restore: %s", fb_march_message(other));
     for (i = 0; i < 15; i++) {
         u[0] = 0.1 * i;
-        fb_march_step(other, u, i < 7 ? 0.01 : 0.004, i == 3);
+        CHECK(fb_march_step(other, u, i < 7 ? 0.01 : 0.004, i == 3) == FB_OK, "fb_march_step");
     }
-    fb_march_get_state(other, b, len);
+    CHECK(fb_march_get_state(other, b, len) == FB_OK, "fb_march_get_state");
     CHECK(memcmp(a, b, len * sizeof(double)) == 0, "restored run differs");
     saved[0] = 1.0;
     CHECK(fb_march_restore(other, saved, slen) == FB_ERR_STATE, "foreign buffer accepted");
-    fb_march_destroy(m);
-    fb_march_destroy(other);
+    fb_march_free(m);
+    fb_march_free(other);
 }
 
 static void test_creation_errors_and_loop(void)
@@ -284,14 +284,14 @@ static void test_creation_errors_and_loop(void)
     CHECK(fb_march_create(&bad, &o, &m, msg) == FB_ERR_INPUT, "NULL callback accepted");
     CHECK(fb_march_create(&d, &o, &m, msg) == FB_OK, "create");
     CHECK(fb_march_step(m, u, 0.01, 0) == FB_ERR_STATE, "step before init accepted");
-    fb_march_destroy(m);
+    fb_march_free(m);
     for (i = 0; i < 500; i++) { /* leaks show under the address sanitizer */
         CHECK(fb_march_create(&d, &o, &m, msg) == FB_OK, "create %d", i);
-        fb_march_init(m, 0.0, x, NULL, u, NULL, NULL);
-        fb_march_step(m, u, 0.01, 1);
-        fb_march_destroy(m);
+        CHECK(fb_march_init(m, 0.0, x, NULL, u, NULL, NULL) == FB_OK, "fb_march_init");
+        CHECK(fb_march_step(m, u, 0.01, 1) == FB_OK, "fb_march_step");
+        fb_march_free(m);
     }
-    fb_march_destroy(NULL);
+    fb_march_free(NULL);
 }
 
 int main(void)

@@ -61,7 +61,7 @@ static int damaged(const unsigned char *img, size_t len)
     if (!e) return 1;
     strcpy(e->name, "pattern.renamed");
     fb_model *m = NULL;
-    rc = fb_model_open(&d, &m, msg);
+    rc = fb_model_create(&d, &m, msg);
     if (rc != FB_ERR_DATA || m || !strstr(msg, "pattern.slot")) {
         fprintf(stderr, "model without pattern.slot accepted (rc %d: %s)\n", rc, msg);
         fb_model_free(m);
@@ -74,7 +74,7 @@ static int damaged(const unsigned char *img, size_t len)
     int32_t bad = 7;
     const void *keep = e->data;
     e->data = &bad;
-    rc = fb_model_open(&d, &m, msg);
+    rc = fb_model_create(&d, &m, msg);
     e->data = keep;
     fb_data_free(&d);
     if (rc != FB_ERR_DATA || m || !strstr(msg, "sys.format")) {
@@ -113,9 +113,10 @@ int main(int argc, char **argv)
             status = 1;
             break;
         }
-        fb_model *m = fb_model_create(&d, msg);
+        fb_model *m = NULL;
+        int crc = fb_model_create(&d, &m, msg);
         fb_data_free(&d); /* the model keeps its own copies */
-        if (!m) {
+        if (crc) {
             fprintf(stderr, "create: %s\n", msg);
             status = 1;
             break;

@@ -41,7 +41,7 @@ int main(int argc, char **argv)
     }
     int loops = atoi(argv[3]);
     double kd;
-    fb_data_scalar(&cs, "case.n", &kd, msg);
+    if (fb_data_scalar(&cs, "case.n", &kd, msg)) return 2;
     int K = (int)kd, fails = 0;
     fb_outputs o;
     fb_stations s;
@@ -58,7 +58,7 @@ int main(int argc, char **argv)
     const double *x0 = need(&cs, "case.x0", nx), *gp = need(&cs, "case.gust", 6);
     const double *wtol = need(&cs, "case.wind_tol", 1);
     double alt;
-    fb_data_scalar(&cs, "case.altitude", &alt, msg);
+    if (fb_data_scalar(&cs, "case.altitude", &alt, msg)) return 2;
     fb_gust g;
     if (fb_gust_discrete(&g, gp[0], gp[1], gp[2], gp + 3, msg)) {
         fprintf(stderr, "gust: %s\n", msg);
@@ -84,7 +84,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "station winds before the stations are set must fail\n");
             fails++;
         }
-        fb_stations_set_from_state(&s, &o, x0);
+        if (fb_stations_set_from_state(&s, &o, x0)) fails++;
         for (int k = 0; k < K; k++) {
             int rc = fb_outputs_eval(&o, X + (size_t)k * nx, XD + (size_t)k * nx, P + 3 * k, Qt + 4 * k,
                                      U + (size_t)k * nu, GW + 3 * k, y);
@@ -100,7 +100,7 @@ int main(int argc, char **argv)
                 }
             }
             for (int i = 0; i < nu; i++) u[i] = U[(size_t)k * nu + i];
-            fb_stations_wind(&s, &g, P + 3 * k, Qt + 4 * k, u);
+            if (fb_stations_wind(&s, &g, P + 3 * k, Qt + 4 * k, u)) fails++;
             for (int i = 0; i < 3 * s.n; i++) {
                 double ref = W[(size_t)k * 3 * s.n + i];
                 if (!(fabs(u[s.u_offset + i] - ref) <= wtol[0])) {
@@ -116,8 +116,9 @@ int main(int argc, char **argv)
             double sink = 0.0;
             for (int r = 0; r < reps; r++) {
                 int k = r % K;
-                fb_outputs_eval(&o, X + (size_t)k * nx, XD + (size_t)k * nx, P + 3 * k, Qt + 4 * k, U + (size_t)k * nu,
-                                NULL, y);
+                if (fb_outputs_eval(&o, X + (size_t)k * nx, XD + (size_t)k * nx, P + 3 * k, Qt + 4 * k,
+                                    U + (size_t)k * nu, NULL, y))
+                    fails++;
                 sink += y[0];
             }
             double us = 1e6 * (double)(clock() - t0) / CLOCKS_PER_SEC / reps;

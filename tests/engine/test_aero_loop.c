@@ -37,7 +37,7 @@ int main(int argc, char **argv)
         || fb_data_int(&d, "aero.n_inflow", &N, msg) || fb_data_int(&d, "aero.n_controls", &nc, msg))
         return fail("sizes", msg);
     const fb_entry *wf = fb_data_get(&d, "test.wind_error");
-    if (wf) fb_data_int(&d, "test.wind_error", &wind_error, msg);
+    if (wf && fb_data_int(&d, "test.wind_error", &wind_error, msg)) return fail("data", msg);
     const int nz = 12 + 3 * nd, ncol = 6 + 3 * nd;
     const fb_entry *eV = fb_data_get(&d, "test.V");
     if (!eV) return fail("data", "no test.V");

@@ -36,7 +36,7 @@ def test_engine_under_sanitizers(tmp_path, gust_model):
     from flexbeam.engine.native import NativeEngine
 
     exe = tmp_path / "engine_check"
-    cmd = [*cc.split(), *FLAGS, f"-I{build.ENGINE_DIR}", str(HERE / "engine_check.c"),
+    cmd = [*cc.split(), *FLAGS, f"-I{build.ENGINE_DIR}", f"-I{build.INCLUDE_DIR}", str(HERE / "engine_check.c"),
            *map(str, build.sources()), "-o", str(exe), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 and "san" in proc.stderr and ("cannot find" in proc.stderr or "unrecognized" in proc.stderr):

@@ -269,8 +269,8 @@ def test_bad_data_refused():
         NativeModel(data=image[: len(image) // 2])
     assert err.value.code == 2
     wrong = bytearray(image)
-    wrong[8] = 2  # file format version
-    with pytest.raises(EngineError, match="version 2") as err:
+    wrong[8] = 9  # file format version
+    with pytest.raises(EngineError, match="version 9") as err:
         NativeModel(data=bytes(wrong))
     assert err.value.code == 2
     arrays = model_arrays(s)

@@ -98,9 +98,11 @@ def test_saturating_trim_is_refused_as_in_python(native, powered):
     assert exc.value.code == 5  # FB_ERR_NEWTON
     assert np.array_equal(eng.x, x_before)
     assert eng.trim_report()["airspeed_m_s"] == tr.airspeed_m_s
-    with pytest.raises(native.EngineError, match="must be positive") as exc:
-        eng.trim(-1.0, tr.density_kg_m3, 0.0)
-    assert exc.value.code == 1
+    for airspeed in (-1.0, 0.0, 1e-17, 0.05):  # below FB_TRIM_AIRSPEED_MIN (0.1 m/s)
+        with pytest.raises(native.EngineError, match="must be finite and at least 0.1 m/s") as exc:
+            eng.trim(airspeed, tr.density_kg_m3, 0.0)
+        assert exc.value.code == 1
+    assert eng.trim_report()["airspeed_m_s"] == tr.airspeed_m_s
 
 
 def test_model_without_trim_data_cannot_trim(native, powered):

@@ -24,8 +24,9 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or shutil.w
 def _sanitized_copy(built, name, version, dest: Path, cache: dict):
     """The extracted FMU copied to ``dest`` with its binary rebuilt from sources/ with the sanitizers;
     returns (dir, model identifier, token, value reference of airspeed_m_s).  FMUs of one FMI
-    version carry the same C sources (only resources/ and the build description differ): ``cache`` maps their text to the
-    instrumented binary, which is compiled once and copied."""
+    version carry the same C sources (only resources/, the build description and the model identifier of
+    include/fb_prefix.h differ, which names only hidden symbols in a shared library): ``cache`` maps their text to
+    the instrumented binary, which is compiled once and copied."""
     from fmu_src.build import compile_binary
 
     shutil.copytree(built.unzipped(name, version), dest)
@@ -34,7 +35,8 @@ def _sanitized_copy(built, name, version, dest: Path, cache: dict):
     token = re.search(r'(?:guid|instantiationToken)="([^"]+)"', md).group(1)
     vr = re.search(r'name="airspeed_m_s" valueReference="(\d+)"', md).group(1)
     binary = next(p for p in (dest / "binaries").rglob("*.so"))
-    sources = tuple((p.relative_to(dest).as_posix(), p.read_bytes()) for p in sorted((dest / "sources").rglob("*.[ch]")))
+    sources = tuple((p.relative_to(dest).as_posix(), p.read_bytes()) for p in sorted((dest / "sources").rglob("*.[ch]"))
+                    if p.name != "fb_prefix.h")
     if sources in cache:
         shutil.copyfile(cache[sources], binary)
     else:
@@ -55,7 +57,8 @@ def test_c_host_two_fmus_two_instances_under_sanitizers(built, version, tmp_path
     b = _sanitized_copy(built, "conventional", version, root / "conv fmu", cache)
     assert len(cache) == 1  # one instrumented build served both FMUs
     host = root / "host"
-    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", *SAN, f"-I{fmi_headers()}", str(HERE / "host.c"),
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", *SAN, f"-I{fmi_headers(2)}", f"-I{fmi_headers(3)}",
+                    str(HERE / "host.c"),
                     "-o", str(host), "-ldl", "-lm"], check=True)
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
     env["ASAN_OPTIONS"] = "detect_leaks=1:abort_on_error=0:exitcode=23"

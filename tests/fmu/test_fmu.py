@@ -90,10 +90,12 @@ def test_fmu_validates_and_declares_only_what_works(built, version):
     cs = ET.fromstring(zipfile.ZipFile(path).read("modelDescription.xml")).find("CoSimulation").attrib
     assert cs["needsExecutionTool"] == "false" and cs["canBeInstantiatedOnlyOncePerProcess"] == "false"
     if version == 2:
-        flags = ("canGetAndSetFMUstate", "canSerializeFMUstate", "providesDirectionalDerivative")
+        flags = ("canGetAndSetFMUstate", "canSerializeFMUstate")
+        assert cs["providesDirectionalDerivative"] == "false"
     else:
-        flags = ("canGetAndSetFMUState", "canSerializeFMUState", "providesDirectionalDerivatives")
+        flags = ("canGetAndSetFMUState", "canSerializeFMUState")
         assert cs["hasEventMode"] == "false" and cs["providesAdjointDerivatives"] == "false"
+        assert cs["providesDirectionalDerivatives"] == "false"
     assert all(cs[f] == "true" for f in flags)
 
 
@@ -139,9 +141,8 @@ def test_binary_needs_only_libc_and_libm_and_exports_only_fmi(built, version):
 @pytest.mark.parametrize("version", VERSIONS)
 def test_sources_compile_into_a_binary_that_runs_the_same(built, version, tmp_path):
     """What the sources folder is for: an importer compiles the listed files with the standard
-    FMI headers (here fmpy's) and gets the same results."""
-    from fmu_src.build import fmi_headers
-
+    FMI headers (shipped in sources/include/fmi2 or fmi3) into a shared library (the standard names:
+    FMI*_OVERRIDE_FUNCTION_PREFIX) and gets the same results."""
     from flexbeam.engine.build import compiler
 
     d = tmp_path / "copy"
@@ -155,7 +156,8 @@ def test_sources_compile_into_a_binary_that_runs_the_same(built, version, tmp_pa
     binary = next(p for p in (d / "binaries").rglob("*") if p.is_file())
     binary.unlink()
     subprocess.run([*compiler().split(), "-shared", "-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall",
-                    "-Wextra", "-Werror", f"-I{fmi_headers()}", *[str(d / "sources" / f) for f in files], "-o",
+                    "-Wextra", "-Werror", f"-DFMI{version}_OVERRIDE_FUNCTION_PREFIX",
+                    f"-I{d / 'sources' / 'include' / f'fmi{version}'}", *[str(d / "sources" / f) for f in files], "-o",
                     str(binary), "-lm"], check=True)
 
     def run(unzipped):
@@ -548,37 +550,32 @@ def test_resource_uris_are_decoded(built):
 
 # ----------------------------------------------------------------------------- derivatives
 @pytest.mark.parametrize("version", VERSIONS)
-def test_directional_derivative_equals_finite_differences_of_the_step(built, version, reference):
-    """get*DirectionalDerivative: the outputs after the next communication step (as long as the
-    last one) by the inputs held over it, against re-running that step with the flap moved by
-    +-1e-4 rad from a saved state."""
+def test_directional_derivatives_are_not_provided(built, version):
+    """The standard partials of the declared model structure (outputs with dependencies="", no
+    direct feedthrough) are zero in step mode; the FMU declares providesDirectionalDerivative(s)
+    false and refuses the call with the reason, instead of answering with another quantity (the
+    response after the next step, which flexbeam.fmu_linear measures).  Issue 26 item 10."""
+    from xml.etree import ElementTree as ET
+
+    root = ET.fromstring(zipfile.ZipFile(built.fmu("flying_wing", version)).read("modelDescription.xml"))
+    flag = "providesDirectionalDerivative" if version == 2 else "providesDirectionalDerivatives"
+    assert root.find("CoSimulation").attrib[flag] == "false"
+    deps = [u.attrib.get("dependencies") for u in root.iter("Unknown" if version == 2 else "Output")
+            if u in list(root.find("ModelStructure").find("Outputs") if version == 2 else root.find("ModelStructure"))]
+    assert deps and all(d == "" for d in deps)  # no output depends directly on an input
     s = open_instance(built, version)
-    get, set_, free, _, _ = state_calls(s, version)
-    vr = s.vr
-    outs = [vr[n] for n in ("airspeed_m_s", "pitch_rad", "alpha_rad", "tip_dz_wing_m", "q_rad_s")]
     try:
-        flap0 = s.value("flap_rad")
-        s.set(flap_rad=flap0 + 0.01)
-        for _ in range(10):
-            s.step(0.05)
-        t = s.time_s
-        if version == 2:
-            dd = np.array(s.fmu.getDirectionalDerivative(outs, [vr["flap_rad"]], [1.0]))
-        else:
-            dd = np.array(s.fmu.getDirectionalDerivative(outs, [vr["flap_rad"]], [1.0], len(outs)))
-        start = get()
-        fd = []
-        for sign in (1, -1):
-            set_(start)
-            s.set(flap_rad=flap0 + 0.01 + sign * 1e-4)
-            s.fmu.doStep(t, 0.05)
-            fd.append(s.get([n for n in ("airspeed_m_s", "pitch_rad", "alpha_rad", "tip_dz_wing_m", "q_rad_s")]))
-        free(start)
+        vr = s.vr
+        with pytest.raises(FMICallException) as err:
+            if version == 2:
+                s.fmu.getDirectionalDerivative([vr["pitch_rad"]], [vr["flap_rad"]], [1.0])
+            else:
+                s.fmu.getDirectionalDerivative([vr["pitch_rad"]], [vr["flap_rad"]], [1.0], 1)
+        assert err.value.status == ERROR
+        assert logged(s, ERROR, "DirectionalDerivative.*is false")
+        s.step(0.01)  # the instance goes on
     finally:
         s.close()
-    fd = (fd[0] - fd[1]) / 2e-4
-    assert np.abs(fd).max() > 0
-    np.testing.assert_allclose(dd, fd, rtol=1e-3, atol=1e-6 * np.abs(fd).max())  # two differences, Newton noise
 
 
 def test_fmu_step_ratio_runs(built):
