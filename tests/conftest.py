@@ -102,3 +102,74 @@ def cosim_fmu(tmp_path_factory):
     from cosim.master import fmu_for
 
     return fmu_for(_EXAMPLES / "flying_wing.toml", cache_dir=tmp_path_factory.mktemp("cosim_fmu"))
+
+
+# ----------------------------------------------------------------------------- sanitized FMUs
+# The C hosts' FMUs: a built FMU copied (into a folder whose path has spaces) with its binary
+# compiled again from its own sources/ with AddressSanitizer, UBSan and float-cast-overflow (an
+# instrumented host needs instrumented libraries to check them).  FMUs of one FMI version carry
+# the same C sources but for include/fb_prefix.h (the model identifier, which in a shared library
+# names only hidden symbols): one instrumented build per version serves them all.
+SANITIZE = ["-fsanitize=address,undefined,float-cast-overflow", "-fno-omit-frame-pointer",
+            "-fno-sanitize-recover=all", "-g", "-O1"]
+
+
+class Sanitized:
+    """``copy(name, version)`` -> (folder, model identifier, token) of a sanitized copy."""
+
+    def __init__(self, built: Built, root: Path):
+        self.built, self.root = built, root
+        self._copies, self._binaries = {}, {}
+
+    def copy(self, name: str, version: int):
+        import re
+        import shutil
+
+        key = (name, version)
+        if key not in self._copies:
+            from fmu_src.build import compile_binary
+
+            dest = self.root / f"{name} v{version}"
+            shutil.copytree(self.built.unzipped(name, version), dest)
+            md = (dest / "modelDescription.xml").read_text()
+            ident = re.search(r'<CoSimulation[^>]*modelIdentifier="([^"]+)"', md).group(1)
+            token = re.search(r'(?:guid|instantiationToken)="([^"]+)"', md).group(1)
+            binary = next(p for p in (dest / "binaries").rglob("*.so"))
+            sources = tuple((p.relative_to(dest).as_posix(), p.read_bytes())
+                            for p in sorted((dest / "sources").rglob("*.[ch]")) if p.name != "fb_prefix.h")
+            if sources in self._binaries:
+                shutil.copyfile(self._binaries[sources], binary)
+            else:
+                compile_binary(dest / "sources", version, binary, extra=(*SANITIZE, "-Werror"))
+                self._binaries[sources] = binary
+            self._copies[key] = (dest, ident, token)
+        return self._copies[key]
+
+    def builds(self) -> int:
+        """How many instrumented binaries were compiled."""
+        return len(self._binaries)
+
+    flags = tuple(SANITIZE)  #: the flags of the binaries (an instrumented host uses them too)
+
+    @staticmethod
+    def env(**extra) -> dict:
+        """The environment of an instrumented host: leaks detected, UBSan stops at the first report."""
+        import os
+
+        env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
+        env["ASAN_OPTIONS"] = "detect_leaks=1:abort_on_error=0:exitcode=23"
+        env["UBSAN_OPTIONS"] = "print_stacktrace=1:halt_on_error=1"
+        env.update(extra)
+        return env
+
+
+@pytest.fixture(scope="session")
+def sanitized(built, tmp_path_factory):
+    import shutil
+    import sys
+
+    if not sys.platform.startswith("linux") or shutil.which("gcc") is None:
+        pytest.skip("needs Linux and gcc with the sanitizers")
+    root = tmp_path_factory.mktemp("sanitized") / "host dir"
+    root.mkdir()
+    return Sanitized(built, root)
