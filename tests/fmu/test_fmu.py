@@ -121,6 +121,36 @@ def test_variables_come_from_the_aircraft_file(built, version, reference):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
+def test_declared_limits_are_the_accepted_ones(built, version):
+    """Issue 26 item 10: every output has a unit (load_factor: "1", dimensionless); the declared
+    min and max of the parameters are values setReal accepts (trim_* declared min 0 and refused
+    0 before), and just beyond them are refused; internal_step_s has a declared max."""
+    from xml.etree import ElementTree as ET
+
+    md = read_model_description(str(built.fmu("flying_wing", version)))
+    by = {v.name: v for v in md.modelVariables}
+    assert by["load_factor"].unit == "1"
+    root = ET.fromstring(zipfile.ZipFile(built.fmu("flying_wing", version)).read("modelDescription.xml"))
+    assert any(u.attrib["name"] == "1" for u in root.iter("Unit"))
+    assert all(v.unit for v in md.modelVariables if v.causality == "output")
+    limits = {"internal_step_s": (1e-9, 1.0), "trim_airspeed_m_s": (0.1, None), "trim_density_kg_m3": (1e-6, None)}
+    for name, (lo, hi) in limits.items():
+        assert float(by[name].min) == lo and (hi is None and by[name].max is None or float(by[name].max) == hi), name
+        for value, ok in [(lo, True), (lo * (1 - 1e-9), False)] + ([(hi, True), (hi * (1 + 1e-9), False)] if hi else []):
+            s = open_instance(built, version, init=False)
+            try:
+                vr = s.vr[name]
+                try:
+                    (s.fmu.setReal if version == 2 else s.fmu.setFloat64)([vr], [value])
+                    status = 0
+                except FMICallException as exc:
+                    status = exc.status
+                assert status == (0 if ok else ERROR), (name, value)
+            finally:
+                s.close()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
 def test_binary_needs_only_libc_and_libm_and_exports_only_fmi(built, version):
     d = built.unzipped("flying_wing", version)
     bins = [p for p in (d / "binaries").rglob("*") if p.is_file()]
@@ -614,6 +644,7 @@ def test_a_clamped_wing_fmu_is_a_wind_tunnel_model_equal_to_simulate(built, vers
     names = {v.name: v for v in md.modelVariables}
     assert not any(n.startswith("trim_") for n in names)
     assert float(names["tunnel_airspeed_m_s"].start) == pytest.approx(25.0)
+    assert float(names["tunnel_airspeed_m_s"].min) == 0.1  # declared = what setReal accepts (issue 26 item 10)
     assert {"wind_north_m_s", "wind_east_m_s", "wind_down_m_s", *TUNNEL_NAMES} <= set(names)
     assert float(names["wind_down_m_s"].start) == 0.0  # a gust on top of the tunnel flow
     st = flexbeam.solve_static(system)
