@@ -2,6 +2,7 @@
 the FMU and co-simulation tests share (built once per session)."""
 from __future__ import annotations
 
+import subprocess
 import zipfile
 from pathlib import Path
 
@@ -119,7 +120,37 @@ class Sanitized:
 
     def __init__(self, built: Built, root: Path):
         self.built, self.root = built, root
-        self._copies, self._binaries = {}, {}
+        self._copies, self._binaries, self._objects = {}, {}, {}
+        (root / "objects").mkdir()
+
+    def _compile(self, sources: Path, version: int, out: Path) -> None:
+        """The binary from the sources' objects, each compiled once per session (the engine's and
+        fmi_common's serve both FMI versions), two compilers at a time."""
+        import hashlib
+
+        from fmu_src.build import source_files
+
+        from flexbeam.engine.build import compiler
+
+        cc = compiler().split()
+        inc = sources / "include" / f"fmi{version}"
+        jobs, objects = [], []
+        for rel in source_files(version):
+            src = sources / rel
+            key = hashlib.sha256(src.read_bytes() + rel.encode()).hexdigest()[:16]
+            obj = self.root / "objects" / f"{Path(rel).stem}-{key}.o"
+            objects.append(obj)
+            if key not in self._objects:
+                self._objects[key] = obj
+                jobs.append([*cc, "-c", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror",
+                             f"-DFMI{version}_OVERRIDE_FUNCTION_PREFIX", *SANITIZE, f"-I{inc}", str(src), "-o",
+                             str(obj)])
+        for k in range(0, len(jobs), 2):
+            procs = [subprocess.Popen(j, stderr=subprocess.PIPE, text=True) for j in jobs[k:k + 2]]
+            for j, proc in zip(jobs[k:k + 2], procs):
+                err = proc.communicate()[1]
+                assert proc.returncode == 0, f"{' '.join(j)}: {err}"
+        subprocess.run([*cc, "-shared", *SANITIZE, *map(str, objects), "-o", str(out), "-lm"], check=True)
 
     def copy(self, name: str, version: int):
         import re
@@ -127,8 +158,6 @@ class Sanitized:
 
         key = (name, version)
         if key not in self._copies:
-            from fmu_src.build import compile_binary
-
             dest = self.root / f"{name} v{version}"
             shutil.copytree(self.built.unzipped(name, version), dest)
             md = (dest / "modelDescription.xml").read_text()
@@ -140,7 +169,7 @@ class Sanitized:
             if sources in self._binaries:
                 shutil.copyfile(self._binaries[sources], binary)
             else:
-                compile_binary(dest / "sources", version, binary, extra=(*SANITIZE, "-Werror"))
+                self._compile(dest / "sources", version, binary)
                 self._binaries[sources] = binary
             self._copies[key] = (dest, ident, token)
         return self._copies[key]

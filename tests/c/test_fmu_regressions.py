@@ -82,3 +82,32 @@ def test_resource_locations(host, sanitized, version, tmp_path):
         locations.append(f"0:file://{urllib.parse.quote(str(folder / 'resources'))}%00junk")
         locations.append(f"0:file://elsewhere{urllib.parse.quote(str(folder / 'resources'))}")
     run_check(host, sanitized, version, "uri", *locations)
+
+
+JEMALLOC = next((p for p in ("/usr/lib/x86_64-linux-gnu/libjemalloc.so.2", "/usr/lib/aarch64-linux-gnu/libjemalloc.so.2",
+                             "/usr/lib64/libjemalloc.so.2", "/usr/lib/libjemalloc.so.2") if Path(p).exists()), None)
+
+
+@pytest.mark.skipif(JEMALLOC is None, reason="needs jemalloc (apt-get install libjemalloc2)")
+@pytest.mark.parametrize("version", [2, 3])
+def test_state_checks_hold_on_the_shipped_binary_under_jemalloc(built, version, tmp_path):
+    """Issue 26 item 2 as reported: under jemalloc (freed memory junk-filled its own way), with
+    the shipped -O2 binary, a state freed twice through a stale copy returned OK and the next two
+    getFMUstate calls returned the same block.  The registry does not depend on either."""
+    import os
+
+    from fmu_src.build import fmi_headers
+
+    exe = tmp_path / "regress_fmu"
+    subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers(2)}", f"-I{fmi_headers(3)}",
+                    str(HERE / "regress_fmu.c"), "-o", str(exe), "-ldl", "-lm"], check=True)
+    folder = built.unzipped("flying_wing", version)
+    md = (folder / "modelDescription.xml").read_text()
+    ident = re.search(r'<CoSimulation[^>]*modelIdentifier="([^"]+)"', md).group(1)
+    token = re.search(r'(?:guid|instantiationToken)="([^"]+)"', md).group(1)
+    vrs = [_vr(folder, n) for n in ("airspeed_m_s", "internal_step_s", "trim_airspeed_m_s", "trim_alpha_rad")]
+    env = {**os.environ, "LD_PRELOAD": JEMALLOC, "MALLOC_CONF": "junk:true,abort_conf:true"}
+    for check in ("double_free", "forged", "error_state"):
+        out = subprocess.run([str(exe), str(version), str(folder), ident, token, *vrs, check], capture_output=True,
+                             text=True, env=env, timeout=600)
+        assert out.returncode == 0 and f"{check}: ok" in out.stdout, out.stderr[-3000:]

@@ -83,7 +83,7 @@ def test_two_source_fmus_link_into_one_program(built, version, tmp_path):
         inc = d / "sources" / "include" / f"fmi{version}"
         for src in _sources(d, version):
             obj = tmp_path / f"{k}_{src.stem}.o"
-            subprocess.run(["gcc", "-c", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{inc}", str(src), "-o",
+            subprocess.run(["gcc", "-c", "-std=c99", "-O0", "-Wall", "-Wextra", "-Werror", f"-I{inc}", str(src), "-o",
                             str(obj)], check=True)
             objects.append(obj)
     exe = tmp_path / "two_fmus"
