@@ -120,3 +120,108 @@ def test_sweep_on_the_cluster_equals_serial(client):
         assert p.converged and q.converged
         assert q.angle_of_attack_deg == pytest.approx(p.angle_of_attack_deg, rel=1e-7)
         np.testing.assert_allclose(q.eigenvalues, p.eigenvalues, rtol=1e-6, atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- TLS
+TINY = """
+[campaign]
+name = "tiny"
+aircraft = "{wing}"
+[conditions]
+airspeed_m_s = [20.0]
+density_kg_m3 = [0.0889]
+[gusts]
+gradient_lengths_m = [15.0]
+U_ref_m_s = 1.0
+F_g = 0.8
+equivalent_airspeed = false
+settle_s = 0.5
+[linear_models]
+save = false
+[loads]
+members = ["wing"]
+"""
+
+
+def _certificates(d):
+    """A CA and a certificate it signed (for localhost), made with openssl; the security file."""
+    import shutil
+    import subprocess
+
+    if shutil.which("openssl") is None:
+        pytest.skip("needs openssl to make the certificates")
+
+    def ssl(*args):
+        subprocess.run(["openssl", *args], cwd=d, check=True, capture_output=True)
+
+    ssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", "ca-key.pem", "-out", "ca.pem", "-days", "2",
+        "-subj", "/CN=flexbeam test CA")
+    ssl("req", "-newkey", "rsa:2048", "-nodes", "-keyout", "key.pem", "-out", "req.pem", "-subj", "/CN=localhost")
+    (d / "ext.cnf").write_text("subjectAltName = DNS:localhost, IP:127.0.0.1\n")
+    ssl("x509", "-req", "-in", "req.pem", "-CA", "ca.pem", "-CAkey", "ca-key.pem", "-CAcreateserial", "-out",
+        "cert.pem", "-days", "2", "-extfile", "ext.cnf")
+    (d / "tls.toml").write_text('[tls]\nca_file = "ca.pem"\ncert = "cert.pem"\nkey = "key.pem"\n')
+    return d / "tls.toml"
+
+
+def test_campaign_over_tls_with_self_signed_certificates(tmp_path):
+    """Issue 26 Build 7: `flexbeam campaign ... --scheduler tls://... --security FILE` on a
+    LocalCluster that speaks TLS only, with certificates signed by a throw-away CA: the results
+    equal the serial run's; a client with a certificate of another CA, or over tcp://, is refused."""
+    from flexbeam.campaign.cli import main
+    from flexbeam.campaign.executor import security
+
+    toml = _certificates(tmp_path)
+    sec = security(toml)
+    path = small_campaign(tmp_path, TINY.format(wing=(ROOT / "examples" / "flying_wing.toml").as_posix()), "tiny.toml")
+    serial = run_campaign(path, tmp_path / "serial", progress=False, plots=False)
+    assert len(serial.computed) == 2 and not serial.failed
+    env = {"PYTHONPATH": os.pathsep.join([str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
+                                                         if p]),
+           "OPENBLAS_NUM_THREADS": "1"}
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       protocol="tls://", security=sec, env=env, death_timeout=60)
+    try:
+        address = cluster.scheduler_address
+        assert address.startswith("tls://")
+        with distributed.Client(address, security=sec, timeout=60) as c:
+            c.wait_for_workers(1, timeout=120)
+            c.register_plugin(_ThisCheckout(str(ROOT)))
+        rc = main([str(path), "--out", str(tmp_path / "tls"), "--scheduler", address, "--security", str(toml),
+                   "--no-plots", "--quiet"])
+        assert rc == 0
+        assert read_cases(tmp_path / "tls") == read_cases(tmp_path / "serial")
+        other = tmp_path / "other CA"
+        other.mkdir()
+        stranger = security(_certificates(other))  # a certificate the cluster's CA did not sign
+        for addr, s in ((address, stranger), (address.replace("tls://", "tcp://"), None)):
+            with pytest.raises((OSError, TimeoutError)):
+                distributed.Client(addr, security=s, timeout=3)
+        assert main([str(path), "--out", str(tmp_path / "x"), "--scheduler", address.replace("tls://", "tcp://"),
+                     "--security", str(toml), "--quiet"]) == 2  # TLS settings with a tcp:// address: bad input
+    finally:
+        cluster.close(timeout=30)
+
+
+def test_security_settings_are_checked(tmp_path):
+    """Refused with the file and key: a missing [tls] table or file, an unknown key; TLS settings
+    with a tcp:// address; a tls:// address with neither a file nor Dask's TLS configuration."""
+    import dask
+
+    from flexbeam.campaign.executor import dask_client, security
+    from flexbeam.errors import ConfigError
+
+    f = tmp_path / "tls.toml"
+    for text, match in (("", "needs a \\[tls\\] table"), ('[tls]\nca_file = "ca.pem"\ncert = "c.pem"\n', "no such file"),
+                        ('[tls]\nca_file = "a"\ncert = "b"\nverify = false\n', "unknown keys")):
+        f.write_text(text)
+        with pytest.raises(ConfigError, match=match) as err:
+            security(f)
+        assert "tls.toml" in str(err.value)
+    with pytest.raises(ConfigError, match="for a tls:// scheduler"):
+        with dask_client(scheduler="tcp://127.0.0.1:1", security_file=f):
+            pass
+    with dask.config.set({"distributed.comm.tls.ca-file": None}):
+        with pytest.raises(ConfigError, match="needs certificates"):
+            with dask_client(scheduler="tls://127.0.0.1:1"):
+                pass

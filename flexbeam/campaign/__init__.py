@@ -100,9 +100,11 @@ the same under ``validity``, :mod:`flexbeam.aero.validity`; ``left_range`` lists
 
 Execution (:func:`run_campaign`): in this process, on any ``concurrent.futures`` executor or
 on a Dask cluster (``flexbeam campaign FILE --out DIR --local N`` or ``--scheduler
-tcp://host:8786``).  Rerunning skips the cases whose result exists with the same fingerprint;
-a failing case is recorded with its reason; a worker that dies has its cases rerun by the
-scheduler.
+tls://host:8786 --security tls.toml``).  Rerunning skips the cases whose result exists with the
+same fingerprint; a failing case is recorded with its reason; a worker that dies has its cases
+rerun by the scheduler.  Dask moves pickled Python objects, which run code when unpickled: a
+scheduler belongs on a trusted network or behind TLS with certificates
+(:func:`flexbeam.campaign.executor.security`).
 """
 from .cases import Case, expand, run_case
 from .executor import dask_client

@@ -1,4 +1,5 @@
-"""Command line of campaigns: ``flexbeam campaign FILE --out DIR [--local N | --scheduler ADDRESS]``."""
+"""Command line of campaigns: ``flexbeam campaign FILE --out DIR [--local N | --scheduler ADDRESS]
+[--security FILE]``."""
 from __future__ import annotations
 
 import argparse
@@ -48,14 +49,16 @@ def main(argv: list[str] | None = None) -> int:
     from .spec import load_campaign
 
     try:
-        if args.serial and (args.local is not None or args.scheduler):
-            raise ConfigError("--serial excludes --local and --scheduler", source="command line", key="--serial")
+        if args.serial and (args.local is not None or args.scheduler or args.security):
+            raise ConfigError("--serial excludes --local, --scheduler and --security", source="command line",
+                              key="--serial")
         spec = load_campaign(args.file)
         kw = dict(progress=not args.quiet, resume=not args.no_resume, plots=not args.no_plots)
         if args.serial:
             res = run_campaign(spec, args.out, **kw)
         else:
-            with dask_client(local=args.local or None, scheduler=args.scheduler) as client:
+            with dask_client(local=args.local or None, scheduler=args.scheduler,
+                             security_file=args.security) as client:
                 res = run_campaign(spec, args.out, executor=client, **kw)
     except MissingDependency as err:  # e.g. dask.distributed or matplotlib not installed
         print(f"flexbeam: error: {err}", file=sys.stderr)

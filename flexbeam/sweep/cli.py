@@ -49,12 +49,16 @@ def main(argv: list[str] | None = None) -> int:
         if args.out and Path(args.out).suffix.lower() not in (".csv", ".json"):
             raise ConfigError(f"--out must end in .csv or .json, got {args.out!r}", source="command line",
                               key="--out")
+        if args.security and not (args.local is not None or args.scheduler):
+            raise ConfigError("--security is for a Dask cluster (--scheduler tls://... or --local)",
+                              source="command line", key="--security")
         spec = load_sweep(args.file)
         if args.local is not None or args.scheduler:
             # the campaigns' executor path: one chunk per Dask worker
             from ..campaign.executor import dask_client, n_workers
 
-            with dask_client(local=args.local or None, scheduler=args.scheduler) as client:
+            with dask_client(local=args.local or None, scheduler=args.scheduler,
+                             security_file=args.security) as client:
                 res = run_sweep(spec, executor=client, jobs=n_workers(client), progress=not args.quiet)
         else:
             res = run_sweep(spec, jobs=args.jobs, progress=not args.quiet)
