@@ -12,7 +12,8 @@ Sub-commands::
                        at the lowest speed)
     flexbeam simulate  FILE --t-end T [--dt DT] [--rtol TOL] [--inputs CSV] [--gust AMP:LENGTH[:START]]
                        [--out CSV] [--plot PNG] [--gif GIF]
-    flexbeam sweep     SWEEP_FILE [--jobs N | --local N | --scheduler ADDRESS] [--security FILE] [--plot PNG] [--out FILE] [--json]
+    flexbeam sweep     SWEEP_FILE [--jobs N | --local N | --scheduler ADDRESS] [--security FILE] [--plot PNG]
+                       [--out FILE] [--json]
     flexbeam campaign  CAMPAIGN_FILE --out DIR [--local N | --scheduler ADDRESS] [--security FILE]
     flexbeam fmu build FILE [-o OUT.fmu] [--fmi-version 2|3] [--internal-step DT] [--no-validate]
     flexbeam linearize FILE [--airspeed V] [--density RHO] [--gamma DEG] [--inputs A B] [--outputs A B]
