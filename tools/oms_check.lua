@@ -27,8 +27,6 @@ print(string.format("pitch_rad at 2 s: FMI 2.0 %.17g, FMI 3.0 %.17g, other insta
 print("setState", oms_setState("m.root.fw"), oms_setState("m.root.fw3"))
 print(string.format("north_m after setState (back at 1 s): %.17g", oms_getReal("m.root.fw.north_m")))
 print("freeState", oms_freeState("m.root.fw"), oms_freeState("m.root.fw3"))
-print("directional derivative FMI 2.0 (pitch_rad, flap_rad)", oms_getDirectionalDerivative("m.root.fw.pitch_rad", "m.root.fw.flap_rad"))
-print("directional derivative FMI 3.0 (pitch_rad, flap_rad)", oms_getDirectionalDerivative("m.root.fw3.pitch_rad", "m.root.fw3.flap_rad"))
 print("reset", oms_reset("m"))
 print("initialize", oms_initialize("m"))
 print("stepUntil 2", oms_stepUntil("m", 2.0))

@@ -6,7 +6,8 @@ LD_LIBRARY_PATH).  Not part of the test suite.
 
 For each FMU: ``simulate`` 5 s at 0.01 s (result saved as ``<fmu>.pyfmi.npz`` to compare with
 FMPy's), then reset, initialise, 100 steps by hand, save the FMU state, move the first control,
-100 steps, restore and repeat (equal to the last bit), and one directional derivative.  The FMU is
+100 steps, restore and repeat (equal to the last bit), and that directional derivatives are not
+declared (the FMU declares providesDirectionalDerivative false: see fmu_src/README.md).  The FMU is
 unpacked under ``$PYFMI_TMP`` (give a path with a space).
 """
 import collections
@@ -60,9 +61,7 @@ def check(path):
         ys.append(m.get("pitch_rad")[0])
     print("  restored from 1 s twice: pitch_rad at 2 s", repr(ys[0]), repr(ys[1]),
           "equal" if ys[0] == ys[1] else "DIFFERENT")
-    if controls:
-        dd = m.get_directional_derivative([vr(controls[0])], [vr("pitch_rad")], [1.0])  # knowns, unknowns
-        print(f"  directional derivative d pitch_rad / d {controls[0]}: {dd[0]:.6g}")
+    print("  providesDirectionalDerivative:", m.get_capability_flags().get("providesDirectionalDerivatives"))
     m.terminate()
     m.free_instance()
     bad = [line for line in m.get_log() if "log level = 1" in line or "log level = 2" in line]
