@@ -61,6 +61,11 @@ int main(int argc, char **argv)
     long *mem = malloc(sizeof(long) * (size_t)n_mem), m = 0;
     if (!vr || !y || !wall || !cpu || !mem) return 2;
     for (int j = 0; j < nout; j++) vr[j] = (unsigned)atoi(argv[10 + j]);
+    /* the host's own arrays touched now: their pages would otherwise become resident during the
+     * run (16 bytes a step) and look like the FMU's growth */
+    memset(wall, 0, sizeof(double) * (size_t)n);
+    memset(cpu, 0, sizeof(double) * (size_t)n);
+    memset(mem, 0, sizeof(long) * (size_t)n_mem);
     void *c = fh_instantiate(&F, "hour", NULL);
     double c0 = 0, t0 = 0;
     if (!c || fh_init(&F, c) || fh_get(&F, c, vr_c, &c0) || fh_get(&F, c, vr_t, &t0)) {
@@ -108,6 +113,9 @@ int main(int argc, char **argv)
     }
     printf("\"steps\": %ld, \"step_s\": %g, \"simulated_s\": %g, \"wall_s\": %.3f, \"cpu_s\": %.3f, "
            "\"real_time_factor\": %.1f, ", n, h, n * h, total, total_cpu, n * h / total);
+    long over = 0, over_cpu = 0; /* steps that took longer than the simulated time they advance */
+    for (long k = 0; k < n; k++) over += wall[k] > h, over_cpu += cpu[k] > h;
+    printf("\"steps_over_real_time\": %ld, \"steps_over_real_time_cpu\": %ld, ", over, over_cpu);
     qsort(wall, (size_t)n, sizeof *wall, cmp);
     qsort(cpu, (size_t)n, sizeof *cpu, cmp);
     printf("\"wall_ms\": {\"p50\": %.4f, \"p99\": %.4f, \"p99.9\": %.4f, \"p99.99\": %.4f, \"max\": %.4f}, ",

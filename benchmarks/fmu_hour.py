@@ -117,7 +117,8 @@ def main() -> None:
     for key in ("slowest_wall", "slowest_cpu"):
         print(f"{key.replace('_', ' by ')} (t s: wall / cpu ms, R: a restart step): " + ", ".join(
             f"{s['t_s']:g}{' R' if s['restart'] else ''}: {s['wall_ms']:.2f} / {s['cpu_ms']:.2f}" for s in r[key]))
-    print(f"restart steps: {r['restart_steps']} of {r['steps']}")
+    print(f"restart steps: {r['restart_steps']} of {r['steps']}; steps longer than {r['step_s']} s: "
+          f"{r['steps_over_real_time']} (wall), {r['steps_over_real_time_cpu']} (cpu)")
     print(f"resident memory MB: start {m['start']}, after 60 s {m['after_60_s']}, end {m['end']}, max {m['max']} "
           f"(growth after the first minute {m['growth_after_60_s_kb']} kB)")
 
