@@ -1,5 +1,5 @@
-"""The aircraft as a self-contained FMI 2.0 or 3.0 co-simulation FMU (needs a C compiler and the
-``fmu`` extra, fmpy, for the FMI headers and the validation).
+"""The aircraft as a self-contained FMI 2.0 or 3.0 co-simulation FMU (needs a C compiler, and the
+``fmu`` extra, fmpy, for the validation; the standard FMI headers are shipped in ``fmu_src/include``).
 
 :func:`build_fmu` compiles the engine (``fmu_src/engine``) with the FMI wrapper
 (``fmu_src/fmi``) into the FMU's binary, which needs only libc and libm: no Python runs inside
