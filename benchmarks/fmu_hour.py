@@ -35,7 +35,7 @@ def run(aircraft: Path, seconds: float = 3600.0, step_s: float = 0.01, fmi_versi
     RuntimeError
         If the host fails (its message is included).
     """
-    from fmu_src.build import fmi_headers
+    from flexbeam.fmu.build import fmi_headers
 
     from flexbeam.engine.build import compiler
     from flexbeam.fmu import build_fmu

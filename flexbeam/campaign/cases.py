@@ -176,9 +176,9 @@ def run_case(case: Case) -> dict:
 
 
 def _trimmed(case: Case):
+    from ..analysis.trim import trim
     from ..errors import ConvergenceError
-    from ..system import System
-    from ..trim import trim
+    from ..system.system import System
 
     c = case.condition
     system = System(case.aircraft, inertial_axes=True)
@@ -208,9 +208,9 @@ def _start(case: Case):
     """
     if not clamped(case.aircraft):
         return _trimmed(case)
+    from ..analysis.static import solve_static
     from ..errors import ConfigError, ConvergenceError
-    from ..static import solve_static
-    from ..system import System
+    from ..system.system import System
 
     c = case.condition
     system = System(case.aircraft, inertial_axes=True)
@@ -228,7 +228,7 @@ def _start(case: Case):
 
 
 def _start_json(start) -> dict:
-    from ..trim import TrimResult
+    from ..analysis.trim import TrimResult
 
     if isinstance(start, TrimResult):
         return _trim_json(start)
@@ -267,7 +267,7 @@ def gust_field(case: Case, system):
     (DiscreteGust, float, float)
         The gust field (inertial), the front's inertial x (m) and the end time (s).
     """
-    from ..simulate import DiscreteGust
+    from ..timedomain.simulate import DiscreteGust
 
     p, V = case.params, case.condition.airspeed_m_s
     H, U = p["gradient_length_m"], p["design_velocity_m_s"]
@@ -282,7 +282,7 @@ def gust_field(case: Case, system):
 
 
 def _gust(case: Case) -> dict:
-    from ..simulate import simulate
+    from ..timedomain.simulate import simulate
     from .loads import load_histories
 
     p = case.params
@@ -353,9 +353,9 @@ def turbulence_statistics(omega, H, kind: str, scale_m: float, airspeed_m_s: flo
 
 
 def _linear(case: Case) -> dict:
-    from ..linearize import DEFAULT_OUTPUTS, linearize
-    from ..signals import identifier
-    from ..stability import stability
+    from ..analysis.stability import stability
+    from ..linear.linearize import DEFAULT_OUTPUTS, linearize
+    from ..timedomain.signals import identifier
     from .loads import frequency_response
 
     p, c = case.params, case.condition
@@ -446,7 +446,7 @@ def _coupled_unstable_poles(lm, input_name: str | None) -> list:
 
 
 def _montecarlo(case: Case) -> dict:
-    from ..simulate import simulate
+    from ..timedomain.simulate import simulate
     from .loads import load_histories
 
     p, c = case.params, case.condition
@@ -477,7 +477,7 @@ def _quiet(simulate, *args, **kwargs):
     """simulate without its ValidityWarning: a case reports its validity in its result."""
     import warnings
 
-    from ..aero.validity import ValidityWarning
+    from ..timedomain.validity import ValidityWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ValidityWarning)
@@ -485,7 +485,7 @@ def _quiet(simulate, *args, **kwargs):
 
 
 def _validity_json(th) -> dict | None:
-    """A history's validity report (:meth:`flexbeam.aero.validity.ValidityReport.to_json`)."""
+    """A history's validity report (:meth:`flexbeam.timedomain.validity.ValidityReport.to_json`)."""
     return None if th.validity is None else th.validity.to_json()
 
 

@@ -9,8 +9,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..model import Aircraft
-from ..tomlcheck import Table, read_toml, suggest
+from ..io.tomlcheck import Table, read_toml, suggest
+from ..model.aircraft import Aircraft
 from .atmosphere import isa_density
 from .gusts import gradient_lengths
 
@@ -240,7 +240,7 @@ def load_campaign(path: str | os.PathLike) -> CampaignSpec:
         suggested, bad values, missing aircraft files); errors inside an aircraft file name
         that file.
     """
-    from ..config import load_aircraft
+    from ..model.config import load_aircraft
 
     source = str(path)
     top = Table(read_toml(path), "", str(path), _TOP)
@@ -390,7 +390,7 @@ def _read_turbulence(t) -> TurbulenceSpec:
 
 def _check_loads(spec: CampaignSpec) -> None:
     """Every monitored load and linear-model input exists on every mass case (cheap: no solve)."""
-    from ..system import System
+    from ..system.system import System
     from .loads import default_load_names, load_table
 
     for mc in spec.mass_cases:
@@ -407,7 +407,7 @@ def _check_loads(spec: CampaignSpec) -> None:
         except KeyError as exc:
             raise ConfigError(str(exc.args[0]), source=spec.source, key="loads.signals") from None
         if spec.linear_inputs is not None:
-            from ..signals import input_signals
+            from ..timedomain.signals import input_signals
 
             valid = [d["name"] for d in input_signals(system, system.default_inputs())] + ["thrust_N"]
             for k in spec.linear_inputs:

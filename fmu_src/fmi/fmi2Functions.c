@@ -36,10 +36,10 @@ static void fmi2_log(void *env, const char *instance, int status, const char *ca
 #define STATEFUL (FBM_INSTANTIATED | FBM_INIT | FBM_STEP | FBM_STEP_FAILED | FBM_TERMINATED | FBM_ERROR)
 /* providesDirectionalDerivative is false: the standard partials of the declared model structure
  * are zero in step mode (dependencies="": no output depends directly on an input), and the
- * response after a step is another quantity, the step sensitivity of flexbeam.fmu_linear */
+ * response after a step is another quantity, the step sensitivity of flexbeam.linear.fmu_linear */
 #define DD_REFUSED "providesDirectionalDerivative is false (no output depends directly on an input in step mode: " \
     "the partials are zero); the response of the outputs to the inputs over a step is what " \
-    "flexbeam.fmu_linear.linearize_fmu measures"
+    "flexbeam.linearize_fmu measures"
 
 static fmi2Status ret(fmi2Component c, int status) { return (fmi2Status)fb_status(INST, status); }
 

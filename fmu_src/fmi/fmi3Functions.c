@@ -315,10 +315,10 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference
     (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
     (void)nSensitivity;
     /* the standard partials of the declared model structure are zero in step mode
-     * (dependencies=""); the response after a step is flexbeam.fmu_linear's step sensitivity */
+     * (dependencies=""); the response after a step is flexbeam.linear.fmu_linear's step sensitivity */
     return refuse(c, "fmi3GetDirectionalDerivative", GETTABLE, "providesDirectionalDerivatives is false (no output "
                   "depends directly on an input in step mode: the partials are zero); the response of the outputs to "
-                  "the inputs over a step is what flexbeam.fmu_linear.linearize_fmu measures");
+                  "the inputs over a step is what flexbeam.linearize_fmu measures");
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference unknowns[], size_t nUnknowns,

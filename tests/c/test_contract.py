@@ -37,7 +37,7 @@ def test_every_constant_parses_and_python_agrees():
     # nothing else at the start of a line looks like a constant definition
     defines = re.findall(r"^#define\s+(FB_[A-Z0-9_]+)\s", HEADER.read_text(), re.M)
     assert set(defines) - set(c) <= {"FB_ENGINE_H", "FB_NODISCARD"}, set(defines) - set(c)
-    from fmu_src import build as fmu_build
+    from flexbeam.fmu import build as fmu_build
 
     from flexbeam.engine import clib, datafile
     from flexbeam.engine.data import METHODS, OPTIONS

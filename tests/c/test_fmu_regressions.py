@@ -34,7 +34,7 @@ CHECKS = ["long_step", "double_free", "leak", "tiny_trim", "get_instantiated", "
 
 @pytest.fixture(scope="module")
 def host(sanitized, tmp_path_factory):
-    from fmu_src.build import fmi_headers
+    from flexbeam.fmu.build import fmi_headers
 
     exe = tmp_path_factory.mktemp("regress") / "regress_fmu"
     subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", *sanitized.flags, f"-I{fmi_headers(2)}",
@@ -96,7 +96,7 @@ def test_state_checks_hold_on_the_shipped_binary_under_jemalloc(built, version, 
     getFMUstate calls returned the same block.  The registry does not depend on either."""
     import os
 
-    from fmu_src.build import fmi_headers
+    from flexbeam.fmu.build import fmi_headers
 
     exe = tmp_path / "regress_fmu"
     subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers(2)}", f"-I{fmi_headers(3)}",

@@ -31,7 +31,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or not os.uname().sy
 
 
 def _harness(out: Path, flags=(), cc="gcc", extra_sources=(), defines=()) -> Path:
-    from fmu_src.build import fmi_headers
+    from flexbeam.fmu.build import fmi_headers
 
     cmd = [cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-g", *flags, *defines, f"-I{fmi_headers(2)}",
            f"-I{fmi_headers(3)}", str(HERE / "fuzz_fmu.c"), *map(str, extra_sources), "-o", str(out), "-ldl", "-lm"]

@@ -73,7 +73,7 @@ def test_namespace_header_lists_every_external_name():
 @pytest.mark.parametrize("version", [2, pytest.param(3, marks=pytest.mark.slow)])
 def test_two_source_fmus_link_into_one_program(built, version, tmp_path):
     _need("gcc")
-    from fmu_src.build import fmi_headers
+    from flexbeam.fmu.build import fmi_headers
 
     dirs = [built.unzipped(n, version) for n in ("flying_wing", "conventional")]
     (ia, ta), (ib, tb) = (_ident_token(d) for d in dirs)
@@ -128,7 +128,7 @@ def _scenario(folder: Path, version: int) -> np.ndarray:
     sys.path.insert(0, str(ROOT / "tests" / "fmu"))
     from fmi3_slave import FMU3Instance
 
-    from flexbeam.fmu_slave import FMUSlave
+    from flexbeam.fmu.fmu_slave import FMUSlave
 
     s = FMUSlave(folder, "cc") if version == 2 else FMU3Instance(folder, "cc")
     try:

@@ -23,7 +23,7 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or shutil.w
 # FMI 3.0's run is in the slow set (CI's second command): the default run stays within its budget
 @pytest.mark.parametrize("version", [2, pytest.param(3, marks=pytest.mark.slow)])
 def test_c_host_two_fmus_two_instances_under_sanitizers(sanitized, version, tmp_path):
-    from fmu_src.build import fmi_headers
+    from flexbeam.fmu.build import fmi_headers
 
     fw, fw_id, fw_token = sanitized.copy("flying_wing", version)
     conv, conv_id, conv_token = sanitized.copy("conventional", version)

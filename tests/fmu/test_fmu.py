@@ -27,8 +27,8 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 import flexbeam  # noqa: E402
-from flexbeam.fmu_slave import FMUSlave  # noqa: E402
-from flexbeam.system import System  # noqa: E402
+from flexbeam.fmu.fmu_slave import FMUSlave  # noqa: E402
+from flexbeam.system.system import System  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fmi3_slave import FMU3Instance  # noqa: E402
@@ -584,7 +584,7 @@ def test_directional_derivatives_are_not_provided(built, version):
     """The standard partials of the declared model structure (outputs with dependencies="", no
     direct feedthrough) are zero in step mode; the FMU declares providesDirectionalDerivative(s)
     false and refuses the call with the reason, instead of answering with another quantity (the
-    response after the next step, which flexbeam.fmu_linear measures).  Issue 26 item 10."""
+    response after the next step, which flexbeam.linear.fmu_linear measures).  Issue 26 item 10."""
     from xml.etree import ElementTree as ET
 
     root = ET.fromstring(zipfile.ZipFile(built.fmu("flying_wing", version)).read("modelDescription.xml"))

@@ -1,0 +1,572 @@
+"""Build the self-contained FMU of an aircraft file: FMI 2.0 or 3.0 co-simulation, no Python inside.
+
+The FMU's binary is the compiled engine (``fmu_src/engine``) with the FMI wrapper
+(``fmu_src/fmi``), compiled here for this platform with only the FMI functions exported; it
+needs nothing beyond libc and libm.  Its parts:
+
+* ``modelDescription.xml``: variables from :mod:`flexbeam.timedomain.signals` (inputs and outputs with
+  units and descriptions), the parameters below and the build-time trim's values as constant
+  outputs; value reference ``k + 1`` for the ``k``-th variable (0 is time in FMI 3.0).
+* ``resources/flexbeam_model.fbd``: the engine's model data image
+  (:func:`flexbeam.engine.data.engine_arrays` at the build-time trim) plus the wrapper's
+  ``fmu.*`` variable table (names, kinds, limits, start values, the GUID); the aircraft file
+  goes next to it as ``aircraft.toml`` for reference.
+* ``sources/``: the C sources of the binary (``engine/``, ``fmi/``, ``include/`` with the
+  contract header and the standard FMI headers of the version), listed in the model
+  description's ``SourceFiles`` (FMI 2.0) or ``sources/buildDescription.xml`` (FMI 3.0), so an
+  importer on another platform can compile the FMU.  ``include/fb_prefix.h`` defines the model
+  identifier as the prefix of every external name (the FMI functions' too), so the sources of
+  several FMUs link into one program; a shared library is built with
+  ``FMI2_OVERRIDE_FUNCTION_PREFIX`` / ``FMI3_OVERRIDE_FUNCTION_PREFIX`` (the standard names).
+* ``binaries/<platform>/``: only the binary built (and loadable) here.
+
+Parameters: ``internal_step_s`` (largest internal step), ``initial_altitude_m`` (offsets the
+``altitude_m`` output), and ``trim_airspeed_m_s``, ``trim_density_kg_m3``,
+``trim_flight_path_angle_rad``: the flight condition of the trim the run starts from.  Their
+defaults are the trim computed at build time (the aircraft file's ``[flight]`` table, or the
+``build_fmu`` arguments); other values make the FMU trim again in C at initialisation from that
+trim (``fmu_src/engine/trim.c``, the "trim.*" arrays of :mod:`flexbeam.engine.trim_data`); a trim
+that fails is an error with the reason logged.  The trim's values (``trim_thrust_N``,
+``trim_<trim control>_rad``, ``trim_alpha_rad``, ``trim_pitch_rad``; a glider's
+``trim_flight_path_angle_rad``, solved for) are calculated parameters.
+
+A clamped file with aerodynamics is a wind-tunnel model: the FMU starts from the static
+aeroelastic equilibrium in the tunnel flow (``flexbeam.solve_static``), its parameters are
+``internal_step_s`` and ``tunnel_airspeed_m_s`` (in the trim airspeed's parameter slot of the
+wrapper: another value re-solves the equilibrium in C at initialisation, from the "trim.*"
+arrays of :func:`flexbeam.engine.trim_data.static_arrays`), its wind inputs are gusts added to
+the tunnel flow, and it has no trim constants.
+"""
+from __future__ import annotations
+
+import hashlib
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+
+from ..engine.build import ENGINE_DIR, SOURCE_DIR
+
+FMI_DIR = SOURCE_DIR / "fmi"
+INCLUDE_DIR = SOURCE_DIR / "include"
+DATA_FILE = "flexbeam_model.fbd"
+AIRCRAFT_FILE = "aircraft.toml"
+FMU_FORMAT = 1  # FB_FMU_FORMAT of fmu_src/include/fb_engine.h
+
+# variable kinds and parameter ids of fmu_src/include/fb_engine.h (FB_VAR_*, FB_PAR_*)
+KIND = {"parameter": 0, "input": 1, "output": 2, "constant": 3, "calculatedParameter": 4}
+# entries of the engine's trim report (fb_engine_trim) the calculated parameters read
+TRIM_REPORT = {"alpha": 0, "pitch": 1, "thrust": 2, "control": 3, "flight_path_angle": 4}
+PARAM_IDS = {"internal_step_s": 0, "initial_altitude_m": 1, "trim_airspeed_m_s": 2, "trim_density_kg_m3": 3,
+             "trim_flight_path_angle_rad": 4}
+
+# limits of fmu_src/include/fb_engine.h the model description declares (FB_INTERNAL_STEP_MIN,
+# FB_INTERNAL_STEP_MAX, FB_MAX_INTERNAL_STEPS, FB_TRIM_AIRSPEED_MIN, FB_TRIM_DENSITY_MIN)
+LIMITS = {"internal_step_min": 1e-9, "internal_step_max": 1.0, "max_internal_steps": 100000,
+          "trim_airspeed_min": 0.1, "trim_density_min": 1e-6}
+
+# SI base-unit exponents of the units used (BaseUnit attributes, FMI 2.0 and 3.0); "1": dimensionless
+UNITS = {
+    "1": {},
+    "m": {"m": 1},
+    "s": {"s": 1},
+    "m/s": {"m": 1, "s": -1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "kg/m3": {"kg": 1, "m": -3},
+}
+LOG_CATEGORIES = (("logStatusWarning", "Warnings"), ("logStatusError", "Errors (always logged)"),
+                  ("logAll", "Everything else, with logging on"))
+
+
+def fmi_headers(fmi_version: int) -> Path:
+    """The folder of the standard FMI headers of ``fmi_version`` (2 or 3), vendored unchanged
+    from modelica/fmi-standard with their license (``fmu_src/include/fmi2``, ``fmi3``)."""
+    return INCLUDE_DIR / f"fmi{fmi_version}"
+
+
+def platform_folder(fmi_version: int) -> tuple[str, str]:
+    """(binaries sub-folder, shared library suffix) of this platform for ``fmi_version``.
+
+    Raises
+    ------
+    RuntimeError
+        On a platform the builder does not compile for (Linux and macOS, x86-64 and arm64).
+    """
+    machine = platform.machine().lower()
+    arch = {"x86_64": "x86_64", "amd64": "x86_64", "aarch64": "aarch64", "arm64": "aarch64"}.get(machine)
+    if sys.platform.startswith("linux") and arch:
+        return ("linux64" if fmi_version == 2 else f"{arch}-linux"), ".so"
+    if sys.platform == "darwin" and arch:
+        return ("darwin64" if fmi_version == 2 else f"{arch}-darwin"), ".dylib"
+    raise RuntimeError(f"building the FMU binary on {sys.platform}/{machine} is not supported; the FMU's "
+                       "sources/ folder can be compiled by an importer instead")
+
+
+def source_files(fmi_version: int) -> list[str]:
+    """The C files of the binary, relative to the FMU's ``sources`` folder."""
+    engine = [f"engine/{p.name}" for p in sorted(ENGINE_DIR.glob("*.c"))]
+    return engine + ["fmi/fmi_common.c", f"fmi/fmi{fmi_version}Functions.c"]
+
+
+def _stage_sources(dest: Path, fmi_version: int, model_identifier: str) -> None:
+    """The C tree of the binary into ``dest`` (an FMU's ``sources``): engine/, fmi/, include/
+    with the FMI headers of this version, and ``include/fb_prefix.h`` naming the prefix."""
+    folders = (("engine", ENGINE_DIR), ("fmi", FMI_DIR), ("include", INCLUDE_DIR),
+               (f"include/fmi{fmi_version}", fmi_headers(fmi_version)))
+    for sub, src in folders:
+        (dest / sub).mkdir(parents=True, exist_ok=True)
+        for f in sorted(src.iterdir()):
+            if f.is_file() and (f.suffix in (".c", ".h") or f.name == "LICENSE.txt"):
+                shutil.copy2(f, dest / sub / f.name)
+    prefix = f"{model_identifier}_"
+    (dest / "include" / "fb_prefix.h").write_text(
+        "/* fb_prefix.h of this source FMU (written by the FMU builder; see fmu_src/include/fb_prefix.h):\n"
+        " * every external name gets the model identifier as its prefix. */\n"
+        "#ifndef FB_PREFIX_H\n#define FB_PREFIX_H\n"
+        f"#define FB_PREFIX {prefix}\n"
+        f"#if !defined(FMI{fmi_version}_FUNCTION_PREFIX)\n#define FMI{fmi_version}_FUNCTION_PREFIX {prefix}\n#endif\n"
+        "#endif\n")
+
+
+def variables(system, tr, internal_step_s: float) -> list[dict]:
+    """The FMU's variable table, in value-reference order (the ``k``-th has reference ``k + 1``).
+
+    Parameters
+    ----------
+    system : flexbeam.System
+        With the inertial axes (the wind inputs act).
+    tr : flexbeam.analysis.trim.TrimResult or flexbeam.analysis.static.StaticResult
+        The build-time trim (start values, the trim constants), or the static aeroelastic
+        equilibrium of a clamped wing (a wind-tunnel FMU: no trim variables).
+    internal_step_s : float
+        Default internal step, s.
+
+    Returns
+    -------
+    list of dict
+        ``name``, ``causality`` (parameter, input, output, constant), ``unit``, ``description``,
+        ``start``, ``min``, ``max`` and ``engine`` (the engine input/output name or parameter).
+    """
+    from ..analysis.static import StaticResult
+    from ..timedomain.signals import identifier, input_signals, output_signals, validity_signals
+
+    ac = system.aircraft
+    inf = float("inf")
+    step = dict(name="internal_step_s", causality="parameter", unit="s", start=float(internal_step_s),
+                min=LIMITS["internal_step_min"], max=LIMITS["internal_step_max"],
+                description="Largest internal time step; a communication step is split evenly into such steps "
+                            f"(at most {LIMITS['max_internal_steps']} per doStep: a longer doStep is discarded)")
+    if isinstance(tr, StaticResult):
+        return _tunnel_variables(system, tr, step)
+    v = [
+        step,
+        dict(name="initial_altitude_m", causality="parameter", unit="m", start=0.0, min=-inf, max=inf,
+             description="Altitude at the start (offsets the altitude_m output only)"),
+        dict(name="trim_airspeed_m_s", causality="parameter", unit="m/s", start=float(tr.airspeed_m_s),
+             min=LIMITS["trim_airspeed_min"], max=inf, description="Airspeed of the trim the run starts from: at initialisation the FMU trims at "
+                                  "this airspeed, trim_density_kg_m3 and trim_flight_path_angle_rad, starting from "
+                                  "the trim computed at build time (the default); a trim that fails is an error"),
+        dict(name="trim_density_kg_m3", causality="parameter", unit="kg/m3", start=float(tr.density_kg_m3),
+             min=LIMITS["trim_density_min"], max=inf, description="Air density of the trim the run starts from (trimmed at initialisation); the "
+                                  "density_kg_m3 input starts at it unless set"),
+    ]
+    glide = system.layout.n_engines == 0
+    gamma = dict(name="trim_flight_path_angle_rad", unit="rad", start=float(tr.flight_path_angle_rad),
+                 min=-np.pi / 2, max=np.pi / 2)
+    if glide:  # no engines: the glide angle is solved for
+        gamma.update(causality="calculatedParameter", report=TRIM_REPORT["flight_path_angle"], min=-inf, max=inf,
+                     description="Flight-path angle (climb positive) of the glide the run starts from (no engines: "
+                                 "solved by the trim at trim_airspeed_m_s, trim_density_kg_m3)")
+    else:
+        gamma.update(causality="parameter", description="Flight-path angle (climb positive) of the trim the run "
+                                                         "starts from (trimmed at initialisation)")
+    v.append(gamma)
+    limits = {f"{identifier(c.name)}_rad": tuple(map(float, c.limits)) for c in ac.controls}
+    for s in input_signals(system, tr.u):
+        lo, hi = limits.get(s["name"], (0.0, inf) if s["kind"] == "density" else (-inf, inf))
+        v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
+                      description=s["description"]))
+    for o in output_signals(system) + validity_signals(system):
+        v.append(dict(name=o["name"], causality="output", unit=o["unit"] or "1", description=o["description"],
+                      start=0.0, min=-inf, max=inf))
+    # the trim's values: calculated parameters (the trim at initialisation), other controls 0
+    trim_ctl = ac.flight.trim_controls[0]
+    consts = [("trim_thrust_N", "N", float(tr.thrust_N), "Total trim thrust (engines share it equally)", "thrust")]
+    consts += [(f"trim_{identifier(c.name)}_rad", "rad", float(tr.controls_rad[c.name]),
+                f"Trim deflection of control {c.name!r}", "control" if c.name == trim_ctl else None)
+               for c in ac.controls]
+    consts += [("trim_alpha_rad", "rad", float(tr.angle_of_attack_rad), "Trim angle of attack", "alpha"),
+               ("trim_pitch_rad", "rad", float(tr.pitch_angle_rad), "Trim pitch angle", "pitch")]
+    for name, unit, value, desc, rep in consts:
+        entry = dict(name=name, causality="constant", unit=unit, start=value, min=-inf, max=inf, description=desc)
+        if rep is not None:
+            entry.update(causality="calculatedParameter", report=TRIM_REPORT[rep],
+                         description=desc + " (of the trim at initialisation)")
+        v.append(entry)
+    names = [x["name"] for x in v]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"variable names clash after making them identifiers: {dup}; rename the controls, "
+                         "engines or members of the aircraft file")
+    return v
+
+
+def _tunnel_variables(system, st, step: dict) -> list[dict]:
+    """The variable table of a clamped wing in its wind tunnel (no trim: the start is the static
+    aeroelastic equilibrium ``st`` in the tunnel flow, the wind inputs are gusts added to it)."""
+    from ..timedomain.signals import input_signals, output_signals, validity_signals
+
+    inf = float("inf")
+    airspeed = float(np.linalg.norm(st.u[system.layout.u_wind]))
+    v = [step,
+         dict(name="tunnel_airspeed_m_s", causality="parameter", unit="m/s", start=airspeed,
+              min=LIMITS["trim_airspeed_min"], max=inf,
+              description="Tunnel flow speed (along -x of the file frame) of the static aeroelastic equilibrium "
+                          "the run starts from: at initialisation the FMU re-solves it at this speed, starting "
+                          "from the one computed at build time (the default); a solve that fails is an error",
+              param_id=PARAM_IDS["trim_airspeed_m_s"])]
+    for s in input_signals(system, st.u):
+        lo, hi = (0.0, inf) if s["kind"] == "density" else (-inf, inf)
+        v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
+                      description=s["description"]))
+    for o in output_signals(system) + validity_signals(system):  # (a clamped root's pose stays constant)
+        v.append(dict(name=o["name"], causality="output", unit=o["unit"] or "1", description=o["description"],
+                      start=0.0, min=-inf, max=inf))
+    return v
+
+
+def _names_array(names) -> np.ndarray:
+    raw = b"".join(n.encode("ascii") + b"\0" for n in names)
+    return np.frombuffer(raw, dtype=np.uint8).astype(np.int32)
+
+
+def fmu_arrays(table: list[dict], engine_inputs: list[str], engine_outputs: list[str], guid: str) -> dict:
+    """The wrapper's ``fmu.*`` arrays (see fmi_common.h) for the variable table."""
+    kinds, index = [], []
+    for v in table:
+        c = v["causality"]
+        kinds.append(KIND[c])
+        if c == "parameter":
+            index.append(v.get("param_id", PARAM_IDS.get(v["name"])))
+        elif c == "input":
+            index.append(engine_inputs.index(v["name"]))
+        elif c == "output":
+            index.append(engine_outputs.index(v["name"]))
+        elif c == "calculatedParameter":
+            index.append(v["report"])
+        else:
+            index.append(0)
+    return {
+        "fmu.format": np.int32(FMU_FORMAT),
+        "fmu.guid": _names_array([guid]),
+        "fmu.var_names": _names_array([v["name"] for v in table]),
+        "fmu.var_kind": np.array(kinds, np.int32),
+        "fmu.var_index": np.array(index, np.int32),
+        "fmu.var_min": np.array([v["min"] for v in table], float),
+        "fmu.var_max": np.array([v["max"] for v in table], float),
+        "fmu.var_start": np.array([v["start"] for v in table], float),
+    }
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+def model_description(fmi_version: int, table: list[dict], *, model_identifier: str, guid: str, description: str,
+                      version: str, internal_step_s: float) -> bytes:
+    """modelDescription.xml (FMI 2.0 or 3.0 co-simulation) for the variable table."""
+    if fmi_version == 2:
+        root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=model_identifier, guid=guid,
+                          description=description, generationTool=f"flexbeam {version}", version=version,
+                          variableNamingConvention="flat", numberOfEventIndicators="0")
+        cs = ET.SubElement(root, "CoSimulation", modelIdentifier=model_identifier, needsExecutionTool="false",
+                           canHandleVariableCommunicationStepSize="true", canInterpolateInputs="false",
+                           maxOutputDerivativeOrder="0", canRunAsynchronuously="false",
+                           canBeInstantiatedOnlyOncePerProcess="false", canNotUseMemoryManagementFunctions="true",
+                           canGetAndSetFMUstate="true", canSerializeFMUstate="true",
+                           providesDirectionalDerivative="false")
+        files = ET.SubElement(cs, "SourceFiles")
+        for f in source_files(2):
+            ET.SubElement(files, "File", name=f)
+    else:
+        root = ET.Element("fmiModelDescription", fmiVersion="3.0", modelName=model_identifier,
+                          instantiationToken=guid, description=description, generationTool=f"flexbeam {version}",
+                          version=version, variableNamingConvention="flat")
+        ET.SubElement(root, "CoSimulation", modelIdentifier=model_identifier, needsExecutionTool="false",
+                      canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="true",
+                      canSerializeFMUState="true", providesDirectionalDerivatives="false",
+                      providesAdjointDerivatives="false", canHandleVariableCommunicationStepSize="true",
+                      hasEventMode="false", providesIntermediateUpdate="false",
+                      canReturnEarlyAfterIntermediateUpdate="false", maxOutputDerivativeOrder="0")
+    used = [u for u in UNITS if any(v["unit"] == u for v in table)]
+    ud = ET.SubElement(root, "UnitDefinitions")
+    for u in used:
+        ET.SubElement(ET.SubElement(ud, "Unit", name=u), "BaseUnit", {k: str(e) for k, e in UNITS[u].items()})
+    lc = ET.SubElement(root, "LogCategories")
+    for name, desc in LOG_CATEGORIES:
+        ET.SubElement(lc, "Category", name=name, description=desc)
+    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="10.0", stepSize=_num(internal_step_s))
+    mv = ET.SubElement(root, "ModelVariables")
+    if fmi_version == 3:
+        ET.SubElement(mv, "Float64", name="time", valueReference="0", causality="independent",
+                      variability="continuous", description="Simulation time", unit="s")
+    outputs, initial = [], []
+    for k, v in enumerate(table):
+        vr, c = k + 1, v["causality"]
+        attrs = {"name": v["name"], "valueReference": str(vr)}
+        typed = {}
+        if v.get("unit"):
+            typed["unit"] = v["unit"]
+        if c == "parameter":
+            attrs.update(causality="parameter", variability="fixed")
+            typed["start"] = _num(v["start"])
+        elif c == "input":
+            attrs.update(causality="input", variability="continuous")
+            typed["start"] = _num(v["start"])
+        elif c == "output":
+            attrs.update(causality="output", variability="continuous")
+            initial.append(vr)
+        elif c == "calculatedParameter":  # computed at initialisation (the trim)
+            attrs.update(causality="calculatedParameter", variability="fixed")
+            if fmi_version == 2:
+                attrs["initial"] = "calculated"
+            initial.append(vr)
+        else:
+            attrs.update(causality="output", variability="constant")
+            typed["start"] = _num(v["start"])
+        if c in ("parameter", "input"):
+            if np.isfinite(v["min"]):
+                typed["min"] = _num(v["min"])
+            if np.isfinite(v["max"]):
+                typed["max"] = _num(v["max"])
+        if c in ("output", "constant"):
+            outputs.append((vr, k + 1))
+        attrs["description"] = v["description"]
+        if fmi_version == 2:
+            if c == "parameter":
+                attrs["initial"] = "exact"
+            sv = ET.SubElement(mv, "ScalarVariable", attrs)
+            ET.SubElement(sv, "Real", typed)
+        else:
+            ET.SubElement(mv, "Float64", {**attrs, **typed})
+    ms = ET.SubElement(root, "ModelStructure")
+    initial.sort()
+    if fmi_version == 2:
+        # indices are 1-based positions among the ScalarVariables (= value references here)
+        # dependencies="": at a communication point no output depends directly on the inputs
+        # set there (they act from the next doStep on); omitting it would declare every output
+        # a direct function of every input, and hosts (OMSimulator) then see algebraic loops
+        # wherever an output is fed back.  InitialUnknowns keep the default (all): in
+        # initialisation mode airspeed, alpha and beta do follow the wind inputs at once.
+        o = ET.SubElement(ms, "Outputs")
+        for _, idx in outputs:
+            ET.SubElement(o, "Unknown", index=str(idx), dependencies="")
+        iu = ET.SubElement(ms, "InitialUnknowns")
+        for vr in initial:
+            ET.SubElement(iu, "Unknown", index=str(vr))
+    else:
+        for vr, _ in outputs:  # no direct feedthrough in step mode (see above)
+            ET.SubElement(ms, "Output", valueReference=str(vr), dependencies="")
+        for vr in initial:
+            ET.SubElement(ms, "InitialUnknown", valueReference=str(vr))
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def build_description(model_identifier: str) -> bytes:
+    """sources/buildDescription.xml of an FMI 3.0 FMU."""
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    bc = ET.SubElement(root, "BuildConfiguration", modelIdentifier=model_identifier,
+                       description="C99; link with libm")
+    sfs = ET.SubElement(bc, "SourceFileSet", language="C99")
+    for f in source_files(3):
+        ET.SubElement(sfs, "SourceFile", name=f)
+    ET.SubElement(sfs, "PreprocessorDefinition", name="FMI3_OVERRIDE_FUNCTION_PREFIX", optional="true",
+                  description="Define to build a shared library exporting the standard names; without it every "
+                              f"external name has the prefix {model_identifier}_ (sources/include/fb_prefix.h), so "
+                              "several FMUs link into one program")
+    ET.SubElement(sfs, "IncludeDirectory", name="include/fmi3")
+    ET.SubElement(bc, "Library", name="m", description="the C maths library (not needed on Windows)")
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def compile_binary(sources_dir: Path, fmi_version: int, out: Path, extra=()) -> Path:
+    """Compile the FMU binary from a staged ``sources`` folder (hidden visibility: only the FMI
+    functions are exported, so FMUs and instances in one process stay independent).
+
+    Raises
+    ------
+    RuntimeError
+        If the compiler fails (its output is in the message).
+    """
+    from ..engine.build import compiler
+
+    files = [str(sources_dir / f) for f in source_files(fmi_version)]
+    cmd = [*compiler().split(), "-shared", "-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra",
+           f"-DFMI{fmi_version}_OVERRIDE_FUNCTION_PREFIX", *extra,
+           f"-I{sources_dir / 'include' / f'fmi{fmi_version}'}", *files, "-o", str(out), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compiling the FMU binary failed ({' '.join(cmd)}):\n{proc.stderr}")
+    return out
+
+
+def _version() -> str:
+    try:
+        from .. import __version__
+
+        return str(__version__)
+    except Exception:  # pragma: no cover
+        return "unknown"
+
+
+def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_identifier: str | None = None,
+              internal_step_s: float = 0.01, validate: bool = True, airspeed_m_s: float | None = None,
+              density_kg_m3: float | None = None, flight_path_angle_rad: float | None = None) -> Path:
+    """Build the co-simulation FMU of an aircraft file.
+
+    Parameters
+    ----------
+    aircraft_path : str or Path
+        Aircraft TOML file: a free aircraft with gravity, lifting surfaces and one trim control,
+        or a clamped wing with aerodynamics (a wind-tunnel FMU, see the module notes).
+    out_path : str or Path, optional
+        FMU to write (default ``<aircraft stem>.fmu`` in the working directory; a directory
+        gets that name inside it).
+    fmi_version : int
+        2 (FMI 2.0, default) or 3 (FMI 3.0).
+    model_identifier : str, optional
+        FMI model identifier (default ``flexbeam_<aircraft stem>``).
+    internal_step_s : float
+        Default of the FMU's ``internal_step_s`` parameter, s.
+    validate : bool
+        Check the result with ``fmpy`` and raise if it reports problems.
+    airspeed_m_s, density_kg_m3, flight_path_angle_rad : float, optional
+        Flight condition of the trim the FMU starts from (default: the file's ``[flight]``);
+        the FMU's ``trim_*`` parameters report it and refuse other values.  A clamped wing:
+        the tunnel airspeed and density of its static equilibrium (no flight-path angle).
+
+    Returns
+    -------
+    Path
+        The FMU written.
+
+    Raises
+    ------
+    ConfigError
+        If the aircraft file is invalid or cannot be trimmed at its flight condition (a
+        clamped file: has no aerodynamics, or is given a flight-path angle).
+    ValueError
+        For an FMI version other than 2 or 3.
+    RuntimeError
+        If the binary does not compile or the FMU fails validation.
+    """
+    from ..analysis.trim import trim
+    from ..engine import datafile
+    from ..engine.data import engine_arrays
+    from ..engine.trim_data import static_arrays, trim_arrays
+    from ..model.config import load_aircraft
+    from ..system.system import System
+    from ..timedomain.signals import identifier
+
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    aircraft_path = Path(aircraft_path)
+    ac = load_aircraft(aircraft_path)
+    stem = aircraft_path.stem
+    out = Path(out_path) if out_path is not None else Path.cwd() / f"{stem}.fmu"
+    if out.is_dir():
+        out = out / f"{stem}.fmu"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ident = model_identifier or identifier(f"flexbeam_{stem}")
+    system = System(ac, inertial_axes=True)
+    if ac.boundary.kind == "clamped":
+        # a wind-tunnel model: it starts from the static aeroelastic equilibrium in the tunnel
+        # flow (as flexbeam.simulate does), its wind inputs are gusts added to that flow
+        tr = _tunnel_start(system, aircraft_path, airspeed_m_s, density_kg_m3, flight_path_angle_rad)
+        arrays = engine_arrays(system, tr.x, tr.u, internal_step_s=internal_step_s)
+        arrays.update(static_arrays(system, tr))  # re-solved at another tunnel_airspeed_m_s
+    else:
+        tr = trim(system, airspeed=airspeed_m_s, density=density_kg_m3, flight_path_angle=flight_path_angle_rad)
+        arrays = engine_arrays(system, tr.x, tr.u, attitude=tr.attitude(), internal_step_s=internal_step_s)
+        arrays.update(trim_arrays(system, tr))  # the FMU trims again at other trim_* parameters
+    in_names = bytes(arrays["engine.in_names"].astype(np.uint8)).decode("ascii").split("\0")[:-1]
+    out_names = bytes(arrays["engine.out_names"].astype(np.uint8)).decode("ascii").split("\0")[:-1]
+    table = variables(system, tr, internal_step_s)
+    digest = hashlib.sha256(datafile.to_bytes(arrays))
+    digest.update(repr([(v["name"], v["causality"], v["start"], v["min"], v["max"]) for v in table]).encode())
+    digest.update(f"fmi{fmi_version}".encode())
+    guid = "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
+    arrays.update(fmu_arrays(table, in_names, out_names, guid))
+    version = _version()
+    description = f"flexbeam: {ac.name} ({ac.description})" if ac.description else f"flexbeam: {ac.name}"
+    md = model_description(fmi_version, table, model_identifier=ident, guid=guid, description=description,
+                           version=version, internal_step_s=internal_step_s)
+    folder, suffix = platform_folder(fmi_version)
+    with tempfile.TemporaryDirectory(prefix="flexbeam_fmu_") as tmp:
+        tmp = Path(tmp)
+        src = tmp / "sources"
+        _stage_sources(src, fmi_version, ident)
+        binary = compile_binary(src, fmi_version, tmp / f"{ident}{suffix}")
+        part = out.with_name(out.name + ".part")
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("modelDescription.xml", md)
+            z.write(binary, f"binaries/{folder}/{ident}{suffix}")
+            z.writestr(f"resources/{DATA_FILE}", datafile.to_bytes(arrays))
+            z.write(aircraft_path, f"resources/{AIRCRAFT_FILE}")
+            for f in sorted(src.rglob("*")):
+                if f.is_file():
+                    z.write(f, f"sources/{f.relative_to(src).as_posix()}")
+            if fmi_version == 3:
+                z.writestr("sources/buildDescription.xml", build_description(ident))
+        part.replace(out)
+    if validate:
+        problems = validate_fmu(out)
+        if problems:
+            raise RuntimeError(f"{out}: the FMU fails validation: {problems}")
+    return out
+
+
+def _tunnel_start(system, aircraft_path, airspeed_m_s, density_kg_m3, flight_path_angle_rad):
+    """The static aeroelastic equilibrium a clamped wing's FMU starts from.
+
+    Raises
+    ------
+    flexbeam.ConfigError
+        Without aerodynamics (nothing to run in a tunnel), or with a flight-path angle.
+    """
+    from ..analysis.static import solve_static
+    from ..errors import ConfigError
+
+    if system.aero is None:
+        raise ConfigError("an FMU of a clamped structure is a wind-tunnel model and needs aerodynamics",
+                          source=str(aircraft_path), key="surfaces",
+                          hint="add lifting surfaces and a [flight] airspeed_m_s, or make the aircraft free")
+    if flight_path_angle_rad is not None:
+        raise ConfigError("a clamped wing has no flight-path angle", source=str(aircraft_path), key="boundary.type",
+                          hint="leave flight_path_angle_rad unset for a clamped file")
+    L = system.layout
+    u = system.default_inputs()
+    if airspeed_m_s is not None:
+        u[L.u_wind] = [-float(airspeed_m_s), 0.0, 0.0]
+    if density_kg_m3 is not None:
+        u[L.u_density] = float(density_kg_m3)
+    return solve_static(system, u=u)
+
+
+def validate_fmu(path) -> list:
+    """Problems ``fmpy.validate_fmu`` finds in the FMU at ``path`` (empty when it is valid)."""
+    from fmpy.validation import validate_fmu as _validate
+
+    return list(_validate(str(path)))
