@@ -12,7 +12,7 @@ distributed = pytest.importorskip("distributed")
 
 from flexbeam.campaign import run_campaign  # noqa: E402
 
-from test_campaign import ROOT, read_cases, small_campaign  # noqa: E402  (tests/ is on sys.path)
+from test_campaign import ROOT, SMALL, read_cases, small_campaign  # noqa: E402  (tests/ is on sys.path)
 
 TIMEOUT_S = 240.0  # whole-campaign limit: the tests fail instead of hanging
 
@@ -123,24 +123,9 @@ def test_sweep_on_the_cluster_equals_serial(client):
 
 
 # ----------------------------------------------------------------------------- TLS
-TINY = """
-[campaign]
-name = "tiny"
-aircraft = "{wing}"
-[conditions]
-airspeed_m_s = [20.0]
-density_kg_m3 = [0.0889]
-[gusts]
-gradient_lengths_m = [15.0]
-U_ref_m_s = 1.0
-F_g = 0.8
-equivalent_airspeed = false
-settle_s = 0.5
-[linear_models]
-save = false
-[loads]
-members = ["wing"]
-"""
+# the tests' small campaign cut to one speed and one gust length: 2 cases
+TINY = SMALL.replace("airspeed_m_s = [18.0, 22.0]", "airspeed_m_s = [20.0]").replace(
+    "gradient_lengths_m = [9.0, 15.0, 25.0]", "gradient_lengths_m = [15.0]")
 
 
 def _certificates(d):
@@ -164,6 +149,7 @@ def _certificates(d):
     return d / "tls.toml"
 
 
+@pytest.mark.slow  # a TLS cluster of its own: ~15 s on 2 idle cores
 def test_campaign_over_tls_with_self_signed_certificates(tmp_path):
     """Issue 26 Build 7: `flexbeam campaign ... --scheduler tls://... --security FILE` on a
     LocalCluster that speaks TLS only, with certificates signed by a throw-away CA: the results
@@ -173,7 +159,8 @@ def test_campaign_over_tls_with_self_signed_certificates(tmp_path):
 
     toml = _certificates(tmp_path)
     sec = security(toml)
-    path = small_campaign(tmp_path, TINY.format(wing=(ROOT / "examples" / "flying_wing.toml").as_posix()), "tiny.toml")
+    assert "= [20.0]" in TINY and "= [15.0]" in TINY  # (both lines were replaced)
+    path = small_campaign(tmp_path, TINY, "tiny.toml")
     serial = run_campaign(path, tmp_path / "serial", progress=False, plots=False)
     assert len(serial.computed) == 2 and not serial.failed
     env = {"PYTHONPATH": os.pathsep.join([str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)

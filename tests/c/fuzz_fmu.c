@@ -249,17 +249,23 @@ static void reseal_state(unsigned char *b, size_t n)
 
 /* ------------------------------------------------------------------ the targets */
 
+/* the image an input makes: the rest of it (raw), or the edits it lists of base (patch mode);
+ * NULL if out of memory */
+static unsigned char *image_of(const unsigned char *base, size_t base_len, int patched, cursor *in, size_t *n)
+{
+    *n = patched ? base_len : in->n;
+    unsigned char *img = malloc(*n ? *n : 1);
+    if (!img) return NULL;
+    memcpy(img, patched ? base : in->p, *n);
+    if (patched) patch(img, *n, in);
+    return img;
+}
+
 static void state_target(target *t, int reseal, int patched, cursor *in)
 {
-    size_t n = patched ? t->state_len : in->n;
-    unsigned char *img = malloc(n ? n : 1);
+    size_t n;
+    unsigned char *img = image_of(t->state, t->state_len, patched, in, &n);
     if (!img) return;
-    if (patched) {
-        memcpy(img, t->state, n);
-        patch(img, n, in);
-    } else {
-        memcpy(img, in->p, n);
-    }
     if (reseal) reseal_state(img, n);
     fh_fmu *f = &t->f;
     void *c = fh_instantiate(f, "fuzz", NULL), *s = NULL;
@@ -278,15 +284,9 @@ static void state_target(target *t, int reseal, int patched, cursor *in)
 
 static void data_target(target *t, int reseal, int patched, cursor *in)
 {
-    size_t n = patched ? t->model_len : in->n;
-    unsigned char *img = malloc(n ? n : 1);
+    size_t n;
+    unsigned char *img = image_of(t->model, t->model_len, patched, in, &n);
     if (!img) return;
-    if (patched) {
-        memcpy(img, t->model, n);
-        patch(img, n, in);
-    } else {
-        memcpy(img, in->p, n);
-    }
     if (reseal && n >= 8) fh_put64(img + n - 8, fh_fnv1a(img, n - 8));
     char path[4400], loc[4500];
     snprintf(path, sizeof path, "%s/flexbeam_model.fbd", t->tmp_resources);
