@@ -102,10 +102,14 @@ static int attribute(const char *text, const char *key, char *out, size_t n)
     return 0;
 }
 
+static void cleanup(void);
+
 static void setup(int v)
 {
     target *t = &T[v - 2];
     if (t->ready) return;
+    static int registered = 0;
+    if (!registered++) atexit(cleanup); /* (libFuzzer's main exits without returning) */
     const char *dir = getenv(v == 2 ? "FUZZ_FMU2" : "FUZZ_FMU3");
     if (!dir) die(v == 2 ? "FUZZ_FMU2 is not set" : "FUZZ_FMU3 is not set");
     snprintf(t->dir, sizeof t->dir, "%s", dir);
@@ -536,7 +540,6 @@ int main(int argc, char **argv)
     free(b);
     for (size_t j = 0; j < n_corpus; j++) free(corpus[j].p);
     free(corpus);
-    cleanup();
     printf("fuzz_fmu: %zu corpus inputs, %ld mutated runs: clean (states accepted %ld, data images instantiated "
            "%ld, call sequences %ld with %ld steps taken)\n", n_corpus, runs, n_state_accepted, n_data_instantiated,
            n_calls, n_steps_ok);

@@ -197,8 +197,8 @@ def _sanitizer_build(tmp_path, main: Path):
     cc = build.compiler()
     exe = tmp_path / main.stem
     cmd = [*cc.split(), "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=address,undefined",
-           "-fno-sanitize-recover=all", f"-I{build.ENGINE_DIR}", *map(str, build.sources()), str(main), "-o",
-           str(exe), "-lm"]
+           "-fno-sanitize-recover=all", f"-I{build.ENGINE_DIR}", f"-I{build.INCLUDE_DIR}", *map(str, build.sources()),
+           str(main), "-o", str(exe), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 and "san" in proc.stderr and ("cannot find" in proc.stderr or "unrecognized" in proc.stderr):
         pytest.skip(f"no sanitizer runtime for this compiler: {proc.stderr[-300:]}")
