@@ -29,35 +29,34 @@ engine.options            f64 6    defaults of internal_step_s, method (0 BDF2, 
                                    tol, max_iter, max_halvings, initial_altitude_m
 ========================  =======  ==========================================================
 
-Named inputs are those of :func:`flexbeam.timedomain.signals.input_signals` (controls, thrust per engine,
+Named inputs are those of :func:`flexbeam.system.signals.input_signals` (controls, thrust per engine,
 density, NED wind), then ``gravity_factor`` and per applied load ``load_<name>_Fx_N``, ``_Fy_N``,
 ``_Fz_N``, ``_Mx_Nm``, ``_My_Nm``, ``_Mz_Nm`` (the load's 6-vector, in its own frame convention,
 as simulate's ``load_<name>`` input and System.input_names).  Named outputs are those of
-:class:`flexbeam.timedomain.outputs.OutputEvaluator` (the signals of :func:`flexbeam.timedomain.signals.output_signals`
+:class:`flexbeam.timedomain.outputs.OutputEvaluator` (the signals of :func:`flexbeam.system.signals.output_signals`
 plus the quaternion ``node_quat_w/x/y/z``), then the validity outputs ``max_alpha_<surface>_rad``
-(:func:`flexbeam.timedomain.signals.validity_signals`), computed by outputs.c.
+(:func:`flexbeam.system.signals.validity_signals`), computed by outputs.c.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ..structure.rotations import matrix_quat
 from . import datafile
+from .binding import C, METHODS, OPTIONS  # noqa: F401  (METHODS, OPTIONS: part of this API)
 from .model_data import model_arrays
 from .output_data import output_arrays
 from .output_data import signal_table as output_table
 
-#: Version of the "engine.*" array set (checked by engine.c).
-FORMAT = 1
-#: Engine options in the order of "engine.options" (see fb_engine_set_option).
-OPTIONS = ("internal_step_s", "method", "tol", "max_iter", "max_halvings", "initial_altitude_m")
-METHODS = {"bdf2": 0, "trapezoid": 1}
+#: Version of the "engine.*" array set (FB_DATA_ENGINE_FORMAT, checked by engine.c).
+FORMAT = C["FB_DATA_ENGINE_FORMAT"]
 LOAD_COMPONENTS = ("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")  # as System.input_names
 
 
 def load_inputs(system) -> dict[str, list[str]]:
     """Per applied load, simulate's name for it (``load_<name>``; unnamed loads ``load_0``,
     ``load_1``, ... by their place in the file) -> the six scalar engine inputs of its [F, M]."""
-    from ..timedomain.signals import identifier
+    from ..system.signals import identifier
 
     bases = [f"load_{identifier(ld.name) if ld.name else i}" for i, ld in enumerate(system.aircraft.loads)]
     return {base: [f"{base}_{c}" for c in LOAD_COMPONENTS] for base in bases}
@@ -66,21 +65,6 @@ def load_inputs(system) -> dict[str, list[str]]:
 def load_input_names(system) -> list[list[str]]:
     """Per applied load, the six scalar engine inputs of its [F, M] vector."""
     return list(load_inputs(system).values())
-
-
-def _slot(spec: dict, L) -> tuple[int, float]:
-    """Index in u and sign of an input of :func:`flexbeam.timedomain.signals.input_signals` (by its kind,
-    index and sign, as flexbeam.timedomain.signals.input_slot)."""
-    kind, k = spec["kind"], spec.get("index", 0)
-    if kind == "control":
-        return L.u_controls.start + k, 1.0
-    if kind == "thrust":
-        return L.u_thrust.start + k, 1.0
-    if kind == "density":
-        return L.u_density, 1.0
-    if kind == "wind":
-        return L.u_wind.start + k, float(spec["sign"])
-    raise ValueError(f"input {spec['name']!r} has kind {kind!r}, which the engine does not know")
 
 
 def input_table(system, u0: np.ndarray) -> list[dict]:
@@ -96,12 +80,12 @@ def input_table(system, u0: np.ndarray) -> list[dict]:
     -------
     list of dict
     """
-    from ..timedomain.signals import input_signals
+    from ..system.signals import input_signals, input_slot
 
     L = system.layout
     table = []
     for spec in input_signals(system, u0):
-        slot, sign = _slot(spec, L)
+        slot, sign = input_slot(spec, L)
         # a wind input is a gust added to the start's wind (engine.c compose_inputs): it starts at 0
         start = 0.0 if spec["kind"] == "wind" else sign * float(u0[slot])
         table.append({"name": spec["name"], "slot": slot, "sign": sign, "start": start})
@@ -145,8 +129,6 @@ def engine_arrays(system, x0: np.ndarray, u0: np.ndarray, attitude: np.ndarray |
     -------
     dict of str -> ndarray
     """
-    from ..timedomain.integrate import matrix_to_quat
-
     L = system.layout
     x0 = np.asarray(x0, float).reshape(-1)
     u0 = np.asarray(u0, float).reshape(-1)
@@ -168,7 +150,7 @@ def engine_arrays(system, x0: np.ndarray, u0: np.ndarray, attitude: np.ndarray |
     arrays.update({
         "engine.format": np.int32(FORMAT),
         "engine.x0": x0, "engine.u0": u0,
-        "engine.quaternion0": np.asarray(matrix_to_quat(C), float),
+        "engine.quaternion0": np.asarray(matrix_quat(np.ascontiguousarray(C, dtype=float)), float),
         "engine.position0": np.zeros(3) if position is None else np.asarray(position, float).reshape(3),
         "engine.x_scale": np.asarray(x_scale, float),
         "engine.dir_axes": np.asarray(system.directions.axes, float).reshape(nd, 3),
@@ -180,10 +162,16 @@ def engine_arrays(system, x0: np.ndarray, u0: np.ndarray, attitude: np.ndarray |
         "engine.in_sign": np.array([d["sign"] for d in inputs], float),
         "engine.in_start": np.array([d["start"] for d in inputs], float),
         "engine.out_names": _names_array([d["name"] for d in outs]),
-        "engine.options": np.array([internal_step_s, METHODS[method], tol, max_iter, max_halvings,
-                                    initial_altitude_m], float),
+        "engine.options": _options(internal_step_s=internal_step_s, method=METHODS[method], tol=tol,
+                                   max_iter=max_iter, max_halvings=max_halvings,
+                                   initial_altitude_m=initial_altitude_m),
     })
     return arrays
+
+
+def _options(**values) -> np.ndarray:
+    """The "engine.options" array: the values in the order of :data:`OPTIONS` (the header's)."""
+    return np.array([float(values[name]) for name in OPTIONS])
 
 
 def engine_image(system, x0, u0, **kwargs) -> bytes:
@@ -194,17 +182,3 @@ def engine_image(system, x0, u0, **kwargs) -> bytes:
 def write_engine(system, path, x0, u0, **kwargs):
     """Write :func:`engine_arrays` to the model data file ``path`` (returns the Path)."""
     return datafile.write(path, engine_arrays(system, x0, u0, **kwargs))
-
-
-def start_state(system, initial=None):
-    """(x0, u0, attitude) of a start as :func:`flexbeam.simulate` takes it: a TrimResult (its
-    state, inputs and attitude), an array of unknowns (default inputs, undeformed attitude),
-    or None (the undeformed state at rest)."""
-    from ..analysis.trim import TrimResult
-
-    if isinstance(initial, TrimResult):
-        att = initial.attitude() if hasattr(initial, "attitude") else None
-        return np.asarray(initial.x, float), np.asarray(initial.u, float).copy(), att
-    x0 = system.initial_state() if initial is None else np.asarray(initial, float)
-    return x0, system.default_inputs(), None
-

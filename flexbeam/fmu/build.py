@@ -1,10 +1,11 @@
 """Build the self-contained FMU of an aircraft file: FMI 2.0 or 3.0 co-simulation, no Python inside.
 
 The FMU's binary is the compiled engine (``fmu_src/engine``) with the FMI wrapper
-(``fmu_src/fmi``), compiled here for this platform with only the FMI functions exported; it
-needs nothing beyond libc and libm.  Its parts:
+(``fmu_src/fmi``), compiled here for this platform (and, with MinGW-w64, for Windows x86-64)
+with only the FMI functions exported; it needs nothing beyond the C library (libc and libm;
+on Windows KERNEL32 and msvcrt).  Its parts:
 
-* ``modelDescription.xml``: variables from :mod:`flexbeam.timedomain.signals` (inputs and outputs with
+* ``modelDescription.xml``: variables from :mod:`flexbeam.system.signals` (inputs and outputs with
   units and descriptions), the parameters below and the build-time trim's values as constant
   outputs; value reference ``k + 1`` for the ``k``-th variable (0 is time in FMI 3.0).
 * ``resources/flexbeam_model.fbd``: the engine's model data image
@@ -18,7 +19,9 @@ needs nothing beyond libc and libm.  Its parts:
   identifier as the prefix of every external name (the FMI functions' too), so the sources of
   several FMUs link into one program; a shared library is built with
   ``FMI2_OVERRIDE_FUNCTION_PREFIX`` / ``FMI3_OVERRIDE_FUNCTION_PREFIX`` (the standard names).
-* ``binaries/<platform>/``: only the binary built (and loadable) here.
+* ``binaries/<platform>/``: the binaries built: this machine's by default, and Windows x86-64's
+  (``win64`` / ``x86_64-windows``) cross-compiled with MinGW-w64 when asked
+  (:mod:`flexbeam.fmu.platforms`).
 
 Parameters: ``internal_step_s`` (largest internal step), ``initial_altitude_m`` (offsets the
 ``altitude_m`` output), and ``trim_airspeed_m_s``, ``trim_density_kg_m3``,
@@ -40,10 +43,8 @@ the tunnel flow, and it has no trim constants.
 from __future__ import annotations
 
 import hashlib
-import platform
 import shutil
 import subprocess
-import sys
 import tempfile
 import uuid
 import zipfile
@@ -52,25 +53,29 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
+from ..engine.binding import C
 from ..engine.build import ENGINE_DIR, SOURCE_DIR
+from .platforms import Target, resolve, targets
 
 FMI_DIR = SOURCE_DIR / "fmi"
 INCLUDE_DIR = SOURCE_DIR / "include"
-DATA_FILE = "flexbeam_model.fbd"
+# the contract's constants (fmu_src/include/fb_engine.h, parsed by flexbeam.engine.binding)
+DATA_FILE = C["FB_FMU_DATA_FILE"]
 AIRCRAFT_FILE = "aircraft.toml"
-FMU_FORMAT = 1  # FB_FMU_FORMAT of fmu_src/include/fb_engine.h
-
-# variable kinds and parameter ids of fmu_src/include/fb_engine.h (FB_VAR_*, FB_PAR_*)
-KIND = {"parameter": 0, "input": 1, "output": 2, "constant": 3, "calculatedParameter": 4}
+FMU_FORMAT = C["FB_FMU_FORMAT"]
+# variable kinds (FB_VAR_*) and parameter ids (FB_PAR_*) of the wrapper's table
+KIND = {"parameter": C["FB_VAR_PARAMETER"], "input": C["FB_VAR_INPUT"], "output": C["FB_VAR_OUTPUT"],
+        "constant": C["FB_VAR_CONSTANT"], "calculatedParameter": C["FB_VAR_TRIM"]}
+PARAM_IDS = {"internal_step_s": C["FB_PAR_INTERNAL_STEP"], "initial_altitude_m": C["FB_PAR_INITIAL_ALTITUDE"],
+             "trim_airspeed_m_s": C["FB_PAR_TRIM_AIRSPEED"], "trim_density_kg_m3": C["FB_PAR_TRIM_DENSITY"],
+             "trim_flight_path_angle_rad": C["FB_PAR_TRIM_GAMMA"]}
 # entries of the engine's trim report (fb_engine_trim) the calculated parameters read
-TRIM_REPORT = {"alpha": 0, "pitch": 1, "thrust": 2, "control": 3, "flight_path_angle": 4}
-PARAM_IDS = {"internal_step_s": 0, "initial_altitude_m": 1, "trim_airspeed_m_s": 2, "trim_density_kg_m3": 3,
-             "trim_flight_path_angle_rad": 4}
-
-# limits of fmu_src/include/fb_engine.h the model description declares (FB_INTERNAL_STEP_MIN,
-# FB_INTERNAL_STEP_MAX, FB_MAX_INTERNAL_STEPS, FB_TRIM_AIRSPEED_MIN, FB_TRIM_DENSITY_MIN)
-LIMITS = {"internal_step_min": 1e-9, "internal_step_max": 1.0, "max_internal_steps": 100000,
-          "trim_airspeed_min": 0.1, "trim_density_min": 1e-6}
+TRIM_REPORT = {"alpha": C["FB_TRIM_ALPHA"], "pitch": C["FB_TRIM_PITCH"], "thrust": C["FB_TRIM_THRUST"],
+               "control": C["FB_TRIM_CONTROL"], "flight_path_angle": C["FB_TRIM_GAMMA"]}
+# the limits the model description declares
+LIMITS = {"internal_step_min": C["FB_INTERNAL_STEP_MIN"], "internal_step_max": C["FB_INTERNAL_STEP_MAX"],
+          "max_internal_steps": C["FB_MAX_INTERNAL_STEPS"], "trim_airspeed_min": C["FB_TRIM_AIRSPEED_MIN"],
+          "trim_density_min": C["FB_TRIM_DENSITY_MIN"]}
 
 # SI base-unit exponents of the units used (BaseUnit attributes, FMI 2.0 and 3.0); "1": dimensionless
 UNITS = {
@@ -100,16 +105,10 @@ def platform_folder(fmi_version: int) -> tuple[str, str]:
     Raises
     ------
     RuntimeError
-        On a platform the builder does not compile for (Linux and macOS, x86-64 and arm64).
+        On a platform the builder does not compile for natively (Linux and macOS, x86-64 and arm64).
     """
-    machine = platform.machine().lower()
-    arch = {"x86_64": "x86_64", "amd64": "x86_64", "aarch64": "aarch64", "arm64": "aarch64"}.get(machine)
-    if sys.platform.startswith("linux") and arch:
-        return ("linux64" if fmi_version == 2 else f"{arch}-linux"), ".so"
-    if sys.platform == "darwin" and arch:
-        return ("darwin64" if fmi_version == 2 else f"{arch}-darwin"), ".dylib"
-    raise RuntimeError(f"building the FMU binary on {sys.platform}/{machine} is not supported; the FMU's "
-                       "sources/ folder can be compiled by an importer instead")
+    t = targets()[0]
+    return t.folder(fmi_version), t.suffix
 
 
 def source_files(fmi_version: int) -> list[str]:
@@ -158,7 +157,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         ``start``, ``min``, ``max`` and ``engine`` (the engine input/output name or parameter).
     """
     from ..analysis.static import StaticResult
-    from ..timedomain.signals import identifier, input_signals, output_signals, validity_signals
+    from ..system.signals import identifier, input_signals, output_signals, validity_signals
 
     ac = system.aircraft
     inf = float("inf")
@@ -224,7 +223,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
 def _tunnel_variables(system, st, step: dict) -> list[dict]:
     """The variable table of a clamped wing in its wind tunnel (no trim: the start is the static
     aeroelastic equilibrium ``st`` in the tunnel flow, the wind inputs are gusts added to it)."""
-    from ..timedomain.signals import input_signals, output_signals, validity_signals
+    from ..system.signals import input_signals, output_signals, validity_signals
 
     inf = float("inf")
     airspeed = float(np.linalg.norm(st.u[system.layout.u_wind]))
@@ -401,24 +400,38 @@ def build_description(model_identifier: str) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def compile_binary(sources_dir: Path, fmi_version: int, out: Path, extra=()) -> Path:
-    """Compile the FMU binary from a staged ``sources`` folder (hidden visibility: only the FMI
-    functions are exported, so FMUs and instances in one process stay independent).
+def compile_binary(sources_dir: Path, fmi_version: int, out: Path, extra=(), target: Target | None = None) -> Path:
+    """Compile the FMU binary from a staged ``sources`` folder, exporting only the FMI functions
+    (so FMUs and instances in one process stay independent).
+
+    Parameters
+    ----------
+    sources_dir : Path
+        The staged ``sources`` folder.
+    fmi_version : int
+        2 or 3.
+    out : Path
+        Binary to write.
+    extra : sequence of str
+        Further compiler flags (e.g. ``-Werror``, sanitizers).
+    target : flexbeam.fmu.platforms.Target, optional
+        Platform to compile for (default: this machine's; :data:`flexbeam.fmu.platforms.WIN64`
+        cross-compiles with MinGW-w64).
 
     Raises
     ------
+    flexbeam.engine.build.CompilerNotFound
+        If the target's compiler is not installed.
     RuntimeError
         If the compiler fails (its output is in the message).
     """
-    from ..engine.build import compiler
-
+    target = target or targets()[0]
     files = [str(sources_dir / f) for f in source_files(fmi_version)]
-    cmd = [*compiler().split(), "-shared", "-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra",
-           f"-DFMI{fmi_version}_OVERRIDE_FUNCTION_PREFIX", *extra,
+    cmd = [*target.compiler().split(), *target.flags(), f"-DFMI{fmi_version}_OVERRIDE_FUNCTION_PREFIX", *extra,
            f"-I{sources_dir / 'include' / f'fmi{fmi_version}'}", *files, "-o", str(out), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise RuntimeError(f"compiling the FMU binary failed ({' '.join(cmd)}):\n{proc.stderr}")
+        raise RuntimeError(f"compiling the FMU binary for {target.fmi2} failed ({' '.join(cmd)}):\n{proc.stderr}")
     return out
 
 
@@ -433,7 +446,8 @@ def _version() -> str:
 
 def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_identifier: str | None = None,
               internal_step_s: float = 0.01, validate: bool = True, airspeed_m_s: float | None = None,
-              density_kg_m3: float | None = None, flight_path_angle_rad: float | None = None) -> Path:
+              density_kg_m3: float | None = None, flight_path_angle_rad: float | None = None,
+              platforms=None) -> Path:
     """Build the co-simulation FMU of an aircraft file.
 
     Parameters
@@ -456,6 +470,10 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
         Flight condition of the trim the FMU starts from (default: the file's ``[flight]``);
         the FMU's ``trim_*`` parameters report it and refuse other values.  A clamped wing:
         the tunnel airspeed and density of its static equilibrium (no flight-path angle).
+    platforms : str or sequence of str, optional
+        Platforms to compile the binary for (:func:`flexbeam.fmu.platforms.targets`): this
+        machine's (default) and/or ``win64``, cross-compiled with MinGW-w64, e.g.
+        ``"linux64,win64"``.
 
     Returns
     -------
@@ -468,7 +486,10 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
         If the aircraft file is invalid or cannot be trimmed at its flight condition (a
         clamped file: has no aerodynamics, or is given a flight-path angle).
     ValueError
-        For an FMI version other than 2 or 3.
+        For an FMI version other than 2 or 3, or a platform not built here.
+    flexbeam.engine.build.CompilerNotFound
+        If a platform's compiler is missing (checked before the trim: the message says what to
+        install).
     RuntimeError
         If the binary does not compile or the FMU fails validation.
     """
@@ -477,11 +498,12 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     from ..engine.data import engine_arrays
     from ..engine.trim_data import static_arrays, trim_arrays
     from ..model.config import load_aircraft
-    from ..system.system import System
-    from ..timedomain.signals import identifier
+    from ..engine.system import System
+    from ..system.signals import identifier
 
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    builds = resolve(platforms)  # fails before the trim when a compiler is missing
     aircraft_path = Path(aircraft_path)
     ac = load_aircraft(aircraft_path)
     stem = aircraft_path.stem
@@ -513,16 +535,17 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     description = f"flexbeam: {ac.name} ({ac.description})" if ac.description else f"flexbeam: {ac.name}"
     md = model_description(fmi_version, table, model_identifier=ident, guid=guid, description=description,
                            version=version, internal_step_s=internal_step_s)
-    folder, suffix = platform_folder(fmi_version)
     with tempfile.TemporaryDirectory(prefix="flexbeam_fmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "sources"
         _stage_sources(src, fmi_version, ident)
-        binary = compile_binary(src, fmi_version, tmp / f"{ident}{suffix}")
+        binaries = {f"binaries/{t.folder(fmi_version)}/{ident}{t.suffix}":
+                    compile_binary(src, fmi_version, tmp / f"{ident}{t.suffix}", target=t) for t in builds}
         part = out.with_name(out.name + ".part")
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml", md)
-            z.write(binary, f"binaries/{folder}/{ident}{suffix}")
+            for name, binary in binaries.items():
+                z.write(binary, name)
             z.writestr(f"resources/{DATA_FILE}", datafile.to_bytes(arrays))
             z.write(aircraft_path, f"resources/{AIRCRAFT_FILE}")
             for f in sorted(src.rglob("*")):

@@ -12,7 +12,7 @@ explicit state-space model obtained by eliminating the algebraic unknowns
 and outputs).
 
 Inputs and outputs carry the names, units and NED axis conventions of the FMU
-(:mod:`flexbeam.timedomain.signals`), so a controller designed here plugs into the co-simulation
+(:mod:`flexbeam.system.signals`), so a controller designed here plugs into the co-simulation
 unchanged: inputs ``<control>_rad``, ``thrust_<engine>_N``, ``thrust_N`` (total, shared
 equally), ``density_kg_m3``, ``wind_north_m_s``, ``wind_east_m_s``, ``wind_down_m_s``
 (uniform wind, NED axes of the trim: north along the heading); outputs ``altitude_m``,
@@ -44,10 +44,10 @@ import scipy.linalg as sla
 from ..analysis.trim import TrimResult
 from ..errors import FlexbeamError, require
 from ..structure.rotations import skew
-from ..system.system import System
+from ..engine.system import System
 from ..timedomain.integrate import MarchState, matrix_to_quat
 from ..timedomain.outputs import OutputEvaluator
-from ..timedomain.signals import input_signals, output_signals
+from ..system.signals import input_signals, output_signals
 
 DEFAULT_OUTPUTS = ("airspeed_m_s", "alpha_rad", "beta_rad", "pitch_rad", "roll_rad", "p_rad_s", "q_rad_s",
                    "r_rad_s", "altitude_m", "load_factor")
@@ -399,7 +399,7 @@ def linearize(aircraft, trim_result: TrimResult, inputs=None, outputs=None, max_
                                  "flight; this structure is clamped (boundary.type): use flutter() or "
                                  "modes() for a clamped wing")
     members = list(system.mesh.member_nodes)
-    from ..timedomain.signals import identifier
+    from ..system.signals import identifier
 
     inputs = list(inputs) if inputs is not None else (
         [f"{identifier(c.name)}_rad" for c in system.aircraft.controls]
@@ -413,7 +413,7 @@ def linearize(aircraft, trim_result: TrimResult, inputs=None, outputs=None, max_
             and system.directions.n_dir != 3:
         from ..analysis.trim import trim
 
-        system = System(system.aircraft, inertial_axes=True)
+        system = System.of(system.aircraft, inertial_axes=True)
         tr = trim(system, airspeed=tr.airspeed_m_s, density=tr.density_kg_m3,
                   flight_path_angle=tr.flight_path_angle_rad)
     return _Linearizer(tr).build(inputs, outputs, max_frequency)
@@ -437,7 +437,15 @@ class _Linearizer:
         err = np.abs(self.C0.T @ ax.T - self.D0.T).max()
         if err > 1e-8:
             raise LinearizationError(f"the trim's attitude does not match its direction states (error {err:.2e})")
-        self.eval = OutputEvaluator(s)
+        # the outputs: the engine's (outputs.c), or the numpy reference's without a compiler
+        if getattr(s, "compiled", False):
+            from ..engine.outputs import NativeOutputs
+
+            self.native = NativeOutputs(s)
+            self.out_index = {n: k for k, n in enumerate(self.native.names)}
+        else:
+            self.native, self.eval = None, OutputEvaluator(s)
+        self.q0 = matrix_to_quat(self.C0)
 
     # -- signals --------------------------------------------------------------
     def input_map(self, names, for_outputs=False):
@@ -491,8 +499,12 @@ class _Linearizer:
         return self.C0 @ sla.expm(skew(phi))
 
     def outputs(self, table, x, xdot, u, h):
-        st = MarchState(t=0.0, x=x, xdot=xdot, x_prev=None, dt_prev=0.0, u=u,
-                        position=np.array([0.0, 0.0, h]), quaternion=matrix_to_quat(self.attitude(x)))
+        q = self.q0 if np.array_equal(x[self.D_cols], self.D0) else matrix_to_quat(self.attitude(x))
+        if self.native is not None:
+            y = self.native.values(x, xdot, np.array([0.0, 0.0, h]), q, u)
+            return np.array([y[self.out_index[d["name"]]] for d in table])
+        st = MarchState(t=0.0, x=x, xdot=xdot, x_prev=None, dt_prev=0.0, u=u, position=np.array([0.0, 0.0, h]),
+                        quaternion=q)
         raw = self.eval(st, u)
         return np.array([float(raw[d["name"]]) for d in table])
 

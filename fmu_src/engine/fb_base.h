@@ -26,15 +26,15 @@
 
 #if defined(__GLIBC__) && (defined(__x86_64__) || defined(__aarch64__)) && !defined(FB_NO_SYMVER)
 #if defined(__x86_64__)
-#define FB_GLIBC_BASE "GLIBC_2.2.5"
+#define FB_GLIBC_PIN(f) __asm__(".symver " #f "," #f "@GLIBC_2.2.5")
 #else
-#define FB_GLIBC_BASE "GLIBC_2.17"
+#define FB_GLIBC_PIN(f) __asm__(".symver " #f "," #f "@GLIBC_2.17")
 #endif
-__asm__(".symver pow,pow@" FB_GLIBC_BASE);
-__asm__(".symver exp,exp@" FB_GLIBC_BASE);
-__asm__(".symver log,log@" FB_GLIBC_BASE);
-__asm__(".symver exp2,exp2@" FB_GLIBC_BASE);
-__asm__(".symver log2,log2@" FB_GLIBC_BASE);
+FB_GLIBC_PIN(pow);
+FB_GLIBC_PIN(exp);
+FB_GLIBC_PIN(log);
+FB_GLIBC_PIN(exp2);
+FB_GLIBC_PIN(log2);
 #endif
 
 /* *out = x converted to int, if x is within [lo, hi] (so finite): returns 0; else returns 1

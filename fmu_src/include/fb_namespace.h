@@ -131,6 +131,7 @@
 #define fb_model_dae               FB_NS(fb_model_dae)
 #define fb_model_f                 FB_NS(fb_model_f)
 #define fb_model_free              FB_NS(fb_model_free)
+#define fb_model_input_jac         FB_NS(fb_model_input_jac)
 #define fb_model_jac               FB_NS(fb_model_jac)
 #define fb_model_message           FB_NS(fb_model_message)
 #define fb_model_n                 FB_NS(fb_model_n)
@@ -139,6 +140,7 @@
 #define fb_model_nnz               FB_NS(fb_model_nnz)
 #define fb_model_nu                FB_NS(fb_model_nu)
 #define fb_model_rate              FB_NS(fb_model_rate)
+#define fb_model_reaction          FB_NS(fb_model_reaction)
 #define fb_model_rowidx            FB_NS(fb_model_rowidx)
 #define fb_outputs_angles          FB_NS(fb_outputs_angles)
 #define fb_outputs_eval            FB_NS(fb_outputs_eval)
@@ -176,6 +178,7 @@
 #define fb_trim_free               FB_NS(fb_trim_free)
 #define fb_trim_mode               FB_NS(fb_trim_mode)
 #define fb_trim_solve              FB_NS(fb_trim_solve)
+#define fb_trim_solve_from         FB_NS(fb_trim_solve_from)
 #define fb_trim_start_report       FB_NS(fb_trim_start_report)
 #endif
 

@@ -1,8 +1,8 @@
 """The public contract header (fmu_src/include/fb_engine.h) as other languages read it, and two
 formats it fixes (issue 22 item 4; issue 26 items 9 and 10):
 
-* every constant parses with the regular expression the header states, and the values Python
-  still keeps by hand (flexbeam.engine.clib, datafile, data, native; the FMU builder) equal them;
+* every constant parses with the regular expression the header states, and Python reads the same
+  values (flexbeam.engine.binding parses the headers; datafile, native and the FMU builder use it);
 * the images' checksum is FNV-1a 64 with the standard's offset basis (published test vectors);
 * a model data image whose shape product overflows int64 is refused, not read past its end.
 """
@@ -32,43 +32,26 @@ def contract() -> dict:
     return out
 
 
-def test_every_constant_parses_and_python_agrees():
+def test_every_constant_parses_and_python_reads_them():
     c = contract()
     # nothing else at the start of a line looks like a constant definition
     defines = re.findall(r"^#define\s+(FB_[A-Z0-9_]+)\s", HEADER.read_text(), re.M)
     assert set(defines) - set(c) <= {"FB_ENGINE_H", "FB_NODISCARD"}, set(defines) - set(c)
+    from flexbeam.engine import binding, datafile
+    from flexbeam.engine.native import NativeEngine
     from flexbeam.fmu import build as fmu_build
 
-    from flexbeam.engine import clib, datafile
-    from flexbeam.engine.data import METHODS, OPTIONS
-    from flexbeam.engine.native import NativeEngine
-
-    assert c["FB_OK"] == 0 and clib.MSG_LEN == c["FB_MSG_LEN"]
-    assert clib.ERROR_NAMES == {v: k for k, v in c.items() if k.startswith("FB_ERR_")}
+    assert {k: v for k, v in binding.C.items() if k in c} == c  # the binding reads the same values
+    assert c["FB_OK"] == 0 and binding.MSG_LEN == c["FB_MSG_LEN"]
+    assert binding.ERROR_NAMES == {v: k for k, v in c.items() if k.startswith("FB_ERR_")}
     assert datafile.MAGIC == c["FB_DATA_MAGIC"].encode() + b"\0" and datafile.VERSION == c["FB_DATA_VERSION"]
     options = sorted((v, k) for k, v in c.items() if k.startswith("FB_OPT_") and isinstance(v, int))
-    assert [c[f"{k}_NAME"] for _, k in options] == list(OPTIONS) and len(OPTIONS) == c["FB_N_OPTIONS"]
-    assert METHODS == {"bdf2": c["FB_METHOD_BDF2"], "trapezoid": c["FB_METHOD_TRAPEZOID"]}
-    trim = {k: v for k, v in c.items() if k.startswith("FB_TRIM_") and k not in ("FB_TRIM_REPORT_LEN",)
-            and not k.endswith("_MIN")}
+    assert [c[f"{k}_NAME"] for _, k in options] == list(binding.OPTIONS) and len(binding.OPTIONS) == c["FB_N_OPTIONS"]
+    assert binding.METHODS == {"bdf2": c["FB_METHOD_BDF2"], "trapezoid": c["FB_METHOD_TRAPEZOID"]}
+    trim = {k for k in c if k.startswith("FB_TRIM_") and k != "FB_TRIM_REPORT_LEN" and not k.endswith("_MIN")}
     assert len(NativeEngine.TRIM_REPORT) == c["FB_TRIM_REPORT_LEN"] == len(trim)
-    assert fmu_build.TRIM_REPORT == {"alpha": c["FB_TRIM_ALPHA"], "pitch": c["FB_TRIM_PITCH"],
-                                     "thrust": c["FB_TRIM_THRUST"], "control": c["FB_TRIM_CONTROL"],
-                                     "flight_path_angle": c["FB_TRIM_GAMMA"]}
-    assert fmu_build.KIND == {"parameter": c["FB_VAR_PARAMETER"], "input": c["FB_VAR_INPUT"],
-                              "output": c["FB_VAR_OUTPUT"], "constant": c["FB_VAR_CONSTANT"],
-                              "calculatedParameter": c["FB_VAR_TRIM"]}
-    assert fmu_build.PARAM_IDS == {"internal_step_s": c["FB_PAR_INTERNAL_STEP"],
-                                   "initial_altitude_m": c["FB_PAR_INITIAL_ALTITUDE"],
-                                   "trim_airspeed_m_s": c["FB_PAR_TRIM_AIRSPEED"],
-                                   "trim_density_kg_m3": c["FB_PAR_TRIM_DENSITY"],
-                                   "trim_flight_path_angle_rad": c["FB_PAR_TRIM_GAMMA"]}
-    assert fmu_build.FMU_FORMAT == c["FB_FMU_FORMAT"] and fmu_build.DATA_FILE == c["FB_FMU_DATA_FILE"]
-    assert fmu_build.LIMITS == {"internal_step_min": c["FB_INTERNAL_STEP_MIN"],
-                                "internal_step_max": c["FB_INTERNAL_STEP_MAX"],
-                                "max_internal_steps": c["FB_MAX_INTERNAL_STEPS"],
-                                "trim_airspeed_min": c["FB_TRIM_AIRSPEED_MIN"],
-                                "trim_density_min": c["FB_TRIM_DENSITY_MIN"]}
+    assert fmu_build.KIND["calculatedParameter"] == c["FB_VAR_TRIM"] and fmu_build.FMU_FORMAT == c["FB_FMU_FORMAT"]
+    assert fmu_build.LIMITS["max_internal_steps"] == c["FB_MAX_INTERNAL_STEPS"] == 100000
 
 
 # FNV-1a 64 test vectors: L. C. Noll, "FNV hash" test suite (isthe.com/chongo/tech/comp/fnv), and
@@ -113,7 +96,7 @@ def test_a_shape_product_that_overflows_is_refused(lib):
     """Issue 26 item 9: data.c multiplied the dimensions unchecked; four dimensions of 2^20, 2^20,
     2^20, 16 (each below the image's length) multiply to 2^64, which wrapped to a size of 0 and
     passed the bounds check with a shape nothing holds."""
-    from flexbeam.engine.clib import FbData
+    from flexbeam.engine.binding import FbData
 
     lib.fb_data_parse.argtypes = [ctypes.c_char_p, ctypes.c_size_t, ctypes.POINTER(FbData), ctypes.c_char_p]
     lib.fb_data_free.argtypes = [ctypes.POINTER(FbData)]
