@@ -154,6 +154,13 @@ int main(int argc, char **argv)
     CHECK(fb_engine_set_input(e, -1, 0.0) == FB_ERR_INPUT, "input -1 accepted");
     CHECK(fb_engine_step(e, NAN, 0) == FB_ERR_INPUT, "NaN step accepted");
     CHECK(fb_engine_step(e, -1.0, 0) == FB_ERR_INPUT, "negative step accepted");
+    /* more than FB_MAX_INTERNAL_STEPS internal steps: refused before the count becomes an int
+     * (3e7 s at 0.01 s is 3e9 of them; it used to overflow, UBSan float-cast-overflow) */
+    CHECK(fb_engine_step(e, 3e7, 0) == FB_ERR_INPUT, "a step of 3e9 internal steps accepted");
+    CHECK(fb_engine_step(e, 1e300, 0) == FB_ERR_INPUT, "a step of 1e300 s accepted");
+    CHECK(fb_engine_step(e, (FB_MAX_INTERNAL_STEPS + 1) * dt, 0) == FB_ERR_INPUT, "a step over the bound accepted");
+    CHECK(fb_engine_set_option(e, "internal_step_s", 2.0) == FB_ERR_INPUT, "internal_step_s 2 s accepted");
+    CHECK(fb_engine_set_option(e, "internal_step_s", 1e-300) == FB_ERR_INPUT, "internal_step_s 1e-300 s accepted");
     CHECK(fb_engine_set_option(e, "tol", NAN) == FB_ERR_INPUT, "NaN option accepted");
     CHECK(fb_engine_set_option(e, "nope", 1.0) == FB_ERR_INPUT, "unknown option accepted");
     CHECK(fb_engine_time(e) == t_before, "time moved");

@@ -23,7 +23,7 @@ from flexbeam.engine.data import write_engine
 HERE = Path(__file__).resolve().parent
 EX = HERE.parents[1] / "examples"
 FLAGS = ("-std=c99", "-O1", "-g", "-fno-omit-frame-pointer", "-Wall", "-Wextra", "-Werror",
-         "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
+         "-fsanitize=address,undefined,float-cast-overflow", "-fno-sanitize-recover=all")
 
 
 # the uniform gust model's run is in the slow set (CI's second command): the default run keeps its budget
