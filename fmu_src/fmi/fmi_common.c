@@ -22,7 +22,7 @@ struct fb_fmu_state {
     double time, start_time;
     int fmi_state;
     double par[FB_N_PARAMS];
-    double *in_value, *in_change, *in_last;
+    double *in_value;
     unsigned char *engine;
     int sealed;                   /* engine holds its checksum (deserialised), else a copy */
 };
@@ -245,7 +245,6 @@ static void set_defaults(fb_instance *c)
         if (c->vars[k].kind == FB_VAR_PARAMETER) c->par[c->vars[k].index] = c->vars[k].start;
     for (int i = 0; i < c->n_in; i++) {
         c->in_value[i] = fb_engine_get_input(c->eng, i);
-        c->in_change[i] = 0.0;
         c->in_set[i] = 0;
     }
     c->time = c->start_time = 0.0;
@@ -295,18 +294,17 @@ fb_instance *fb_instantiate(int fmi_version, const char *instance_name, const ch
         rc = load_tables(c, &d, token, msg);
     }
     fb_data_free(&d);
-    if (!rc && fb_engine_set_option(c->eng, "auto_restart", 0.0)) {
+    /* the engine restarts the history where an input jumps (flexbeam.simulate's rule, engine.c) */
+    if (!rc && fb_engine_set_option(c->eng, FB_OPT_AUTO_RESTART_NAME, 1.0)) {
         snprintf(msg, FB_MSG_LEN, "%s", fb_engine_message(c->eng));
         rc = 1;
     }
     if (!rc) {
         c->state_size = fb_engine_state_size(c->eng);
         c->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
-        c->in_change = calloc((size_t)c->n_in + 1, sizeof(double));
-        c->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
         c->in_set = calloc((size_t)c->n_in + 1, sizeof(int));
         c->y = calloc((size_t)c->n_out + 1, sizeof(double));
-        if (!c->in_value || !c->in_change || !c->in_last || !c->in_set || !c->y) {
+        if (!c->in_value || !c->in_set || !c->y) {
             snprintf(msg, FB_MSG_LEN, "out of memory");
             rc = 1;
         }
@@ -331,8 +329,6 @@ void fb_free_instance(fb_instance *c)
     free(c->names_buf);
     free(c->vars);
     free(c->in_value);
-    free(c->in_change);
-    free(c->in_last);
     free(c->in_set);
     free(c->y);
     free(c->front);
@@ -441,7 +437,6 @@ int fb_exit_init(fb_instance *c)
     }
     int rc = push_inputs(c);
     if (rc) return rc;
-    for (int i = 0; i < c->n_in; i++) c->in_last[i] = c->in_value[i];
     c->time = c->start_time;
     c->y_valid = 0;
     return FBS_OK;
@@ -450,51 +445,13 @@ int fb_exit_init(fb_instance *c)
 int fb_reset(fb_instance *c)
 {
     if (fb_engine_start_reset(c->eng)) return engine_fail(c, "reset");
-    if (fb_engine_set_option(c->eng, "auto_restart", 0.0)) return engine_fail(c, "reset");
+    if (fb_engine_set_option(c->eng, FB_OPT_AUTO_RESTART_NAME, 1.0)) return engine_fail(c, "reset");
     set_defaults(c);
     if (fb_engine_set_option(c->eng, "internal_step_s", c->par[FB_PAR_INTERNAL_STEP]) ||
         fb_engine_set_option(c->eng, "initial_altitude_m", c->par[FB_PAR_INITIAL_ALTITUDE]))
         return engine_fail(c, "reset");
     c->state = FBM_INSTANTIATED;
     return FBS_OK;
-}
-
-/* Restart the integration history where the inputs jump: the rule of flexbeam.simulate
- * (|du| > 10 |du_prev| + 1e-12 (1 + |u|)) on the named inputs, which map one to one onto the
- * engine's input vector, for the step to the values v. */
-static int jump_rule(const fb_instance *c, const double *v)
-{
-    for (int i = 0; i < c->n_in; i++) {
-        double du = v[i] - c->in_last[i];
-        if (fabs(du) > 10.0 * fabs(c->in_change[i]) + 1e-12 * (1.0 + fabs(v[i]))) return 1;
-    }
-    return 0;
-}
-
-/* the changes the step makes, for the next step's rule (after several internal steps the last
- * one saw none) */
-static void record_changes(fb_instance *c, int n_sub)
-{
-    for (int i = 0; i < c->n_in; i++) c->in_change[i] = n_sub > 1 ? 0.0 : c->in_value[i] - c->in_last[i];
-}
-
-/* n_sub engine steps of exactly h / n_sub: equal steps keep the BDF2 coefficients, so the
- * modified-Newton factor is reused (the engine's own split ends on t_end - t, an ulp off, which
- * refactorises twice per communication step); restart at the first */
-static int advance(fb_instance *c, double h, int n_sub, int restart)
-{
-    double sub = h / n_sub;
-    int rc = 0;
-    for (int k = 0; k < n_sub && !rc; k++) rc = fb_engine_step(c->eng, sub, k == 0 ? restart : 0);
-    return rc;
-}
-
-/* The internal steps of a communication step h (> 0): ceil(h / internal_step_s), at least 1;
- * 1 (and *n unset) if more than FB_MAX_INTERNAL_STEPS, checked before any conversion. */
-static int substeps(const fb_instance *c, double h, int *n)
-{
-    double ratio = h / c->par[FB_PAR_INTERNAL_STEP], m = ceil(ratio - 1e-9);
-    return fb_d2i(m < 1.0 ? 1.0 : m, 1, FB_MAX_INTERNAL_STEPS, n);
 }
 
 /* Validity monitoring (fb_engine.h): the outputs at the end of every step (cached for getReal)
@@ -533,20 +490,13 @@ int fb_do_step(fb_instance *c, double current, double h)
         c->time = current + h;
         return FBS_OK;
     }
-    int n_sub = 0;
-    if (substeps(c, h, &n_sub)) {
-        fb_log(c, FBS_DISCARD, "doStep from t = %g s over %g s: that is %.3g internal steps of internal_step_s = %g s, "
-               "more than the %d one doStep takes (it would block for long); nothing was computed: take shorter "
-               "communication steps or a larger internal_step_s", current, h, h / hint, hint, FB_MAX_INTERNAL_STEPS);
-        return FBS_DISCARD;
-    }
     int rc = push_inputs(c);
     if (rc) return rc;
-    int restart = jump_rule(c, c->in_value);
-    record_changes(c, n_sub);
     double t_engine = fb_engine_time(c->eng);
     c->y_valid = 0;
-    rc = advance(c, h, n_sub, restart);
+    /* the engine's step: equal internal steps of at most internal_step_s, the history restarted
+     * where an input jumps (the rules of flexbeam.simulate, engine.c) */
+    rc = fb_engine_step(c->eng, h, 0);
     if (rc) {
         /* the engine stays at its last internal step that converged: the step is computed up
          * to there (fmi2LastSuccessfulTime / fmi3 lastSuccessfulTime) */
@@ -557,7 +507,6 @@ int fb_do_step(fb_instance *c, double current, double h)
                fb_engine_message(c->eng));
         return FBS_DISCARD;
     }
-    for (int i = 0; i < c->n_in; i++) c->in_last[i] = c->in_value[i];
     c->time = current + h;
     log_validity(c);
     return FBS_OK;
@@ -706,8 +655,6 @@ static void state_free(fb_instance *c, fb_fmu_state *s)
     else c->states = s->next;
     if (s->next) s->next->prev = s->prev;
     free(s->in_value);
-    free(s->in_change);
-    free(s->in_last);
     free(s->engine);
     free(s);
 }
@@ -721,10 +668,8 @@ static fb_fmu_state *state_new(fb_instance *c)
     if (c->states) c->states->prev = s;
     c->states = s;
     s->in_value = calloc((size_t)c->n_in + 1, sizeof(double));
-    s->in_change = calloc((size_t)c->n_in + 1, sizeof(double));
-    s->in_last = calloc((size_t)c->n_in + 1, sizeof(double));
     s->engine = malloc(c->state_size + 1);
-    if (!s->in_value || !s->in_change || !s->in_last || !s->engine) {
+    if (!s->in_value || !s->engine) {
         state_free(c, s);
         return NULL;
     }
@@ -783,8 +728,6 @@ int fb_state_get(fb_instance *c, fb_fmu_state **ps)
     s->fmi_state = c->state == FBM_STEP_FAILED ? FBM_STEP : c->state;
     memcpy(s->par, c->par, sizeof s->par);
     memcpy(s->in_value, c->in_value, sizeof(double) * (size_t)c->n_in);
-    memcpy(s->in_change, c->in_change, sizeof(double) * (size_t)c->n_in);
-    memcpy(s->in_last, c->in_last, sizeof(double) * (size_t)c->n_in);
     *ps = s;
     return FBS_OK;
 }
@@ -802,8 +745,6 @@ int fb_state_set(fb_instance *c, const fb_fmu_state *s)
     c->start_time = s->start_time;
     memcpy(c->par, s->par, sizeof c->par);
     memcpy(c->in_value, s->in_value, sizeof(double) * (size_t)c->n_in);
-    memcpy(c->in_change, s->in_change, sizeof(double) * (size_t)c->n_in);
-    memcpy(c->in_last, s->in_last, sizeof(double) * (size_t)c->n_in);
     c->y_valid = 0;
     /* the parameters that configure the engine, as exitInitializationMode applies them */
     if (fb_engine_set_option(c->eng, FB_OPT_INTERNAL_STEP_NAME, c->par[FB_PAR_INTERNAL_STEP]) ||
@@ -819,14 +760,14 @@ int fb_state_set(fb_instance *c, const fb_fmu_state *s)
 }
 
 /* image (../include/fb_engine.h, "the FMU state image"): magic[8], u32 version, u32 n_in,
- * u64 engine size, u64 total size, doubles (time, start time, mode, parameters, in_value,
- * in_change, in_last), engine state, u64 FNV-1a of all before */
+ * u64 engine size, u64 total size, doubles (time, start time, mode, parameters, in_value),
+ * engine state (the input history of its restart rule with it), u64 FNV-1a of all before */
 #define HEADER_BYTES 32u
 #define N_SCALARS (3 + FB_N_PARAMS)
 
 size_t fb_state_image_size(const fb_instance *c)
 {
-    return HEADER_BYTES + 8u * (N_SCALARS + 3u * (size_t)c->n_in) + c->state_size + 8u;
+    return HEADER_BYTES + 8u * (N_SCALARS + (size_t)c->n_in) + c->state_size + 8u;
 }
 
 static void put64(unsigned char *p, uint64_t v) { for (int i = 0; i < 8; i++) p[i] = (unsigned char)(v >> (8 * i)); }
@@ -853,8 +794,6 @@ int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf
     for (int k = 0; k < FB_N_PARAMS; k++) scal[3 + k] = s->par[k];
     for (int k = 0; k < N_SCALARS; k++) putd(&p, scal[k]);
     for (int i = 0; i < c->n_in; i++) putd(&p, s->in_value[i]);
-    for (int i = 0; i < c->n_in; i++) putd(&p, s->in_change[i]);
-    for (int i = 0; i < c->n_in; i++) putd(&p, s->in_last[i]);
     memcpy(p, s->engine, c->state_size);
     if (!s->sealed) fb_engine_seal_state(p, c->state_size);
     p += c->state_size;
@@ -864,7 +803,7 @@ int fb_state_serialize(fb_instance *c, const fb_fmu_state *s, unsigned char *buf
 
 /* Why the fields of a state image are not a state this FMU can be in, or NULL: every field is
  * checked before use (a forged image with a valid checksum included). */
-static const char *invalid_fields(const fb_instance *c, const double *scal, const unsigned char *inputs, int *mode)
+static const char *invalid_fields(const fb_instance *c, const double *scal, int *mode)
 {
     static const int modes[] = {FBM_INSTANTIATED, FBM_INIT, FBM_STEP, FBM_TERMINATED, FBM_ERROR};
     if (!(fabs(scal[0]) <= FB_TIME_MAX) || !(fabs(scal[1]) <= FB_TIME_MAX))
@@ -881,10 +820,7 @@ static const char *invalid_fields(const fb_instance *c, const double *scal, cons
         if (v->kind == FB_VAR_PARAMETER && param_range(c, v, scal[3 + v->index], &lo, &hi))
             return "a parameter outside its range";
     }
-    const unsigned char *p = inputs + 8 * (size_t)c->n_in;  /* (the values themselves: any double setReal took) */
-    for (int i = 0; i < 2 * c->n_in; i++)
-        if (!isfinite(getd(&p))) return "an input change or last input not finite";
-    return NULL;
+    return NULL;  /* (the input values: any double setReal took; the step that uses them checks them) */
 }
 
 int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, fb_fmu_state **ps)
@@ -904,9 +840,9 @@ int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, f
     else if (*ps && !is_live(c, *ps)) why = "*FMUState is neither NULL nor a live state of this instance";
     if (!why) {
         for (int k = 0; k < N_SCALARS; k++) scal[k] = getd(&p);
-        why = invalid_fields(c, scal, p, &mode);
+        why = invalid_fields(c, scal, &mode);
     }
-    const unsigned char *engine = p + 3 * 8 * (size_t)c->n_in;
+    const unsigned char *engine = p + 8 * (size_t)c->n_in;
     if (!why && fb_engine_check_state(c->eng, engine, c->state_size)) why = fb_engine_message(c->eng);
     if (why) {
         fb_log(c, FBS_ERROR, "deserializeFMUState: %s (%zu bytes given, %zu expected); nothing changed", why, len, need);
@@ -922,8 +858,6 @@ int fb_state_deserialize(fb_instance *c, const unsigned char *buf, size_t len, f
     s->fmi_state = mode;
     for (int k = 0; k < FB_N_PARAMS; k++) s->par[k] = scal[3 + k];
     for (int i = 0; i < c->n_in; i++) s->in_value[i] = getd(&p);
-    for (int i = 0; i < c->n_in; i++) s->in_change[i] = getd(&p);
-    for (int i = 0; i < c->n_in; i++) s->in_last[i] = getd(&p);
     memcpy(s->engine, engine, c->state_size);
     s->sealed = 1;
     *ps = s;

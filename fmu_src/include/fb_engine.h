@@ -201,15 +201,14 @@
 /* The FMU state image (serializeFMUstate; fmi_common.c, little-endian):
  *   8 bytes magic FB_FMU_STATE_MAGIC plus a NUL, uint32 version FB_FMU_STATE_VERSION, uint32 n_in,
  *   uint64 engine state bytes, uint64 total bytes, doubles: time, start time, mode (one FBM_*
- *   bit of fmi_common.h), last communication step, parameters[FB_N_PARAMS], input values
- *   (n_in), last input changes (n_in), inputs of the last step (n_in); the engine state image;
- *   uint64 FNV-1a of every byte before it.  Deserialising checks every field: the mode one of
- *   instantiated / initialisation / step / terminated / error, times finite within
- *   FB_TIME_MAX, the step > 0 within FB_MAX_INTERNAL_STEPS internal steps, the parameters in
- *   their declared ranges, the input changes finite (the input values may be anything setReal
- *   accepted: they are checked by the step that uses them). */
+ *   bit of fmi_common.h), parameters[FB_N_PARAMS], input values (n_in); the engine state image
+ *   (which carries the input history of the engine's restart rule); uint64 FNV-1a of every
+ *   byte before it.  Deserialising checks every field: the mode one of instantiated /
+ *   initialisation / step / terminated / error, times finite within FB_TIME_MAX, the
+ *   parameters in their declared ranges, the engine state by fb_engine_check_state (the input
+ *   values may be anything setReal accepted: they are checked by the step that uses them). */
 #define FB_FMU_STATE_MAGIC "FBFMUST"
-#define FB_FMU_STATE_VERSION 2
+#define FB_FMU_STATE_VERSION 3 /* 3: the restart rule's input history is the engine's */
 
 /* ================================================================== the engine */
 

@@ -216,4 +216,8 @@ static inline unsigned fh_get32(const unsigned char *p)
     return (unsigned)p[0] | (unsigned)p[1] << 8 | (unsigned)p[2] << 16 | (unsigned)p[3] << 24;
 }
 
+/* The offset of the engine's image in an FMU state image of n_in inputs (fmu_src/include/fb_engine.h:
+ * a 32-byte header, time, start time, mode, the parameters (5), the input values) */
+static inline size_t fh_state_engine_offset(size_t n_in) { return 32 + 8 * (8 + n_in); }
+
 #endif

@@ -186,7 +186,7 @@ static layout layout_of(const unsigned char *buf, size_t n)
     L.n_in = fh_get32(buf + 12);
     L.engine_len = (size_t)fh_get64(buf + 16);
     L.fmu_doubles = 32;
-    L.engine = 32 + 8 * (8 + 3 * L.n_in);            /* time, start, mode, 5 parameters, 3 n_in */
+    L.engine = fh_state_engine_offset(L.n_in);
     const unsigned char *e = buf + L.engine;
     L.nx = fh_get32(e + 12);
     L.nu = fh_get32(e + 16);
@@ -228,12 +228,12 @@ static void forged(void)
         {"FMU internal_step_s 1e-300", 56, 1e-300},
         {"FMU internal_step_s 3e9", 56, 3e9},
         {"FMU trim airspeed 0", 56 + 8 * 2, 0.0},
-        {"FMU input change NaN", 96 + 8 * L.n_in, NAN},
         {"engine flag fresh 0.5", L.e_body, 0.5},
         {"engine internal_step_s 1e-300", L.e_body + 24, 1e-300},
         {"engine internal_step_s 3e9", L.e_body + 24, 3e9},
         {"engine max_iter 1e30", L.e_body + 24 + 24, 1e30},
         {"engine input NaN", L.e_body + 8 * 15, NAN},
+        {"engine input change NaN", L.e_body + 8 * (15 + L.n_in), NAN},
         {"march time 1e300", m + 32, 1e300},
         {"march previous step -0.01", m + 40, -0.01},
         {"march history flag 2", m + 48, 2.0},
