@@ -122,6 +122,20 @@ def test_sweep_on_the_cluster_equals_serial(client):
         np.testing.assert_allclose(q.eigenvalues, p.eigenvalues, rtol=1e-6, atol=1e-9)
 
 
+def test_maneuver_campaign_on_the_cluster_equals_serial(client, tmp_path):
+    """The maneuver cases (steady pull-ups, push-overs and turns, checked pitch maneuvers, rolls)
+    beside a gust case, on the cluster: every result file and envelope.csv equal a serial run's
+    bit for bit."""
+    from test_campaign_maneuvers import MANEUVERS
+
+    path = small_campaign(tmp_path, MANEUVERS, "maneuvers.toml")
+    a = run_campaign(path, tmp_path / "serial", progress=False, plots=False)
+    b = run_campaign(path, tmp_path / "dask", executor=client, progress=False, plots=False, timeout_s=TIMEOUT_S)
+    assert not a.failed and not b.failed and len(b.computed) == 8
+    assert read_cases(tmp_path / "dask") == read_cases(tmp_path / "serial")
+    assert (tmp_path / "dask" / "envelope.csv").read_bytes() == (tmp_path / "serial" / "envelope.csv").read_bytes()
+
+
 # ----------------------------------------------------------------------------- TLS
 # the tests' small campaign cut to one speed and one gust length: 2 cases
 TINY = SMALL.replace("airspeed_m_s = [18.0, 22.0]", "airspeed_m_s = [20.0]").replace(

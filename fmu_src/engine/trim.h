@@ -1,18 +1,25 @@
-/* Trim of a free aircraft at a flight condition, compiled: flexbeam.trim.trim's problem
- * (flexbeam/trim.py, _TrimProblem) solved by Newton's method from a converged trim.
+/* Trim of a free aircraft at a flight condition, compiled: flexbeam.analysis.trim.trim's problem
+ * (flexbeam/analysis/trim.py, _TrimProblem) solved by Newton's method from a converged
+ * wings-level trim, in wings-level flight or a maneuver (flexbeam/analysis/maneuver.py: a turn,
+ * the instant of a pull-up or push-over, straight sideslip).
  *
- * Unknowns z = [x (n), lambda (6), alpha, thrust (or the flight-path angle gamma in a glide: no
- * engines), trim control]; residual: f(x, u) with the six multipliers added on the reference
- * node's equations, its direction equations replaced by D_ref - target(alpha + gamma), then
- * V_ref - U (cos a fwd - sin a up) (node frame), Omega_ref = 0 and the longitudinal multipliers
- * (forward, vertical force, pitching moment) = 0.  The Newton matrix is bordered: the sparse
- * part M0 (x and lambda against f, V and Omega rows: the aircraft held at its reference node)
- * is factorised by the banded LU of lu.c, the three columns of alpha, thrust / gamma and the
- * control (finite differences of f for the inputs, closed forms for the targets) and the three
- * longitudinal rows are eliminated through a 3 x 3 Schur complement (block elimination of a
- * bordered matrix, docs/references.md [G00]), so each step is Newton's
- * step on the full Jacobian, as flexbeam.newton.newton takes it (same scaling, tolerance,
- * divergence and iteration limits).
+ * Unknowns z = [x (n), lambda (6), border]: the border is the angle of attack, the thrust (or
+ * the flight-path angle gamma in a glide: no engines) and the pitch axis, and in a lateral
+ * maneuver three more: the sideslip (a coordinated turn), the turn rate (a turn at a given
+ * sideslip), the wind-axis bank (straight sideslip; with the sideslip when only one lateral
+ * axis exists: a turn held by its rate), the roll and yaw axes.  Residual: f(x, u) with the six
+ * multipliers added on the reference node's equations, its direction equations replaced by
+ * D_ref - target, then V_ref and Omega_ref minus their targets (node frame: the velocity of
+ * (alpha, beta), the turn's or the pull-up's rates, the attitude R_nb = Ry(gamma) Rx(mu)
+ * Rz(-beta) Ry(alpha)) and the longitudinal multipliers (forward, vertical force, pitching
+ * moment) = 0, the lateral ones too in a lateral maneuver.  The Newton matrix is bordered: the
+ * sparse part M0 (x and lambda against f, V and Omega rows: the aircraft held at its reference
+ * node) is factorised by the banded LU of lu.c, the border's columns (finite differences of f
+ * for the inputs, of the closed-form targets for the angles) and rows are eliminated through a
+ * Schur complement of at most 6 x 6 (block elimination of a bordered matrix,
+ * docs/references.md [G00]), so each step is Newton's step on the full Jacobian, as
+ * flexbeam.analysis.newton.newton takes it (same scaling, tolerance, divergence and iteration
+ * limits).
  *
  * From the start trim (the model data's "trim.*" arrays, flexbeam.engine.trim_data) the solve
  * first restarts at the new condition with the velocities scaled by U_new / U_start (as
@@ -56,20 +63,38 @@ void fb_trim_free(fb_trim *t);
 FB_NODISCARD int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
                   double q[4], double *report, char *msg);
 
-/* Trim at airspeed U, density rho and flight-path angle gamma from the unknowns z0 (n + 9: x, the
- * six multipliers, alpha, thrust or gamma, control), the solve of flexbeam.analysis.trim.trim:
- * weight_march = 0: one Newton solve at the full weight (a restart from a previous trim);
- * weight_march = 1: the continuation of flexbeam.analysis.newton.continuation in the weight
+/* fb_trim_solve in a maneuver: maneuver[4] = bank angle rad (wind axes, right wing down
+ * positive), load factor, sideslip rad (wind from the right positive), turn at sideslip (0: a
+ * coordinated turn, its sideslip solved; 1: a turn at the given sideslip, its rate solved).
+ * Bank != 0: a turn; load factor != 1 at zero bank: the instant of a pull-up or push-over;
+ * sideslip != 0 at zero bank: straight sideslip (its bank solved); all (0, 1, 0, 0): wings
+ * level (maneuver may be NULL).  The march goes from the start's wings-level trim to the target
+ * condition and maneuver together.  Errors as fb_trim_solve's, FB_ERR_INPUT also for a maneuver
+ * the aircraft's trim axes cannot trim (the reason in msg); tunnel mode ignores maneuver. */
+FB_NODISCARD int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rho, double gamma,
+                           const double *maneuver, double *x, double *u, double q[4], double *report, char *msg);
+
+/* Trim at airspeed U, density rho, flight-path angle gamma and maneuver[4] (as
+ * fb_trim_solve_maneuver's; NULL: wings level) from the unknowns z0 (fb_trim_n_unknowns: x, the
+ * six multipliers, then the border of the maneuver, flexbeam.analysis.trim._TrimProblem.border),
+ * the solves of flexbeam.analysis.trim.trim: march_kind = 0: one Newton solve (a restart from a
+ * previous trim); 1: the continuation of flexbeam.analysis.newton.continuation in the weight
  * fraction u[0] from 0 to 1 (full step first, halved on failure, doubled on success, down to the
- * data's smallest step), each step a Newton solve from the last converged point; tol and
- * max_iter: the Newton rules of flexbeam.analysis.newton.newton for this solve.  u_base: the
- * input vector the trim's density, thrust and control (and the weight fraction) are set in.
- * On success (FB_OK) z[n + 9] holds the solution and info[4] = (Newton iterations over all
- * solves, scaled residual norm of the last, accepted steps, weight fraction reached).  Errors:
- * FB_ERR_INPUT, FB_ERR_NEWTON with the reason in msg (z: the last converged point); the limits
- * of the control and the angle of attack are the caller's to check.  Mode 0 only. */
-FB_NODISCARD int fb_trim_solve_from(fb_trim *t, const double *u_base, double U, double rho, double gamma, const double *z0,
-                       int weight_march, double tol, int max_iter, double *z, double *info, char *msg);
+ * data's smallest step), each step a Newton solve from the last converged point; 2: the same
+ * continuation in the maneuver (bank, load factor's excess over 1, sideslip) from wings level
+ * at the condition (z0: a wings-level trim, its lateral unknowns zero); tol and max_iter: the
+ * Newton rules of flexbeam.analysis.newton.newton for this solve.  u_base: the input vector the
+ * trim's density, thrust and controls (and the weight fraction) are set in.  On success (FB_OK)
+ * z holds the solution and info[4] = (Newton iterations over all solves, scaled residual norm of
+ * the last, accepted steps, fraction reached).  Errors: FB_ERR_INPUT (also a maneuver the trim
+ * axes cannot trim), FB_ERR_NEWTON with the reason in msg (z: the last converged point); the
+ * limits of the controls, the angle of attack and the sideslip are the caller's to check.
+ * Mode 0 only. */
+FB_NODISCARD int fb_trim_solve_from(fb_trim *t, const double *u_base, double U, double rho, double gamma, const double *maneuver,
+                       const double *z0, int march_kind, double tol, int max_iter, double *z, double *info, char *msg);
+
+/* The number of trim unknowns of the last maneuver solved or set up (n + 6 + its border), -1 for NULL. */
+int fb_trim_n_unknowns(const fb_trim *t);
 
 /* The start trim's report (iterations 0) and its attitude q[4] (either may be NULL; q is not
  * set in tunnel mode). */

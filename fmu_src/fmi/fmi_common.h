@@ -62,6 +62,8 @@ typedef struct fb_instance {
                                   * declared start) since instantiation/reset */
     int has_gamma;               /* trim_flight_path_angle_rad is a parameter (not a glider's) */
     int has_rho;                 /* trim_density_kg_m3 is a parameter (not a wind-tunnel FMU's) */
+    double man[4];               /* the maneuver of the trim the engine starts from: bank, load factor,
+                                  * sideslip, turn at sideslip (wings level, 0 1 0 0, at build time) */
     double *y;                   /* outputs at the current time */
     int y_valid;
     double par[FB_N_PARAMS];

@@ -130,7 +130,7 @@
 #define FB_DATA_NAME_LEN 64
 #define FB_DATA_MAX_NDIM 4
 #define FB_DATA_ENGINE_FORMAT 1
-#define FB_DATA_TRIM_FORMAT 1
+#define FB_DATA_TRIM_FORMAT 2
 #define FB_FNV_OFFSET 14695981039346656037u
 #define FB_FNV_PRIME 1099511628211u
 
@@ -152,7 +152,7 @@
 /* ================================================================== reports */
 
 /* fb_engine_trim / fb_engine_trim_report: report[FB_TRIM_REPORT_LEN] doubles */
-#define FB_TRIM_REPORT_LEN 10
+#define FB_TRIM_REPORT_LEN 20
 #define FB_TRIM_ALPHA 0            /* angle of attack, rad */
 #define FB_TRIM_PITCH 1            /* pitch angle, rad */
 #define FB_TRIM_THRUST 2           /* total thrust, N */
@@ -163,6 +163,16 @@
 #define FB_TRIM_RESIDUAL 7         /* scaled residual norm */
 #define FB_TRIM_ITERATIONS 8       /* Newton iterations */
 #define FB_TRIM_STEPS 9            /* accepted continuation steps (1: the restart converged) */
+#define FB_TRIM_BANK 10            /* wind-axis bank angle, rad (given, or solved in straight sideslip) */
+#define FB_TRIM_ROLL 11            /* Euler roll angle, rad */
+#define FB_TRIM_SIDESLIP 12        /* rad, wind from the right positive (given or solved) */
+#define FB_TRIM_LOAD_FACTOR 13     /* specific force normal to the flight path in the plane of symmetry over g */
+#define FB_TRIM_TURN_RATE 14       /* heading rate of the flight path, rad/s */
+#define FB_TRIM_P 15               /* body rates (FRD), rad/s */
+#define FB_TRIM_Q 16
+#define FB_TRIM_R 17
+#define FB_TRIM_ROLL_AXIS 18       /* the roll trim axis's value, rad */
+#define FB_TRIM_YAW_AXIS 19        /* the yaw trim axis's value, rad (N m for differential thrust) */
 
 /* fb_engine_stats: counts[FB_STAT_LEN] since the reset */
 #define FB_STAT_LEN 5
@@ -197,7 +207,11 @@
 #define FB_PAR_TRIM_AIRSPEED 2                   /* trim_airspeed_m_s (a wind-tunnel FMU: tunnel_airspeed_m_s) */
 #define FB_PAR_TRIM_DENSITY 3                    /* trim_density_kg_m3 */
 #define FB_PAR_TRIM_GAMMA 4                      /* trim_flight_path_angle_rad (not a glider's parameter) */
-#define FB_N_PARAMS 5
+#define FB_PAR_TRIM_BANK 5                       /* trim_bank_angle_rad: a turn (fb_engine_trim_maneuver) */
+#define FB_PAR_TRIM_LOAD_FACTOR 6                /* trim_load_factor: at zero bank, a pull-up or push-over */
+#define FB_PAR_TRIM_SIDESLIP 7                   /* trim_sideslip_rad: at zero bank, straight sideslip */
+#define FB_PAR_TRIM_TURN_AT_SIDESLIP 8           /* trim_turn_at_sideslip: 0 coordinated, 1 at trim_sideslip_rad */
+#define FB_N_PARAMS 9
 /* The FMU state image (serializeFMUstate; fmi_common.c, little-endian):
  *   8 bytes magic FB_FMU_STATE_MAGIC plus a NUL, uint32 version FB_FMU_STATE_VERSION, uint32 n_in,
  *   uint64 engine state bytes, uint64 total bytes, doubles: time, start time, mode (one FBM_*
@@ -367,6 +381,12 @@ void fb_engine_validity_pause(fb_engine *e, int paused);
 int fb_engine_can_trim(const fb_engine *e);
 FB_NODISCARD int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
                                 double *report);
+/* fb_engine_trim in a maneuver (trim.h, fb_trim_solve_maneuver): bank angle rad, load factor,
+ * sideslip rad, turn_at_sideslip 0 or 1.  The report's entries 10-19: bank, Euler roll,
+ * sideslip, load factor, turn rate, p, q, r, roll and yaw axes. */
+FB_NODISCARD int fb_engine_trim_maneuver(fb_engine *e, double airspeed_m_s, double density_kg_m3,
+                                         double flight_path_angle_rad, double bank_angle_rad, double load_factor,
+                                         double sideslip_rad, double turn_at_sideslip, double *report);
 FB_NODISCARD int fb_engine_trim_report(const fb_engine *e, double *report);
 FB_NODISCARD int fb_engine_start_reset(fb_engine *e);
 

@@ -78,6 +78,7 @@
 #define fb_engine_surface_name     FB_NS(fb_engine_surface_name)
 #define fb_engine_time             FB_NS(fb_engine_time)
 #define fb_engine_trim             FB_NS(fb_engine_trim)
+#define fb_engine_trim_maneuver    FB_NS(fb_engine_trim_maneuver)
 #define fb_engine_trim_report      FB_NS(fb_engine_trim_report)
 #define fb_engine_validity         FB_NS(fb_engine_validity)
 #define fb_engine_validity_message FB_NS(fb_engine_validity_message)
@@ -177,8 +178,10 @@
 #define fb_trim_create             FB_NS(fb_trim_create)
 #define fb_trim_free               FB_NS(fb_trim_free)
 #define fb_trim_mode               FB_NS(fb_trim_mode)
+#define fb_trim_n_unknowns         FB_NS(fb_trim_n_unknowns)
 #define fb_trim_solve              FB_NS(fb_trim_solve)
 #define fb_trim_solve_from         FB_NS(fb_trim_solve_from)
+#define fb_trim_solve_maneuver     FB_NS(fb_trim_solve_maneuver)
 #define fb_trim_start_report       FB_NS(fb_trim_start_report)
 #endif
 

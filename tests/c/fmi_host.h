@@ -216,8 +216,14 @@ static inline unsigned fh_get32(const unsigned char *p)
     return (unsigned)p[0] | (unsigned)p[1] << 8 | (unsigned)p[2] << 16 | (unsigned)p[3] << 24;
 }
 
-/* The offset of the engine's image in an FMU state image of n_in inputs (fmu_src/include/fb_engine.h:
- * a 32-byte header, time, start time, mode, the parameters (5), the input values) */
-static inline size_t fh_state_engine_offset(size_t n_in) { return 32 + 8 * (8 + n_in); }
+/* The offset of the engine's image in an FMU state image of n bytes (fmu_src/include/fb_engine.h:
+ * a 32-byte header whose bytes 16..23 are the engine image's length, the FMU's doubles, the
+ * engine image, an 8-byte checksum), or 0 if the lengths do not fit */
+static inline size_t fh_state_engine_offset(const unsigned char *buf, size_t n)
+{
+    if (n < 48) return 0;
+    size_t elen = (size_t)fh_get64(buf + 16);
+    return elen < n - 40 ? n - 8 - elen : 0;
+}
 
 #endif

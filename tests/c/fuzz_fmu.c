@@ -245,8 +245,8 @@ static void patch(unsigned char *img, size_t n, cursor *c)
 static void reseal_state(unsigned char *b, size_t n)
 {
     if (n < 40) return;
-    size_t n_in = fh_get32(b + 12), elen = (size_t)fh_get64(b + 16), off = fh_state_engine_offset(n_in);
-    if (n_in < (1u << 20) && elen >= 8 && elen < n && off < n && off + elen + 8 == n)
+    size_t elen = (size_t)fh_get64(b + 16), off = fh_state_engine_offset(b, n);
+    if (off && elen >= 8)
         fh_put64(b + off + elen - 8, fh_fnv1a(b + off, elen - 8));
     fh_put64(b + n - 8, fh_fnv1a(b, n - 8));
 }

@@ -186,11 +186,13 @@ static layout layout_of(const unsigned char *buf, size_t n)
     L.n_in = fh_get32(buf + 12);
     L.engine_len = (size_t)fh_get64(buf + 16);
     L.fmu_doubles = 32;
-    L.engine = fh_state_engine_offset(L.n_in);
+    L.engine = fh_state_engine_offset(buf, n);      /* after time, start, mode, the parameters, the inputs */
     const unsigned char *e = buf + L.engine;
     L.nx = fh_get32(e + 12);
     L.nu = fh_get32(e + 16);
-    if (fh_get32(e + 20) != L.n_in || L.engine + L.engine_len + 8 != n) FAIL("unexpected state layout");
+    if (!L.engine || memcmp(e, "FBSTATE", 8) || fh_get32(e + 20) != L.n_in || (L.engine - 32) % 8 ||
+        (L.engine - 32) / 8 < 3 + 5 + L.n_in)
+        FAIL("unexpected state layout");
     L.e_body = L.engine + 32;                         /* flags (3), options (6), gust (6), ... */
     L.e_march = L.e_body + 8 * (3 + 6 + 6 + L.n_in + L.nu + 5);
     return L;
