@@ -1,4 +1,4 @@
-"""The compiled engine (``fmu_src/engine/fb_engine.h``): one aircraft, its march, named signals.
+"""The compiled engine (``fmu_src/include/fb_engine.h``): one aircraft, its march, named signals.
 
 :class:`NativeEngine` owns one ``fb_engine`` built from the model data image of
 :func:`flexbeam.engine.data.engine_image` (a System and its start state), through the one binding
