@@ -24,28 +24,27 @@
 
 typedef struct fb_model fb_model;
 
-/* Create a model from data: NULL on failure, with the reason in msg (FB_MSG_LEN). */
-fb_model *fb_model_create(const fb_data *d, char *msg);
-/* Same, returning the FB_ERR_* code (FB_ERR_DATA, FB_ERR_MEMORY) and the model in *out. */
-int fb_model_open(const fb_data *d, fb_model **out, char *msg);
+/* Create a model from data: FB_OK and the model in *out, or the FB_ERR_* code (FB_ERR_DATA,
+ * FB_ERR_MEMORY) with *out NULL and the reason in msg (FB_MSG_LEN). */
+FB_NODISCARD int fb_model_create(const fb_data *d, fb_model **out, char *msg);
 void fb_model_free(fb_model *m);
 
 /* f(x, u) -> out[n]. */
-int fb_model_f(fb_model *m, const double *x, const double *u, double *out);
+FB_NODISCARD int fb_model_f(fb_model *m, const double *x, const double *u, double *out);
 /* dR/dx at (x, u) -> vals[nnz] in the CSC pattern (independent of xdot). */
-int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals);
+FB_NODISCARD int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals);
 /* E(u) = dR/dxdot -> vals[nnz] in the CSC pattern. */
-int fb_model_rate(fb_model *m, const double *u, double *vals);
+FB_NODISCARD int fb_model_rate(fb_model *m, const double *u, double *vals);
 
 /* dR/du at (xdot, x, u) -> J[n * nu], column-major (column k: the derivative by u[k]), as
  * flexbeam.System.input_jacobian: the gravity factor, the applied loads, thrust, and with
  * aerodynamics the density, the wind (uniform and per station) and the controls, analytic; the
  * rate terms E(u) xdot (bilinear in the density and the wind) by differences of E(u) at unit
  * moves, which are exact for them.  A clamped root's node rows are zero. */
-int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const double *u, double *J);
+FB_NODISCARD int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const double *u, double *J);
 /* The support reaction [F, M] (6, node frame of the boundary node, N and N m) at (x, u): minus
  * the node balance of the boundary node's other loads (System.reaction). */
-int fb_model_reaction(fb_model *m, const double *x, const double *u, double *reaction);
+FB_NODISCARD int fb_model_reaction(fb_model *m, const double *x, const double *u, double *reaction);
 
 /* The model as the stepper's DAE (points into the model; valid while it lives). */
 fb_dae *fb_model_dae(fb_model *m);
@@ -64,6 +63,6 @@ const char *fb_model_message(const fb_model *m);
  * Nothing without aerodynamics.  FB_OK or an FB_ERR_* code (fb_model_message). */
 int fb_model_n_strips(const fb_model *m);
 int fb_model_n_rigid(const fb_model *m);
-int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha_strips, double *alpha_rigid);
+FB_NODISCARD int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha_strips, double *alpha_rigid);
 
 #endif

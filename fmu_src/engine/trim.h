@@ -39,24 +39,17 @@
 #include "model.h"
 
 /* Version of the "trim.*" array set this engine reads. */
-#include "fb_engine.h"
 #define FB_TRIM_FORMAT FB_DATA_TRIM_FORMAT
 
-/* Report of a trim (fb_trim_solve, fb_trim_start_report), doubles:
- *   0 angle of attack rad, 1 pitch angle rad (Euler), 2 total thrust N, 3 pitch axis rad (the
- *   trim control's deflection for a single control), 4 flight-path angle rad, 5 airspeed m/s,
- *   6 density kg/m^3, 7 scaled residual norm, 8 Newton iterations, 9 accepted continuation
- *   steps (1: the restart converged directly), 10 wind-axis bank angle rad, 11 Euler roll
- *   angle rad, 12 sideslip rad, 13 load factor, 14 turn rate rad/s, 15-17 body rates p, q, r
- *   rad/s (FRD), 18 roll axis, 19 yaw axis (rad, or N m of differential thrust). */
-#define FB_TRIM_REPORT_LEN 20
+/* Report of a trim (fb_trim_solve, fb_trim_start_report): FB_TRIM_REPORT_LEN doubles, the
+ * entries FB_TRIM_* of ../include/fb_engine.h. */
 
 typedef struct fb_trim fb_trim;
 
 /* Read the "trim.*" arrays for the model (whose f and dR/dx the solve uses; it must outlive
  * the trim).  Data without "trim.*" arrays give FB_OK and *out = NULL (a model that cannot be
  * re-trimmed: clamped, or written without them); inconsistent arrays give FB_ERR_DATA. */
-int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg);
+FB_NODISCARD int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg);
 void fb_trim_free(fb_trim *t);
 
 /* Trim at airspeed U (m/s), density rho (kg/m^3) and flight-path angle gamma (rad, climb
@@ -67,7 +60,7 @@ void fb_trim_free(fb_trim *t);
  * report[FB_TRIM_REPORT_LEN].  Errors: FB_ERR_INPUT (a condition out of range), FB_ERR_NEWTON
  * (no convergence, a control beyond its limits, too large an angle of attack), with the reason
  * in msg (FB_MSG_LEN); the outputs are then unchanged. */
-int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
+FB_NODISCARD int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double gamma, double *x, double *u,
                   double q[4], double *report, char *msg);
 
 /* fb_trim_solve in a maneuver: maneuver[4] = bank angle rad (wind axes, right wing down
@@ -78,7 +71,7 @@ int fb_trim_solve(fb_trim *t, const double *u_base, double U, double rho, double
  * level (maneuver may be NULL).  The march goes from the start's wings-level trim to the target
  * condition and maneuver together.  Errors as fb_trim_solve's, FB_ERR_INPUT also for a maneuver
  * the aircraft's trim axes cannot trim (the reason in msg); tunnel mode ignores maneuver. */
-int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rho, double gamma,
+FB_NODISCARD int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rho, double gamma,
                            const double *maneuver, double *x, double *u, double q[4], double *report, char *msg);
 
 /* Trim at airspeed U, density rho, flight-path angle gamma and maneuver[4] (as
@@ -97,7 +90,7 @@ int fb_trim_solve_maneuver(fb_trim *t, const double *u_base, double U, double rh
  * axes cannot trim), FB_ERR_NEWTON with the reason in msg (z: the last converged point); the
  * limits of the controls, the angle of attack and the sideslip are the caller's to check.
  * Mode 0 only. */
-int fb_trim_solve_from(fb_trim *t, const double *u_base, double U, double rho, double gamma, const double *maneuver,
+FB_NODISCARD int fb_trim_solve_from(fb_trim *t, const double *u_base, double U, double rho, double gamma, const double *maneuver,
                        const double *z0, int march_kind, double tol, int max_iter, double *z, double *info, char *msg);
 
 /* The number of trim unknowns of the last maneuver solved or set up (n + 6 + its border), -1 for NULL. */

@@ -42,7 +42,7 @@ int main(int argc, char **argv)
     }
     int k = (int)ce->shape[0];
     const double *cases = fb_data_f64(&ex, "cases", 8 * (int64_t)k, msg);
-    const double *reports = fb_data_f64(&ex, "reports", (int64_t)k * FB_ENGINE_TRIM_REPORT, msg);
+    const double *reports = fb_data_f64(&ex, "reports", (int64_t)k * FB_TRIM_REPORT_LEN, msg);
     fb_engine *e = fb_engine_create(img, len, msg);
     CHECK(e != NULL && cases && reports, "engine or expected data: %s", msg);
     if (!e || !cases || !reports) {
@@ -54,21 +54,21 @@ int main(int argc, char **argv)
     CHECK(fb_engine_can_trim(e), "the image has no trim arrays");
     int no = fb_engine_n_outputs(e);
     double *y = malloc(sizeof(double) * (size_t)(no > 0 ? no : 1));
-    double before[FB_ENGINE_TRIM_REPORT], rep[FB_ENGINE_TRIM_REPORT];
+    double before[FB_TRIM_REPORT_LEN], rep[FB_TRIM_REPORT_LEN];
     for (int c = 0; c < k; c++) {
-        const double *p = cases + 8 * c, *want = reports + (size_t)c * FB_ENGINE_TRIM_REPORT;
+        const double *p = cases + 8 * c, *want = reports + (size_t)c * FB_TRIM_REPORT_LEN;
         fb_engine_trim_report(e, before);
         int rc = fb_engine_trim_maneuver(e, p[0], p[1], p[2], p[3], p[4], p[5], p[6], rep);
         if (p[7] == 0.0) {
             CHECK(rc != 0 && strlen(fb_engine_message(e)) > 20, "case %d should fail with a reason", c);
-            double after[FB_ENGINE_TRIM_REPORT];
+            double after[FB_TRIM_REPORT_LEN];
             fb_engine_trim_report(e, after);
             CHECK(memcmp(before, after, sizeof before) == 0, "case %d: a failed trim changed the start", c);
             continue;
         }
         CHECK(rc == 0, "case %d failed: %s", c, fb_engine_message(e));
         if (rc) continue;
-        for (int i = 0; i < FB_ENGINE_TRIM_REPORT; i++) {
+        for (int i = 0; i < FB_TRIM_REPORT_LEN; i++) {
             if (i == 7 || i == 8 || i == 9) continue; /* residual, iterations, steps */
             double d = fabs(rep[i] - want[i]), s = fabs(want[i]) > 1e-6 ? fabs(want[i]) : 1e-6;
             CHECK(d <= tol * s, "case %d report[%d] = %.17g, expected %.17g", c, i, rep[i], want[i]);
