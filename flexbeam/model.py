@@ -580,6 +580,9 @@ def _validate_aero(ac: Aircraft, check_ref) -> None:
     if aero.inflow_states < 0 or int(aero.inflow_states) != aero.inflow_states:
         raise ConfigError(f"inflow_states must be a whole number >= 0, got {aero.inflow_states!r}",
                           source=src, key="aerodynamics.inflow_states", hint="0 means quasi-steady")
+    if aero.induced_flow not in ("none", "lifting-line"):
+        raise ConfigError(f"induced_flow must be 'none' or 'lifting-line', got {aero.induced_flow!r}", source=src,
+                          key="aerodynamics.induced_flow")
     for i, s in enumerate(aero.surfaces):
         key = f"surfaces[{i}]"
         if s.member not in members:

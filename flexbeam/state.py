@@ -28,6 +28,10 @@ Equations R (same count):
 * then, per strip element of a surface with dynamic stall (``n_stall_strips`` of them, in
   strip order), ``n_stall`` = 2 states (alpha_F rad, f) with their equations
   (:mod:`flexbeam.aero.stall`), after the gust lag; the other strips carry none.
+* then, with the lifting line (``induced_flow = "lifting-line"``, :mod:`flexbeam.aero.lifting_line`),
+  per strip (``n_ll`` of them, every strip, with or without inflow) 5 unknowns: its circulation
+  Gamma (m^2/s), the induced velocity w at its quarter chord (3, m/s, host frame) and the
+  three-quarter-chord excess nu (m/s), with 5 algebraic equations, after the stall states.
 
 Inputs u: ``[gravity_factor, F_0 (3), M_0 (3), F_1, M_1, ..., density, wind (3), controls...,
 thrust...]``: a dimensionless factor on gravity; one force/moment pair per applied nodal load
@@ -41,6 +45,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+LL_UNKNOWNS = 5
+"""Lifting-line unknowns per strip: Gamma, w (3), nu (:mod:`flexbeam.aero.lifting_line`)."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +67,7 @@ class Layout:
     n_gust: int = 0
     n_stall: int = 0
     n_stall_strips: int = 0
+    n_ll: int = 0
 
     @property
     def elem_width(self) -> int:
@@ -74,13 +83,15 @@ class Layout:
     def n_x(self) -> int:
         """Number of unknowns."""
         return (12 * self.n_elements + self.node_width * self.n_nodes
-                + self.n_strips * (self.n_inflow + self.n_gust) + self.n_stall_strips * self.n_stall)
+                + self.n_strips * (self.n_inflow + self.n_gust) + self.n_stall_strips * self.n_stall
+                + LL_UNKNOWNS * self.n_ll)
 
     @property
     def n_eq(self) -> int:
         """Number of equations (equal to n_x)."""
         return (self.elem_width * self.n_elements + 6 * self.n_nodes + 3 * self.n_dir
-                + self.n_strips * (self.n_inflow + self.n_gust) + self.n_stall_strips * self.n_stall)
+                + self.n_strips * (self.n_inflow + self.n_gust) + self.n_stall_strips * self.n_stall
+                + LL_UNKNOWNS * self.n_ll)
 
     @property
     def n_u(self) -> int:
@@ -167,6 +178,22 @@ class Layout:
         base = (self.elem_width * self.n_elements + 6 * self.n_nodes + 3 * self.n_dir
                 + self.n_strips * (self.n_inflow + self.n_gust))
         return base + np.arange(self.n_stall_strips * self.n_stall).reshape(self.n_stall_strips, self.n_stall)
+
+    def ll_vars(self) -> np.ndarray:
+        """(n_ll, 5) indices of the lifting-line unknowns [Gamma, w (3), nu] of every strip."""
+        base = self.n_x - LL_UNKNOWNS * self.n_ll
+        return base + np.arange(LL_UNKNOWNS * self.n_ll).reshape(self.n_ll, LL_UNKNOWNS)
+
+    def ll_eqs(self) -> np.ndarray:
+        """(n_ll, 5) indices of the lifting-line equations (circulation, quarter-chord velocity,
+        three-quarter-chord excess) of every strip."""
+        base = self.n_eq - LL_UNKNOWNS * self.n_ll
+        return base + np.arange(LL_UNKNOWNS * self.n_ll).reshape(self.n_ll, LL_UNKNOWNS)
+
+    def lifting_line(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Views (Gamma (n_ll,), w (n_ll, 3), nu (n_ll,)) of the lifting-line unknowns."""
+        v = x[self.n_x - LL_UNKNOWNS * self.n_ll:].reshape(self.n_ll, LL_UNKNOWNS)
+        return v[:, 0], v[:, 1:4], v[:, 4]
 
     def root_eqs(self) -> np.ndarray:
         """(3 * n_dir,) indices of the direction-vector root equations."""

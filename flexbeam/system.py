@@ -24,6 +24,7 @@ from .aero.data import Aerodynamics
 from .aero.gust import KUESSNER
 from .aero.stall import N_STATES as STALL_STATES
 from .aero.inflow import peters_matrices
+from .aero.lifting_line import LiftingLine
 from .beam import element_phi, element_rate_matrix
 from .geometry import Mesh, build_mesh
 from .gravity import Directions, directions_for
@@ -100,10 +101,13 @@ class System:
                              n_stations=0 if am is None else am.strips.n + len(am.fus_elems) + am.rigid.n,
                              n_gust=0 if gust is None else gust.n_states,
                              n_stall=STALL_STATES if n_in and am.strips.bl is not None else 0,
-                             n_stall_strips=int(np.sum(am.strips.bl)) if n_in and am.strips.bl is not None else 0)
+                             n_stall_strips=int(np.sum(am.strips.bl)) if n_in and am.strips.bl is not None else 0,
+                             n_ll=am.strips.n if am is not None and aircraft.aero.lifting_line else 0)
         self.aero = None if am is None else AeroCoupling(self.layout, am, peters_matrices(n_in) if n_in else None,
                                                          m.n_elements, gust)
         self.root = m.node(self.boundary.at)
+        if self.layout.n_ll:
+            self.aero.lifting_line = LiftingLine(self, wall=aircraft.aero.root_wall)
         self._d0 = self.directions.at_nodes(m.node_frame)
         # Free flight with gravity: the unit-length condition |g| = 1 replaces one component of
         # g' + Omega~ g = 0 at the reference node (seed Eqs. 13, 15); we replace the component
@@ -156,6 +160,23 @@ class System:
             blocks.append(_block(eq_e[eb, 0:6], s_v))
             own = [lam_v[bl]] + ([L.gust_vars()[bl]] if L.n_gust else []) + [s_v]
             blocks.append(_block(s_e, np.concatenate([nv[a[eb]], nv[b[eb]], *own], axis=1)))
+        if L.n_ll:  # lifting line: its unknowns in the strips' equations, its own equations
+            e = self.aero.am.strip_elems
+            ll_v, ll_e = L.ll_vars(), L.ll_eqs()
+            wnu = ll_v[:, 1:]
+            blocks.append(_block(eq_e[e, 0:6], wnu))                            # loads <- w, nu
+            if L.n_strips:
+                blocks.append(_block(L.inflow_eqs(), wnu))                      # inflow <- w, nu
+            if L.n_gust:
+                blocks.append(_block(L.gust_eqs(), wnu))                        # gust lag <- w, nu
+            if L.n_stall:
+                blocks.append(_block(L.stall_eqs(), wnu[self.aero.stall_strips]))  # stall <- w, nu
+            own = ([L.inflow_vars()] if L.n_strips else []) + ([L.gust_vars()] if L.n_gust else [])
+            blocks.append(_block(ll_e[:, 0:1], np.concatenate([nv[a[e]], nv[b[e]], *own, ll_v], axis=1)))  # Gamma
+            if L.n_stall:
+                blocks.append(_block(ll_e[self.aero.stall_strips, 0:1], L.stall_vars()))  # Gamma <- s
+            blocks.append(_block(ll_e[:, 1:], np.tile(ll_v[:, 0], (L.n_ll, 1))))  # w, nu <- every Gamma
+            blocks.append(_block(ll_e[:, 1:], wnu))                             # w, nu <- own w, nu
         rows = np.concatenate([r for r, _ in blocks])
         cols = np.concatenate([c for _, c in blocks])
         self._pattern = _Pattern(rows, cols, (L.n_eq, L.n_x))
@@ -166,8 +187,9 @@ class System:
         self._sum_ends = sp.csr_matrix((sign, (self._end_node, np.arange(2 * ne))), shape=(nn, 2 * ne))
 
     def _values(self, elem, end=None, nself=None, root=None, lam_load=None, lam_eq=None, g_load=None,
-                lam_g=None, g_eq=None, s_load=None, s_eq=None):
-        """Concatenate block values in pattern order (missing blocks are zeros)."""
+                lam_g=None, g_eq=None, s_load=None, s_eq=None, ll=None):
+        """Concatenate block values in pattern order (missing blocks are zeros); ``ll``: a dict of
+        the lifting line's blocks (:meth:`_ll_shapes` names them)."""
         L = self.layout
         parts = [elem.ravel(),
                  (np.zeros(2 * L.n_elements * 36) if end is None else end.ravel()),
@@ -186,7 +208,35 @@ class System:
             ns, nst = L.n_stall_strips, L.n_stall
             parts.append(np.zeros(ns * 6 * nst) if s_load is None else s_load.ravel())
             parts.append(np.zeros(ns * nst * self._stall_width()) if s_eq is None else s_eq.ravel())
+        if L.n_ll:
+            ll = ll or {}
+            for name, shape in self._ll_shapes().items():
+                parts.append(np.zeros(int(np.prod(shape))) if name not in ll else ll[name].ravel())
         return np.concatenate(parts)
+
+    def _ll_shapes(self) -> dict:
+        """Names and shapes of the lifting-line blocks of the pattern, in its order."""
+        L = self.layout
+        n = L.n_ll
+        out = {"load": (n, 6, 4)}
+        if L.n_strips:
+            out["inflow"] = (n, L.n_inflow, 4)
+        if L.n_gust:
+            out["gust"] = (n, L.n_gust, 4)
+        if L.n_stall:
+            out["stall"] = (L.n_stall_strips, L.n_stall, 4)
+        out["circ"] = (n, 1, self._circ_width())
+        if L.n_stall:
+            out["circ_stall"] = (L.n_stall_strips, 1, L.n_stall)
+        out["influence"] = (n, 4, n)
+        out["own"] = (n, 4, 4)
+        return out
+
+    def _circ_width(self) -> int:
+        """Columns of a strip's circulation equation: its two nodes, inflow, gust lag, its 5
+        lifting-line unknowns."""
+        L = self.layout
+        return 2 * L.node_width + (L.n_inflow if L.n_strips else 0) + L.n_gust + 5
 
     def _stall_width(self) -> int:
         """Columns of a strip's dynamic-stall equations: its two nodes, inflow, gust lag, own."""
@@ -221,8 +271,11 @@ class System:
         if L.n_stall:  # s' + k (s - target) = 0
             s_eq = np.zeros((L.n_stall_strips, L.n_stall, self._stall_width()))
             s_eq[:, :, -L.n_stall:] = np.eye(L.n_stall)
+        ll = None
+        if L.n_ll and L.n_strips:  # the induced normalwash's rate forces Peters' inflow
+            ll = {"inflow": self.aero.inflow_ll_rate_rows()}
         E0 = self._pattern.assemble(self._values(elem, nself=nself, root=root, lam_eq=lam_eq, g_eq=g_eq,
-                                                 s_eq=s_eq))
+                                                 s_eq=s_eq, ll=ll))
         return E0, bool(L.n_strips)
 
     def _aero_rate(self, u):
@@ -351,6 +404,34 @@ class System:
         L = self.layout
         return L.stall(x) if L.n_stall else None
 
+    def _llv(self, x):
+        """The lifting line's (Gamma, w, nu) of ``x``, or None without it."""
+        return self.layout.lifting_line(x) if self.layout.n_ll else None
+
+    def influence(self, x: np.ndarray, u: np.ndarray):
+        """The lifting line's influence coefficients on the deformed geometry of the real part of
+        ``x`` (:class:`flexbeam.aero.lifting_line.Influence`), or None without the lifting line.
+
+        Parameters
+        ----------
+        x, u : ndarray
+            State and inputs (the wind sets the trailing legs' direction).
+        """
+        if not self.layout.n_ll:
+            return None
+        ll = self.aero.lifting_line
+        return ll.influence(ll.geometry(self, x, u))
+
+    def _ll_residual(self, z, u, lam, g, st, llv, x):
+        """The lifting-line equations (n_ll, 5) (:mod:`flexbeam.aero.lifting_line`)."""
+        gam, w, nu = llv
+        inf = self.influence(x, u)
+        r = np.empty((len(gam), 5), dtype=np.result_type(z, u, gam, w, nu))
+        r[:, 0] = self.aero.circulation_f(z, u, lam, g, st, llv)
+        r[:, 1:4] = w - np.einsum("jak,k->ja", inf.w, gam)
+        r[:, 4] = nu - inf.nu @ gam
+        return r
+
     def _node_loads(self, x, u):
         """Applied nodal loads, thrust and rigid-surface loads in node frames (N, 6)."""
         L = self.layout
@@ -422,8 +503,9 @@ class System:
         L, m = self.layout, self.mesh
         ya, yb = self._element_z(x)
         z = 0.5 * (ya + yb)
-        lam, g, st = self._lam(x), self._gst(x), self._stl(x)
-        ext = None if self.aero is None else self.aero.element_loads(z, u, lam, g=g, s=st)
+        lam, g, st, llv = self._lam(x), self._gst(x), self._stl(x), self._llv(x)
+        wnu = None if llv is None else llv[1:]
+        ext = None if self.aero is None else self.aero.element_loads(z, u, lam, g=g, s=st, ll=wnu)
         phi = element_phi_fast(z, m.k, m.compliance, m.mass, self._gravity_components(u), ext=ext)
         r_elem = (yb - ya) + m.dl[:, None] * phi
         bal = self._node_balance(x, u)
@@ -432,11 +514,13 @@ class System:
             bal[self.root] = np.concatenate([V[self.root], W[self.root]])
         parts = [r_elem.ravel(), bal.ravel(), self._root_residual(x)]
         if L.n_strips:
-            parts.append(self.aero.inflow_f(z, u, lam, g=g).ravel())
+            parts.append(self.aero.inflow_f(z, u, lam, g=g, ll=wnu).ravel())
         if L.n_gust:
-            parts.append(self.aero.gust_f(z, u, g).ravel())
+            parts.append(self.aero.gust_f(z, u, g, ll=wnu).ravel())
         if L.n_stall:
-            parts.append(self.aero.stall_f(z, u, lam, g, st).ravel())
+            parts.append(self.aero.stall_f(z, u, lam, g, st, ll=wnu).ravel())
+        if L.n_ll:
+            parts.append(self._ll_residual(z, u, lam, g, st, llv, x).ravel())
         return np.concatenate(parts)
 
     def rate_jacobian(self, u: np.ndarray | None = None) -> sp.csc_matrix:
@@ -461,10 +545,11 @@ class System:
         L, m = self.layout, self.mesh
         ya, yb = self._element_z(x)
         z = 0.5 * (ya + yb)
-        lam, g, st = self._lam(x), self._gst(x), self._stl(x)
+        lam, g, st, llv = self._lam(x), self._gst(x), self._stl(x), self._llv(x)
+        wnu = None if llv is None else llv[1:]
         ext = dext = ajac = None
         if self.aero is not None:
-            ext, ajac = self.aero.element_loads(z, u, lam, True, g=g, s=st)
+            ext, ajac = self.aero.element_loads(z, u, lam, True, g=g, s=st, ll=wnu)
             dext = ajac["dz"]
         _, dphi = element_phi(z, m.k, m.compliance, m.mass, self._gravity_components(u), True, ext, dext)
         elem = self._chain(0.5 * m.dl[:, None, None] * dphi)
@@ -492,28 +577,64 @@ class System:
         if L.n_strips:
             e = self.aero.am.strip_elems
             lam_load = m.dl[e, None, None] * ajac["dlam"]
-            _, ij = self.aero.inflow_f(z, u, lam, True, g=g)
+            _, ij = self.aero.inflow_f(z, u, lam, True, g=g, ll=wnu)
             lam_eq = self._inflow_node_blocks(0.5 * ij["dz"][:, :, 6:])
             lam_eq[:, :, 2 * L.node_width:] = ij["dlam"]
         g_load = lam_g = g_eq = None
         if L.n_gust:
             g_load = m.dl[e, None, None] * ajac["dgust"]
             lam_g = ij["dgust"]
-            _, gj = self.aero.gust_f(z, u, g, True)
+            _, gj = self.aero.gust_f(z, u, g, True, ll=wnu)
             g_eq = self._inflow_node_blocks(0.5 * gj["dz"][:, :, 6:], L.n_gust)
             g_eq[:, :, 2 * L.node_width:] = gj["dg"]
         s_load = s_eq = None
         if L.n_stall:
             bl = self.aero.stall_strips
             s_load = m.dl[e[bl], None, None] * ajac["dstall"]
-            _, sj = self.aero.stall_f(z, u, lam, g, st, True)
+            _, sj = self.aero.stall_f(z, u, lam, g, st, True, ll=wnu)
             s_eq = self._inflow_node_blocks(0.5 * sj["dz"][:, :, 6:], self._stall_width() - 2 * L.node_width, bl)
             c = 2 * L.node_width
             s_eq[:, :, c:c + L.n_inflow] = sj["dlam"]
             s_eq[:, :, c + L.n_inflow:c + L.n_inflow + L.n_gust] = sj["dgust"]
             s_eq[:, :, -L.n_stall:] = sj["ds"]
+        ll = None
+        if L.n_ll:
+            ll = self._ll_blocks(x, u, z, lam, g, st, llv, ajac, ij if L.n_strips else None,
+                                 gj if L.n_gust else None, sj if L.n_stall else None)
         return self._pattern.assemble(self._values(elem, end, nself, root, lam_load, lam_eq, g_load, lam_g, g_eq,
-                                                   s_load, s_eq))
+                                                   s_load, s_eq, ll))
+
+    def _ll_blocks(self, x, u, z, lam, g, st, llv, ajac, ij, gj, sj):
+        """The lifting line's Jacobian blocks (:meth:`_ll_shapes`), influence coefficients on the
+        geometry of ``x`` held fixed (:mod:`flexbeam.aero.lifting_line`)."""
+        L, m = self.layout, self.mesh
+        e = self.aero.am.strip_elems
+        n, nw = L.n_ll, L.node_width
+        out = {"load": m.dl[e, None, None] * ajac["dll"]}
+        if ij is not None:
+            out["inflow"] = ij["dll"]
+        if gj is not None:
+            out["gust"] = gj["dll"]
+        if sj is not None:
+            out["stall"] = sj["dll"]
+        _, cj = self.aero.circulation_f(z, u, lam, g, st, llv, True)
+        width = self._circ_width()
+        circ = self._inflow_node_blocks(0.5 * cj["dz"][:, None, 6:], width - 2 * nw)
+        c = 2 * nw
+        if L.n_strips:
+            circ[:, 0, c:c + L.n_inflow] = cj["dlam"]
+            c += L.n_inflow
+        if L.n_gust:
+            circ[:, 0, c:c + L.n_gust] = cj["dgust"]
+            c += L.n_gust
+        circ[:, 0, c:] = cj["dll"]
+        out["circ"] = circ
+        if L.n_stall:
+            out["circ_stall"] = cj["dstall"][self.aero.stall_strips][:, None, :]
+        inf = self.influence(x, u)
+        out["influence"] = -np.concatenate([inf.w, inf.nu[:, None, :]], axis=1)
+        out["own"] = np.broadcast_to(np.eye(4), (n, 4, 4))
+        return out
 
     def input_jacobian(self, xdot: np.ndarray, x: np.ndarray, u: np.ndarray) -> sp.csc_matrix:
         """dR/du (sparse CSC)."""
@@ -540,8 +661,9 @@ class System:
         for k, n in enumerate(self._engine_node):
             J[eqn[n, 0:3], L.u_thrust.start + k] += self._engine_dir[k]
         if self.aero is not None:
-            lam, g, st = self._lam(x), self._gst(x), self._stl(x)
-            _, aj = self.aero.element_loads(z, u, lam, True, g=g, s=st)
+            lam, g, st, llv = self._lam(x), self._gst(x), self._stl(x), self._llv(x)
+            wnu = None if llv is None else llv[1:]
+            _, aj = self.aero.element_loads(z, u, lam, True, g=g, s=st, ll=wnu)
             rows = eqe[:, 0:6]
             J[rows.ravel(), L.u_density] += (m.dl[:, None] * aj["drho"]).ravel()
             wcols = np.arange(L.u_wind.start, L.u_wind.stop)
@@ -565,21 +687,28 @@ class System:
                     J[np.ix_(eqn[n], scols[off["rigid"] + j])] += d["dwind"][j]
                     J[np.ix_(eqn[n], cc)] += d["dctrl"][j]
             if L.n_strips:
-                _, ij = self.aero.inflow_f(z, u, lam, True, g=g)
+                _, ij = self.aero.inflow_f(z, u, lam, True, g=g, ll=wnu)
                 lrows = L.inflow_eqs()
                 for i in range(L.n_inflow):
                     J[np.ix_(lrows[:, i], wcols)] += ij["dwind"][:, i, :]
                 for j in range(L.n_strips):
                     J[np.ix_(lrows[j], scols[off["strips"] + j])] += ij.get("dstation", ij["dwind"])[j]
             if L.n_gust:
-                _, gj = self.aero.gust_f(z, u, g, True)
+                _, gj = self.aero.gust_f(z, u, g, True, ll=wnu)
                 grows = L.gust_eqs()
                 for i in range(L.n_gust):
                     J[np.ix_(grows[:, i], wcols)] += gj["dwind"][:, i, :]
                 for j in range(L.n_strips):
                     J[np.ix_(grows[j], scols[off["strips"] + j])] += gj["dstation"][j]
+            if L.n_ll:
+                _, cj = self.aero.circulation_f(z, u, lam, g, st, self._llv(x), True)
+                crows = L.ll_eqs()[:, 0]
+                J[np.ix_(crows, wcols)] += cj["dwind"]
+                J[np.ix_(crows, cc)] += cj["dctrl"]
+                for j in range(L.n_ll):
+                    J[crows[j], scols[off["strips"] + j]] += cj["dstation"][j]
             if L.n_stall:
-                _, sj = self.aero.stall_f(z, u, lam, g, st, True)
+                _, sj = self.aero.stall_f(z, u, lam, g, st, True, ll=wnu)
                 srows = L.stall_eqs()
                 for i in range(L.n_stall):
                     J[np.ix_(srows[:, i], wcols)] += sj["dwind"][:, i, :]
@@ -652,6 +781,10 @@ class System:
             r_scale[L.gust_eqs().ravel()] = speed ** 2 / float(np.mean(self.aero.am.strips.b))
         if L.n_stall:
             r_scale[L.stall_eqs().ravel()] = speed / float(np.mean(self.aero.am.strips.b))
+        if L.n_ll:  # circulation ~ speed x chord, induced velocities ~ speed
+            chord = 2.0 * float(np.mean(self.aero.am.strips.b))
+            x_scale[L.ll_vars()[:, 0]] = r_scale[L.ll_eqs()[:, 0]] = speed * chord
+            x_scale[L.ll_vars()[:, 1:].ravel()] = r_scale[L.ll_eqs()[:, 1:].ravel()] = speed
         return x_scale, r_scale
 
     def energy(self, x: np.ndarray) -> tuple[float, float]:

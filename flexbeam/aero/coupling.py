@@ -13,6 +13,12 @@ through the gust-lag states g (:mod:`flexbeam.aero.gust`): the strip sees the ef
 
 and its motion (with the uniform wind, e.g. a wind tunnel's flow) keeps Peters' inflow.
 
+Lifting line (``induced_flow = "lifting-line"``, :mod:`flexbeam.aero.lifting_line`): the
+functions take ``ll = (w, nu)``, the strips' induced velocity at the quarter chord (n, 3, host
+frame) and its three-quarter-chord excess (n,); ``w`` joins the strips' effective wind (so
+their loads, Peters inflow, the gust lag, stall and the angles see it) and ``nu`` their angle of
+attack; derivatives on them are returned as ``dll`` (..., 4): [d/dw (3), d/dnu].
+
 Everything returns values and analytic derivatives; :class:`flexbeam.system.System` places
 them in its residual and sparse Jacobians.
 """
@@ -27,8 +33,8 @@ from .gust import GustLag
 from .inflow import PetersInflow
 from ..kernels import strip_loads_fast
 from .stall import stall_equations
-from .strip import (StripParams, apparent_mass, effective_flow, local_to_host, rate_rows, strip_alpha, strip_loads,
-                    strip_velocity)
+from .strip import (StripParams, apparent_mass, effective_flow, local_to_host, rate_rows, strip_alpha,
+                    strip_circulation, strip_loads, strip_velocity)
 
 
 class AeroCoupling:
@@ -44,15 +50,19 @@ class AeroCoupling:
     gust : GustLag or None
         The gust-lag model of the strips (Kuessner), or None for gusts that change the
         normalwash at once.
+    lifting_line : LiftingLine or None
+        The strips' horseshoe vortices (:mod:`flexbeam.aero.lifting_line`), or None for strip
+        theory.
     """
 
     def __init__(self, layout: Layout, am: AeroMesh, inflow: PetersInflow | None, n_elements: int,
-                 gust: GustLag | None = None):
+                 gust: GustLag | None = None, lifting_line=None):
         self.L = layout
         self.am = am
         self.inflow = inflow
         self.ne = n_elements
         self.gust = gust
+        self.lifting_line = lifting_line
         bl = am.strips.bl
         #: strips of the surfaces with dynamic stall (the rows of the layout's stall states)
         self.stall_strips = np.nonzero(bl)[0] if bl is not None else np.zeros(0, dtype=int)
@@ -92,15 +102,22 @@ class AeroCoupling:
                              "carry (build the System with inertial_axes=True)")
         return np.zeros(D.shape[:1] + (3,), dtype=np.result_type(D, w)), w
 
-    def strip_wind(self, D, u, g=None) -> dict:
+    def strip_wind(self, D, u, g=None, wll=None) -> dict:
         """Effective wind of the strips in their host frames and its derivatives.
 
         ``D`` (n, n_dir, 3) are the strips' direction vectors, ``g`` (n, n_gust) the gust-lag
-        states.  Returns a dict: ``wind`` (n, 3); ``dD`` (n, n_dir, 3, 3), d wind / d d_k;
-        ``dU`` and ``dS`` (n, 3, 3), d wind / d(uniform wind) and d wind / d(station wind),
-        both inertial; ``dg`` (n, 3, n_gust); the gust normalwash ``wg`` (n,) with ``wg_dD``
-        (n, n_dir, 3) and ``wg_dS`` (n, 3).
+        states, ``wll`` (n, 3) the lifting line's induced velocity (host frame; it adds to the
+        wind, d wind / d wll = I).  Returns a dict: ``wind`` (n, 3); ``dD`` (n, n_dir, 3, 3),
+        d wind / d d_k; ``dU`` and ``dS`` (n, 3, 3), d wind / d(uniform wind) and d wind /
+        d(station wind), both inertial; ``dg`` (n, 3, n_gust); the gust normalwash ``wg`` (n,)
+        with ``wg_dD`` (n, n_dir, 3) and ``wg_dS`` (n, 3).
         """
+        out = self._strip_wind(D, u, g)
+        if wll is not None:
+            out["wind"] = out["wind"] + wll
+        return out
+
+    def _strip_wind(self, D, u, g):
         L, P = self.L, self.am.strips
         n, nd = len(D), L.n_dir
         ng = 0 if self.gust is None else self.gust.n_states
@@ -153,7 +170,7 @@ class AeroCoupling:
         return 0.5 * lam @ self.inflow.b
 
     # ----------------------------------------------------------------- element loads
-    def element_loads(self, z, u, lam, with_jacobian=False, g=None, s=None):
+    def element_loads(self, z, u, lam, with_jacobian=False, g=None, s=None, ll=None):
         """Distributed aerodynamic loads on every element (E, 6), per unit length.
 
         ``g``: the gust-lag states (n_strips, n_gust), with the Kuessner model; ``s``: the
@@ -162,13 +179,13 @@ class AeroCoupling:
         With ``with_jacobian``: also d/dz (E, 6, nz), d/d(inflow states) for strips
         (n_strips, 6, N), d/d(gust states) ``dgust`` (n_strips, 6, n_gust; Kuessner model only), and d/du as a dict
         of (E, 6[, k]) arrays for density, wind, controls (``strip_dwind``: the strips' own
-        station winds).
+        station winds); with ``ll`` (module docstring) ``dll`` (n_strips, 6, 4).
         """
         L, am = self.L, self.am
         nz = z.shape[1]
         nd = L.n_dir
         rho = u[L.u_density]
-        ext = np.zeros((self.ne, 6), dtype=np.result_type(z, u, lam))
+        ext = np.zeros((self.ne, 6), dtype=np.result_type(z, u, lam, *(() if ll is None else ll)))
         jac = None
         s = self._stall_full(s)
         if with_jacobian:
@@ -181,17 +198,20 @@ class AeroCoupling:
         if am.strips.n:
             e = am.strip_elems
             P = am.strips
-            sw = self.strip_wind(D[e], u, g)
+            sw = self.strip_wind(D[e], u, g, None if ll is None else ll[0])
             wind = sw["wind"]
             delta = self._delta(P, u)
-            if not with_jacobian and not P.has_tables:
+            nu = None if ll is None else ll[1]
+            if not with_jacobian and not P.has_tables and ll is None:
                 ext[e] += strip_loads_fast(P, z[e, 6:9], z[e, 9:12], wind, rho, delta, self._lam0(lam))
             elif not with_jacobian:
-                ext[e] += strip_loads(P, z[e, 6:9], z[e, 9:12], wind, rho, delta, self._lam0(lam), stall=s)
+                ext[e] += strip_loads(P, z[e, 6:9], z[e, 9:12], wind, rho, delta, self._lam0(lam), stall=s, nu=nu)
             else:
-                out = strip_loads(P, z[e, 6:9], z[e, 9:12], wind, rho, delta, self._lam0(lam), True, stall=s)
+                out = strip_loads(P, z[e, 6:9], z[e, 9:12], wind, rho, delta, self._lam0(lam), True, stall=s, nu=nu)
                 loads, d = out
                 ext[e] += loads
+                if ll is not None:
+                    jac["dll"] = np.concatenate([d["dwind"], d["dnu"][:, :, None]], axis=2)
                 if P.bl is not None:  # (dynamic stall: loads on the separation states)
                     jac["dstall"] = d["dstall"][self.stall_strips]
                 jac["dz"][e, :, 6:12] += d["dY"]
@@ -244,22 +264,22 @@ class AeroCoupling:
             return np.broadcast_to(u[self.L.u_wind], (n, 3))
         return self.station_wind(u, "strips", n)
 
-    def _strip_flow(self, z, u, g):
+    def _strip_flow(self, z, u, g, ll=None):
         """The strips' effective wind (:meth:`strip_wind`) and their velocity and angular velocity
         relative to it in the a frame (:func:`flexbeam.aero.strip.strip_velocity`), from the strip
         elements' unknowns ``z``."""
         e = self.am.strip_elems
         D = z[e, 12:].reshape(len(e), self.L.n_dir, 3)
-        sw = self.strip_wind(D, u, g)
+        sw = self.strip_wind(D, u, g, None if ll is None else ll[0])
         v, om = strip_velocity(self.am.strips, z[e, 6:9], z[e, 9:12], sw["wind"])
         return sw, v, om
 
     # ----------------------------------------------------------------- inflow equations
-    def _strip_airspeed(self, z, u, g, with_jacobian):
+    def _strip_airspeed(self, z, u, g, with_jacobian, ll=None):
         """V_T of every strip with the effective wind, and (with_jacobian) its derivatives:
-        dY (n, 6) on host [V; Omega], dD (n, n_dir, 3), dU, dS (n, 3), dg (n, n_gust)."""
+        dY (n, 6) on host [V; Omega], dD (n, n_dir, 3), dU, dS (n, 3), dg (n, n_gust), dll (n, 4)."""
         P = self.am.strips
-        sw, v, _ = self._strip_flow(z, u, g)
+        sw, v, _ = self._strip_flow(z, u, g, ll)
         VT = np.sqrt(v[:, 1] ** 2 + v[:, 2] ** 2)
         if not with_jacobian:
             return VT, sw, None
@@ -273,7 +293,8 @@ class AeroCoupling:
              "dD": np.einsum("nj,nkji->nki", dVT_dwind, sw["dD"]),
              "dU": np.einsum("nj,nji->ni", dVT_dwind, sw["dU"]),
              "dS": np.einsum("nj,nji->ni", dVT_dwind, sw["dS"]),
-             "dg": np.einsum("nj,nji->ni", dVT_dwind, sw["dg"])}
+             "dg": np.einsum("nj,nji->ni", dVT_dwind, sw["dg"]),
+             "dll": np.concatenate([dVT_dwind, np.zeros((len(VT), 1))], axis=1)}
         return VT, sw, d
 
     def _rate_dz(self, coef, dVT, nz):
@@ -285,16 +306,16 @@ class AeroCoupling:
             out[:, :, 12 + 3 * k:15 + 3 * k] = coef[:, :, None] * dVT["dD"][:, None, k, :]
         return out
 
-    def inflow_f(self, z, u, lam, with_jacobian=False, g=None):
+    def inflow_f(self, z, u, lam, with_jacobian=False, g=None, ll=None):
         """Non-rate part (V_T / b) lambda of the inflow equations (n_strips, N).
 
         With ``with_jacobian``: d/dz (n_strips, N, nz), d/dlam (n_strips, N, N), d/dwind
         (n_strips, N, 3) and, with the Kuessner model, d/d(own station wind) ``dstation``
         (n_strips, N, 3; otherwise equal to d/dwind) and d/d(gust states) ``dgust``
-        (n_strips, N, n_gust).
+        (n_strips, N, n_gust); with ``ll``, ``dll`` (n_strips, N, 4).
         """
         P = self.am.strips
-        VT, _, dVT = self._strip_airspeed(z, u, g, with_jacobian)
+        VT, _, dVT = self._strip_airspeed(z, u, g, with_jacobian, ll)
         r = (VT / P.b)[:, None] * lam
         if not with_jacobian:
             return r
@@ -305,18 +326,21 @@ class AeroCoupling:
         if self.gust is not None:  # (without it the own station wind acts as the uniform wind)
             out["dstation"] = c[:, :, None] * dVT["dS"][:, None, :]
             out["dgust"] = c[:, :, None] * dVT["dg"][:, None, :]
+        if ll is not None:
+            out["dll"] = c[:, :, None] * dVT["dll"][:, None, :]
         return r, out
 
-    def gust_f(self, z, u, g, with_jacobian=False):
+    def gust_f(self, z, u, g, with_jacobian=False, ll=None):
         """Non-rate part beta_i (V_T / b) (g_i - w_g) of the gust-lag equations (n_strips, n_gust)
         (their rate part is g').
 
         With ``with_jacobian``: d/dz (n_strips, n_gust, nz), d/dg (n_strips, n_gust, n_gust),
-        d/dwind and d/d(own station wind) ``dstation`` (n_strips, n_gust, 3).
+        d/dwind and d/d(own station wind) ``dstation`` (n_strips, n_gust, 3); with ``ll``, ``dll``
+        (n_strips, n_gust, 4).
         """
         P = self.am.strips
         beta = np.asarray(self.gust.beta, float)
-        VT, sw, dVT = self._strip_airspeed(z, u, g, with_jacobian)
+        VT, sw, dVT = self._strip_airspeed(z, u, g, with_jacobian, ll)
         rate = beta[None, :] * (VT / P.b)[:, None]  # (n, n_gust)
         dev = g - sw["wg"][:, None]
         r = rate * dev
@@ -327,22 +351,26 @@ class AeroCoupling:
         for k in range(self.L.n_dir):
             dz[:, :, 12 + 3 * k:15 + 3 * k] -= rate[:, :, None] * sw["wg_dD"][:, None, k, :]
         dg = c[:, :, None] * dVT["dg"][:, None, :] + rate[:, :, None] * np.eye(len(beta))
-        return r, {"dz": dz, "dg": dg, "dwind": c[:, :, None] * dVT["dU"][:, None, :],
-                   "dstation": c[:, :, None] * dVT["dS"][:, None, :] - rate[:, :, None] * sw["wg_dS"][:, None, :]}
+        out = {"dz": dz, "dg": dg, "dwind": c[:, :, None] * dVT["dU"][:, None, :],
+               "dstation": c[:, :, None] * dVT["dS"][:, None, :] - rate[:, :, None] * sw["wg_dS"][:, None, :]}
+        if ll is not None:
+            out["dll"] = c[:, :, None] * dVT["dll"][:, None, :]
+        return r, out
 
-    def stall_f(self, z, u, lam, g, s, with_jacobian=False):
+    def stall_f(self, z, u, lam, g, s, with_jacobian=False, ll=None):
         """Non-rate part of the dynamic-stall equations of the strips ``stall_strips``
         (n_stall_strips, 2) (their rate part is s'; :mod:`flexbeam.aero.stall`); ``s`` are
         their states (n_stall_strips, 2).
 
         With ``with_jacobian`` (rows: the strips with the model, columns: the strip's own
         unknowns): d/dz (n_stall_strips, 2, nz), d/dlam (., 2, N), d/dg ``dgust``
-        (., 2, n_gust), d/ds (., 2, 2), d/dwind and d/d(own station wind) ``dstation`` (., 2, 3).
+        (., 2, n_gust), d/ds (., 2, 2), d/dwind and d/d(own station wind) ``dstation`` (., 2, 3);
+        with ``ll``, ``dll`` (., 2, 4).
         """
         P, nd = self.am.strips, self.L.n_dir
-        sw, v, om = self._strip_flow(z, u, g)
+        sw, v, om = self._strip_flow(z, u, g, ll)
         lam0 = self._lam0(lam) + 0 * v[:, 2]
-        ef = effective_flow(P, np.arange(P.n), v[:, 1], v[:, 2], om[:, 0], lam0)
+        ef = effective_flow(P, np.arange(P.n), v[:, 1], v[:, 2], om[:, 0], lam0, None if ll is None else ll[1])
         r, dloc, ds = stall_equations(P, ef, self._stall_full(s))
         bl = self.stall_strips
         if not with_jacobian:
@@ -358,6 +386,8 @@ class AeroCoupling:
         if nd == 3:
             out["dwind"] = d["dwind"] @ sw["dU"]
             out["dstation"] = d["dwind"] @ sw["dS"]
+        if ll is not None:
+            out["dll"] = np.concatenate([d["dwind"], d["dnu"][:, :, None]], axis=2)
         return r[bl], {k: v[bl] for k, v in out.items()}
 
     def inflow_rate_rows(self, u):
@@ -367,15 +397,68 @@ class AeroCoupling:
         w = -v3 + (self.am.strips.b / 2)[:, None] * w1
         return -self.inflow.c[None, :, None] * w[:, None, :]
 
+    def inflow_ll_rate_rows(self):
+        """Rate part of the inflow equations on the strip's lifting-line unknowns' rates
+        [w', nu']: (n, N, 4), constant.  The induced flow changes the three-quarter-chord
+        normalwash by a3 . w + nu, whose rate forces Peters' shed wake as the strip's own
+        motion does: -c (a3 . w' + nu')."""
+        a3 = self.am.strips.R[:, :, 2]
+        rows = np.concatenate([a3, np.ones((len(a3), 1))], axis=1)  # (n, 4)
+        return -self.inflow.c[None, :, None] * rows[:, None, :]
+
+    def circulation_f(self, z, u, lam, g, s, ll, with_jacobian=False):
+        """Residual Gamma - Gamma_KJ of the lifting line's circulation equations (n_strips,), with
+        ``ll = (Gamma, w, nu)`` (:mod:`flexbeam.aero.lifting_line`; Gamma_KJ:
+        :func:`flexbeam.aero.strip.strip_circulation`).
+
+        With ``with_jacobian``: d/dz (n, nz), d/dlam (n, N), d/dg ``dgust`` (n, n_gust),
+        d/ds ``dstall`` (n, 2; zero on strips without dynamic stall), d/d[Gamma, w, nu]
+        ``dll`` (n, 5), d/dwind and d/d(own station wind) ``dstation`` (n, 3), d/dcontrols
+        ``dctrl`` (n, n_controls).
+        """
+        L, P, nd = self.L, self.am.strips, self.L.n_dir
+        gam, w, nu = ll
+        e = self.am.strip_elems
+        D = z[e, 12:].reshape(len(e), nd, 3)
+        sw = self.strip_wind(D, u, g, w)
+        delta = self._delta(P, u)
+        out = strip_circulation(P, z[e, 6:9], z[e, 9:12], sw["wind"], delta, self._lam0(lam), with_jacobian,
+                                self._stall_full(s), nu)
+        if not with_jacobian:
+            return gam - out
+        c, d = out
+        n = P.n
+        dz = np.zeros((n, z.shape[1]), dtype=np.result_type(d["dY"], float))
+        dz[:, 6:12] = -d["dY"]
+        for k in range(nd if nd == 3 else 0):
+            dz[:, 12 + 3 * k:15 + 3 * k] = -np.einsum("nj,nji->ni", d["dwind"], sw["dD"][:, k])
+        dll = np.zeros((n, 5), dtype=dz.dtype)
+        dll[:, 0] = 1.0
+        dll[:, 1:4] = -d["dwind"]
+        dll[:, 4] = -d["dnu"]
+        res = {"dz": dz, "dll": dll, "dstall": -d["dstall"],
+               "dlam": (-d["dlam0"])[:, None] * (0.5 * self.inflow.b)[None, :] if self.inflow is not None
+               else np.zeros((n, 0)),
+               "dgust": -np.einsum("nj,nji->ni", d["dwind"], sw["dg"]),
+               "dwind": np.zeros((n, 3), dtype=dz.dtype), "dstation": np.zeros((n, 3), dtype=dz.dtype),
+               "dctrl": np.zeros((n, L.n_controls), dtype=dz.dtype)}
+        if nd == 3:
+            res["dwind"] = -np.einsum("nj,nji->ni", d["dwind"], sw["dU"])
+            res["dstation"] = -np.einsum("nj,nji->ni", d["dwind"], sw["dS"])
+        has = np.nonzero(P.ctrl >= 0)[0]
+        res["dctrl"][has, P.ctrl[has]] = -d["ddelta"][has] * P.gain[has]
+        return gam - c, res
+
     # ----------------------------------------------------------------- angles of attack
-    def strip_angles(self, z, u, lam, g=None) -> np.ndarray:
+    def strip_angles(self, z, u, lam, g=None, ll=None) -> np.ndarray:
         """Angle of attack of every strip (n_strips,), rad, as its loads see it
-        (:func:`flexbeam.aero.strip.strip_alpha`: effective wind, inflow, pitch rate)."""
+        (:func:`flexbeam.aero.strip.strip_alpha`: effective wind, inflow, pitch rate, the
+        lifting line's induced flow)."""
         P = self.am.strips
         if not P.n:
             return np.zeros(0)
-        _, v, om = self._strip_flow(z, u, g)
-        return strip_alpha(P, v, om, self._lam0(lam))
+        _, v, om = self._strip_flow(z, u, g, ll)
+        return strip_alpha(P, v, om, self._lam0(lam), None if ll is None else ll[1])
 
     def rigid_angles(self, V, W, D, u) -> np.ndarray:
         """Angle of attack of every rigid surface (n_rigid,), rad (quasi-steady, no inflow)."""

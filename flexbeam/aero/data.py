@@ -18,6 +18,8 @@ import numpy as np
 from .airfoils import AirfoilTable
 from .stall import DynamicStall
 
+INDUCED_FLOW_MODELS = ("none", "lifting-line")
+"""Values of ``[aerodynamics] induced_flow``."""
 DEFAULT_ALPHA_STALL_RAD = float(np.radians(15.0))
 """Attached range assumed when a file gives no ``alpha_stall_rad``: 15 deg, about where thin
 symmetric sections stall near Re = 1e6 (NACA 0015: Cl max at 12-13 deg, Sheldahl & Klimas 1981)."""
@@ -229,6 +231,14 @@ class Aerodynamics:
         function, the gust reaching the leading edge first, :mod:`flexbeam.aero.gust`);
         ``"uniform"`` as an instantaneous change of the strip's normalwash (the model before
         gust penetration, kept for comparison).
+    induced_flow : {"none", "lifting-line"}
+        ``"none"``: every strip is a two-dimensional airfoil (strip theory, the seed's model);
+        ``"lifting-line"``: the strips' horseshoe vortices on the deformed aircraft induce a
+        flow at every strip (:mod:`flexbeam.aero.lifting_line`): tip loss, induced drag,
+        downwash of one surface on another.
+    root_wall : bool
+        With the lifting line on a clamped wing whose strips lie on one side of its clamped
+        node: that node is on a wind-tunnel wall (a symmetry plane, image vortices).
     """
 
     surfaces: tuple[LiftingSurface, ...] = ()
@@ -236,6 +246,13 @@ class Aerodynamics:
     fuselages: tuple[Fuselage, ...] = ()
     inflow_states: int = 0
     gust_model: str = "kuessner"
+    induced_flow: str = "none"
+    root_wall: bool = True
+
+    @property
+    def lifting_line(self) -> bool:
+        """True with ``induced_flow = "lifting-line"``."""
+        return self.induced_flow == "lifting-line"
 
     @property
     def quasi_steady(self) -> bool:

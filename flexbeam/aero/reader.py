@@ -15,7 +15,8 @@ Schema (SI units, angles in rad; see README for the full description)::
                         crossflow_drag?
     [[engines]]         name, member, node, direction
     [[controls]]        name, limits_rad? = [low, high]
-    [aerodynamics]      inflow_states? (0 = quasi-steady, at most 10), gust_model? ("kuessner" | "uniform")
+    [aerodynamics]      inflow_states? (0 = quasi-steady, at most 10), gust_model? ("kuessner" | "uniform"),
+                        induced_flow? ("none" | "lifting-line"), root_wall? (true)
     [flight]            airspeed_m_s?, density_kg_m3?, flight_path_angle_rad?, trim_controls?
 """
 from __future__ import annotations
@@ -26,8 +27,8 @@ from ..tomlcheck import Table, frozen, is_number, suggest, to_str
 from ..model import NodeRef
 from .airfoils import BUILTIN, AirfoilTable, builtin
 from .stall import LB89_TF, LB89_TP, DynamicStall
-from .data import (DEFAULT_ALPHA_STALL_RAD, Aerodynamics, Airfoil, Control, ControlEffect, Engine, Flight, Fuselage,
-                   LiftingSurface, RigidSurface)
+from .data import (DEFAULT_ALPHA_STALL_RAD, INDUCED_FLOW_MODELS, Aerodynamics, Airfoil, Control, ControlEffect,
+                   Engine, Flight, Fuselage, LiftingSurface, RigidSurface)
 from .inflow import MAX_STATES
 
 AERO_TOP_KEYS = ("airfoils", "surfaces", "rigid_surfaces", "fuselages", "engines", "controls",
@@ -45,7 +46,7 @@ _RIGID_KEYS = ("name", "member", "node", "airfoil", "chord_m", "span_m", "offset
 _FUSELAGE_KEYS = ("member", "radius_m", "friction_drag", "crossflow_drag")
 _ENGINE_KEYS = ("name", "member", "node", "direction")
 _CONTROL_KEYS = ("name", "limits_rad")
-_AERO_KEYS = ("inflow_states", "gust_model")
+_AERO_KEYS = ("inflow_states", "gust_model", "induced_flow", "root_wall")
 GUST_MODELS = ("kuessner", "uniform")
 #: The gust model of a file that does not name one.
 DEFAULT_GUST_MODEL = "kuessner"
@@ -207,7 +208,7 @@ def read_aero(top: Table, n_nodes: dict[str, int]) -> dict:
     surfaces = tuple(_surface(t, airfoils) for t in top.tables("surfaces", _SURFACE_KEYS))
     rigid = tuple(_rigid(t, airfoils) for t in top.tables("rigid_surfaces", _RIGID_KEYS))
     fus = tuple(_fuselage(t, n_nodes) for t in top.tables("fuselages", _FUSELAGE_KEYS))
-    inflow, gust_model = 0, DEFAULT_GUST_MODEL
+    inflow, gust_model, induced, wall = 0, DEFAULT_GUST_MODEL, "none", True
     if "aerodynamics" in top:
         at = top.table("aerodynamics", _AERO_KEYS)
         inflow = at.integer("inflow_states", 0)
@@ -224,6 +225,12 @@ def read_aero(top: Table, n_nodes: dict[str, int]) -> dict:
             raise at.error(f"gust_model must be one of {list(GUST_MODELS)}, got {gust_model!r}", "gust_model",
                            hint='"kuessner": gust lift lags by Kuessner\'s function (default); "uniform": '
                                 "the gust changes each strip's normalwash at once")
+        induced = at.string("induced_flow", "none")
+        if induced not in INDUCED_FLOW_MODELS:
+            raise at.error(f"induced_flow must be one of {list(INDUCED_FLOW_MODELS)}, got {induced!r}",
+                           "induced_flow", hint='"none": strip theory (default); "lifting-line": the strips\' '
+                                                "horseshoe vortices induce a flow at every strip")
+        wall = at.boolean("root_wall", True)
     engines = tuple(Engine(name=t.string("name"), at=NodeRef(t.string("member"), t.integer("node")),
                            direction=t.array("direction", (3,)))
                     for t in top.tables("engines", _ENGINE_KEYS))
@@ -243,5 +250,5 @@ def read_aero(top: Table, n_nodes: dict[str, int]) -> dict:
                         trim_controls=tuple(to_str(v, f"{ft.sub('trim_controls')}[{i}]", top.source)
                                             for i, v in enumerate(trim)))
     return {"aero": Aerodynamics(surfaces=surfaces, rigid_surfaces=rigid, fuselages=fus, inflow_states=inflow,
-                                 gust_model=gust_model),
+                                 gust_model=gust_model, induced_flow=induced, root_wall=wall),
             "engines": engines, "controls": tuple(controls), "flight": flight}

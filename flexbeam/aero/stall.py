@@ -203,13 +203,14 @@ def dynamic_moment(P, rows, alpha, f, cl, dcl_da, dcl_df, sec=None):
 
 def stall_equations(P, ef: dict, s):
     """Non-rate parts of the dynamic-stall equations of every strip (n, 2) (their rate part is
-    s'), with derivatives on the local (v2, v3, omega1, lambda_0, delta) (n, 2, 5) and on the
-    states (n, 2, 2).  ``ef`` is :func:`flexbeam.aero.strip.effective_flow` of all strips.
+    s'), with derivatives on the local strip variables (n, 2, 6) and on the
+    states (n, 2, 2).  ``ef`` is :func:`flexbeam.aero.strip.effective_flow` of all strips
+    (its columns: (v2, v3, omega1, lambda_0, delta, nu)).
     Strips without the model carry s' + s = 0 (their states stay zero)."""
     n = P.n
     dtype = np.result_type(s, ef["alpha"], ef["U"])
     r = np.array(s, dtype=dtype, copy=True)
-    dloc = np.zeros((n, 2, 5), dtype=dtype)
+    dloc = np.zeros((n, 2, ef["dU"].shape[1]), dtype=dtype)
     ds = np.zeros((n, 2, 2), dtype=dtype)
     ds[:, 0, 0] = ds[:, 1, 1] = 1.0
     bl = np.nonzero(P.bl)[0] if P.bl is not None else np.zeros(0, int)

@@ -39,6 +39,9 @@ import numpy as np
 
 from ..rotations import cross, skew
 
+N_LOCAL = 6
+"""Columns of the strip-local derivatives: (v2, v3, omega1, lambda_0, delta, nu)."""
+
 
 @dataclass(frozen=True, eq=False)
 class StripParams:
@@ -133,48 +136,61 @@ def atan2_cs(y, x):
     return np.arctan2(yr, xr) + 1j * (xr * np.imag(y) - yr * np.imag(x)) / r2
 
 
-def strip_alpha(P: StripParams, v, om, lam0):
-    """Angle of attack of every strip, rad: atan2(-(v3 + lambda_0 - omega1 b/2), v2), in (-pi, pi]."""
-    return atan2_cs(-(v[:, 2] + lam0 - om[:, 0] * P.b / 2), v[:, 1])
+def strip_alpha(P: StripParams, v, om, lam0, nu=None):
+    """Angle of attack of every strip, rad: atan2(-(v3 + lambda_0 - omega1 b/2 - nu), v2), in (-pi, pi]
+    (``nu``: the lifting line's induced normalwash at the three-quarter chord beyond the
+    quarter chord's, :mod:`flexbeam.aero.lifting_line`; None: none)."""
+    w = v[:, 2] + lam0 - om[:, 0] * P.b / 2
+    if nu is not None:
+        w = w - nu
+    return atan2_cs(-w, v[:, 1])
 
 
-def effective_flow(P: StripParams, rows, v2, v3, w1, lam0):
+def effective_flow(P: StripParams, rows, v2, v3, w1, lam0, nu=None):
     """Angle of attack and speed of the table model for the strips ``rows``, with their
-    derivatives on (v2, v3, omega1, lambda_0, delta) (the last column zero).
+    derivatives on the local (v2, v3, omega1, lambda_0, delta, nu) (:data:`N_LOCAL` columns;
+    delta's zero).
+
+    ``nu`` (n,) is the lifting line's induced normalwash at the three-quarter chord beyond the
+    one at the quarter chord (:mod:`flexbeam.aero.lifting_line`, m/s along a3); it enters the
+    angle of attack only, not the flow direction (None: zero).
 
     Returns
     -------
     dict
-        ``q`` = v3 + lambda_0, ``alpha`` = atan2(-(q - omega1 b/2), v2), ``U`` = |(v2, q)|,
-        and ``dq``, ``dalpha``, ``dU``, ``e_v2``, ``e_w1``, ``e_delta`` (m, 5).
+        ``q`` = v3 + lambda_0, ``alpha`` = atan2(-(q - omega1 b/2 - nu), v2), ``U`` = |(v2, q)|,
+        and ``dq``, ``dalpha``, ``dU``, ``e_v2``, ``e_w1``, ``e_delta`` (m, 6).
     """
     b = P.b[rows]
     v2, v3, w1, lam0 = v2[rows], v3[rows], w1[rows], lam0[rows]
     m = len(rows)
     q = v3 + lam0
     w = q - w1 * b / 2
+    if nu is not None:
+        w = w - nu[rows]
     alpha = atan2_cs(-w, v2)
     U = np.sqrt(v2 * v2 + q * q)
     Us = np.where(U != 0, U, 1.0)
     r2 = v2 * v2 + w * w
     r2 = np.where(r2 != 0, r2, 1.0)
     one, zero = np.ones(m), np.zeros(m)
-    e_v2 = np.stack([one, zero, zero, zero, zero], axis=1)
-    dq = np.stack([zero, one, zero, one, zero], axis=1)
-    dw = np.stack([zero, one, -b / 2, one, zero], axis=1)
+    e_v2 = np.stack([one, zero, zero, zero, zero, zero], axis=1)
+    dq = np.stack([zero, one, zero, one, zero, zero], axis=1)
+    dw = np.stack([zero, one, -b / 2, one, zero, -one], axis=1)
     return {"q": q, "alpha": alpha, "U": U, "dq": dq, "e_v2": e_v2,
-            "e_w1": np.stack([zero, zero, one, zero, zero], axis=1),
-            "e_delta": np.stack([zero, zero, zero, zero, one], axis=1),
+            "e_w1": np.stack([zero, zero, one, zero, zero, zero], axis=1),
+            "e_delta": np.stack([zero, zero, zero, zero, one, zero], axis=1),
             "dalpha": (w / r2)[:, None] * e_v2 - (v2 / r2)[:, None] * dw,
             "dU": (v2 / Us)[:, None] * e_v2 + (q / Us)[:, None] * dq}
 
 
-def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None):
+def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None, nu=None):
     """Table loads per unit density of the strips ``rows``: fa (m, 6) in the a frame, its
-    derivatives (m, 6, 5) with respect to (v2, v3, omega1, lambda_0, delta) and, with
-    dynamic stall, (m, 6) with respect to each strip's separation state f (zero elsewhere)."""
+    derivatives (m, 6, 6) with respect to the local (v2, v3, omega1, lambda_0, delta, nu) and,
+    with dynamic stall, (m, 6) with respect to each strip's separation state f (zero
+    elsewhere); then the circulation b U Cl (m,) and its derivatives (m, 6) and (m,)."""
     b, Cla = P.b[rows], P.Cla[rows]
-    ef = effective_flow(P, rows, v2, v3, w1, lam0)
+    ef = effective_flow(P, rows, v2, v3, w1, lam0, nu)
     dtype = np.result_type(v2, v3, w1, lam0, delta)
     v2, w1, delta = v2[rows], w1[rows], delta[rows]
     q, alpha, U = ef["q"], ef["alpha"], ef["U"]
@@ -219,7 +235,7 @@ def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None):
     dCd = der[1][:, None] * da + (2 * P.Cdd2[rows] * delta)[:, None] * e_dl
     dCm = der[2][:, None] * da + P.Cmd[rows][:, None] * e_dl
     col = lambda x: x[:, None]  # noqa: E731
-    d = np.zeros((m, 6, 5), dtype=fa.dtype)
+    d = np.zeros((m, 6, N_LOCAL), dtype=fa.dtype)
     d[:, 1] = col(b) * (dU * col(-Cl * q - Cd * v2)
                         + col(U) * (-dCl * col(q) - col(Cl) * dq - dCd * col(v2) - col(Cd) * e_v2))
     d[:, 2] = col(b) * (dU * col(Cl * v2 - Cd * q)
@@ -230,7 +246,8 @@ def _table_loads(P: StripParams, rows, v2, v3, w1, lam0, delta, stall=None):
     dstall[:, 1] = -b * U * q * dCl_df
     dstall[:, 2] = b * U * v2 * dCl_df
     dstall[:, 3] = c2 * U * U * dCm_df
-    return fa, d, dstall
+    circ = (b * U * Cl, col(b) * (dU * col(Cl) + col(U) * dCl), b * U * dCl_df)
+    return fa, d, dstall, circ
 
 
 def strip_velocity(P: StripParams, V, W, wind):
@@ -242,17 +259,91 @@ def strip_velocity(P: StripParams, V, W, wind):
 
 
 def local_to_host(P: StripParams, d) -> dict:
-    """Derivatives on the strip-local (v2, v3, omega1, lambda_0, delta), (n, m, 5), as
+    """Derivatives on the strip-local (v2, v3, omega1, lambda_0, delta, nu), (n, m, 6), as
     derivatives on host [V; Omega] ``dY`` (n, m, 6), host-frame wind ``dwind`` (n, m, 3),
-    ``dlam0`` and ``ddelta`` (n, m)."""
+    ``dlam0``, ``ddelta`` and ``dnu`` (n, m)."""
     Kv, Kw = P.kin_rows()
     dkin = np.stack([Kv[:, 1], Kv[:, 2], Kw[:, 0]], axis=1)  # (v2, v3, w1) per host [V; Omega]
     Rt = np.swapaxes(P.R, 1, 2)
     return {"dY": d[:, :, 0:3] @ dkin, "dwind": -(d[:, :, 0:2] @ Rt[:, 1:3, :]),
-            "dlam0": d[:, :, 3], "ddelta": d[:, :, 4]}
+            "dlam0": d[:, :, 3], "ddelta": d[:, :, 4], "dnu": d[:, :, 5]}
 
 
-def strip_loads(P: StripParams, V, W, wind, rho, delta, lam0, with_jacobian=False, stall=None):
+def _strip_eval(P: StripParams, V, W, wind, delta, lam0, with_jacobian, stall, nu):
+    """Loads per unit density in the a frame (n, 6) and the circulation (n,) of every strip,
+    with (``with_jacobian``) their local derivatives (n, 6, 6), (n, 6) and those on the
+    separation state f, (n, 6) and (n,)."""
+    v, om = strip_velocity(P, V, W, wind)
+    v2, v3, w1 = v[:, 1], v[:, 2], om[:, 0]
+    b, Cla = P.b, P.Cla
+    VT = np.sqrt(v2 * v2 + v3 * v3)
+    cl = P.Cl0 + P.Cld * delta
+    cm = P.Cm0 + P.Cmd * delta
+    cd = P.Cd0 + P.Cdd2 * delta * delta
+    q = v3 + lam0
+    c2 = 2 * b * b
+    fa = np.zeros((len(b), 6), dtype=np.result_type(v, lam0, delta, float if stall is None else stall,
+                                                    float if nu is None else nu))
+    if nu is None:  # seed Eqs. 24-25 as they stand
+        fa[:, 1] = b * (-cl * VT * v3 + Cla * q * q - cd * VT * v2)
+        fa[:, 2] = b * (cl * VT * v2 - Cla * v2 * (q - w1 * b / 2) - cd * VT * v3)
+        fa[:, 3] = c2 * (cm * VT * VT - P.Cma * VT * v3 - b * Cla / 8 * v2 * w1)
+        nu_ = 0.0
+    else:  # the lifting line's nu joins the angle of attack (magnitude), not the flow direction
+        nu_ = nu
+        fa[:, 1] = b * (-cl * VT * v3 + Cla * q * (q - nu) - cd * VT * v2)
+        fa[:, 2] = b * (cl * VT * v2 - Cla * v2 * (q - w1 * b / 2 - nu) - cd * VT * v3)
+        fa[:, 3] = c2 * (cm * VT * VT - P.Cma * VT * (v3 - nu) - b * Cla / 8 * v2 * w1)
+    circ = b * (cl * VT - Cla * (q - w1 * b / 2 - nu_))
+    rows = np.nonzero(P.itab >= 0)[0] if P.has_tables else None
+    if rows is not None:
+        fa_t, d_t, ds_t, circ_t = _table_loads(P, rows, v2, v3, w1, lam0 + 0 * v3, delta + 0 * v3, stall, nu)
+        fa[rows] = fa_t
+        circ = circ.astype(np.result_type(circ, circ_t[0]))
+        circ[rows] = circ_t[0]
+    out = {"fa": fa, "circ": circ}
+    if not with_jacobian:
+        return out
+    VTs = np.where(VT != 0, VT, 1.0)  # still air: V_T is not differentiable at 0, its products are
+    t2, t3 = v2 / VTs, v3 / VTs  # dVT/dv2, dVT/dv3
+    d = np.zeros((len(b), 6, N_LOCAL), dtype=fa.dtype)  # d fa / d (v2, v3, w1, lam0, delta, nu)
+    d[:, 1, 0] = b * (-cl * v3 * t2 - cd * (VT + v2 * t2))
+    d[:, 1, 1] = b * (-cl * (VT + v3 * t3) + Cla * (2 * q - nu_) - cd * v2 * t3)
+    d[:, 1, 3] = b * Cla * (2 * q - nu_)
+    d[:, 1, 4] = b * (-P.Cld * VT * v3 - 2 * P.Cdd2 * delta * VT * v2)
+    d[:, 1, 5] = -b * Cla * q
+    d[:, 2, 0] = b * (cl * (VT + v2 * t2) - Cla * (q - w1 * b / 2 - nu_) - cd * v3 * t2)
+    d[:, 2, 1] = b * (cl * v2 * t3 - Cla * v2 - cd * (VT + v3 * t3))
+    d[:, 2, 2] = b * Cla * v2 * b / 2
+    d[:, 2, 3] = -b * Cla * v2
+    d[:, 2, 4] = b * (P.Cld * VT * v2 - 2 * P.Cdd2 * delta * VT * v3)
+    d[:, 2, 5] = b * Cla * v2
+    d[:, 3, 0] = c2 * (2 * cm * VT * t2 - P.Cma * (v3 - nu_) * t2 - b * Cla / 8 * w1)
+    d[:, 3, 1] = c2 * (2 * cm * VT * t3 - P.Cma * (VT + (v3 - nu_) * t3))
+    d[:, 3, 2] = -c2 * b * Cla / 8 * v2
+    d[:, 3, 4] = c2 * P.Cmd * VT * VT
+    d[:, 3, 5] = c2 * P.Cma * VT
+    dc = np.zeros((len(b), N_LOCAL), dtype=d.dtype)
+    dc[:, 0] = b * cl * t2
+    dc[:, 1] = b * (cl * t3 - Cla)
+    dc[:, 2] = b * Cla * b / 2
+    dc[:, 3] = -b * Cla
+    dc[:, 4] = b * P.Cld * VT
+    dc[:, 5] = b * Cla
+    dst = np.zeros((len(b), 6, 2), dtype=fa.dtype)
+    dcs = np.zeros((len(b), 2), dtype=fa.dtype)
+    if rows is not None:
+        d[rows] = d_t
+        dst[rows, :, 1] = ds_t
+        dc = dc.astype(np.result_type(dc, circ_t[1]))
+        dc[rows] = circ_t[1]
+        dcs = dcs.astype(np.result_type(dcs, circ_t[2]))
+        dcs[rows, 1] = circ_t[2]
+    out.update(d=d, dstall=dst, dcirc=dc, dcirc_stall=dcs)
+    return out
+
+
+def strip_loads(P: StripParams, V, W, wind, rho, delta, lam0, with_jacobian=False, stall=None, nu=None):
     """Strip loads [f; m] (n, 6) at the host reference point, host frame (per unit length).
 
     Parameters
@@ -270,61 +361,49 @@ def strip_loads(P: StripParams, V, W, wind, rho, delta, lam0, with_jacobian=Fals
     stall : ndarray (n, 2), optional
         Dynamic-stall states (alpha_F, f) of the strips (:mod:`flexbeam.aero.stall`); used
         by the strips with ``P.bl``.
+    nu : ndarray (n,), optional
+        The lifting line's induced normalwash at the three-quarter chord beyond the quarter
+        chord's, m/s along a3 (:mod:`flexbeam.aero.lifting_line`): it changes the angle of
+        attack, not the direction of the flow.  None: strip theory (seed Eqs. 24-25 as they are).
 
     Returns
     -------
     loads : ndarray (n, 6)
     jac : dict, only if ``with_jacobian``
         ``dY`` (n, 6, 6) with respect to host [V; Omega], ``dwind`` (n, 6, 3),
-        ``dlam0`` (n, 6), ``drho`` (n, 6), ``ddelta`` (n, 6), ``dstall`` (n, 6, 2).
+        ``dlam0``, ``drho``, ``ddelta``, ``dnu`` (n, 6), ``dstall`` (n, 6, 2).
     """
-    v, om = strip_velocity(P, V, W, wind)
-    v2, v3, w1 = v[:, 1], v[:, 2], om[:, 0]
-    b, Cla = P.b, P.Cla
-    VT = np.sqrt(v2 * v2 + v3 * v3)
-    cl = P.Cl0 + P.Cld * delta
-    cm = P.Cm0 + P.Cmd * delta
-    cd = P.Cd0 + P.Cdd2 * delta * delta
-    q = v3 + lam0
-    c2 = 2 * b * b
-    # loads per unit density (they are linear in rho)
-    fa = np.zeros((len(b), 6), dtype=np.result_type(v, lam0, delta, float if stall is None else stall))
-    fa[:, 1] = b * (-cl * VT * v3 + Cla * q * q - cd * VT * v2)
-    fa[:, 2] = b * (cl * VT * v2 - Cla * v2 * (q - w1 * b / 2) - cd * VT * v3)
-    fa[:, 3] = c2 * (cm * VT * VT - P.Cma * VT * v3 - b * Cla / 8 * v2 * w1)
-    rows = np.nonzero(P.itab >= 0)[0] if P.has_tables else None
-    if rows is not None:
-        fa_t, d_t, ds_t = _table_loads(P, rows, v2, v3, w1, lam0 + 0 * v3, delta + 0 * v3, stall)
-        fa[rows] = fa_t
+    ev = _strip_eval(P, V, W, wind, delta, lam0, with_jacobian, stall, nu)
     G = P.to_host()
-    unit = np.einsum("nij,nj->ni", G, fa)
+    unit = np.einsum("nij,nj->ni", G, ev["fa"])
     loads = rho * unit
     if not with_jacobian:
         return loads
-
-    VTs = np.where(VT != 0, VT, 1.0)  # still air: V_T is not differentiable at 0, its products are
-    t2, t3 = v2 / VTs, v3 / VTs  # dVT/dv2, dVT/dv3
-    d = np.zeros((len(b), 6, 5), dtype=fa.dtype)  # d fa / d (v2, v3, w1, lam0, delta)
-    d[:, 1, 0] = b * (-cl * v3 * t2 - cd * (VT + v2 * t2))
-    d[:, 1, 1] = b * (-cl * (VT + v3 * t3) + 2 * Cla * q - cd * v2 * t3)
-    d[:, 1, 3] = b * 2 * Cla * q
-    d[:, 1, 4] = b * (-P.Cld * VT * v3 - 2 * P.Cdd2 * delta * VT * v2)
-    d[:, 2, 0] = b * (cl * (VT + v2 * t2) - Cla * (q - w1 * b / 2) - cd * v3 * t2)
-    d[:, 2, 1] = b * (cl * v2 * t3 - Cla * v2 - cd * (VT + v3 * t3))
-    d[:, 2, 2] = b * Cla * v2 * b / 2
-    d[:, 2, 3] = -b * Cla * v2
-    d[:, 2, 4] = b * (P.Cld * VT * v2 - 2 * P.Cdd2 * delta * VT * v3)
-    d[:, 3, 0] = c2 * (2 * cm * VT * t2 - P.Cma * v3 * t2 - b * Cla / 8 * w1)
-    d[:, 3, 1] = c2 * (2 * cm * VT * t3 - P.Cma * (VT + v3 * t3))
-    d[:, 3, 2] = -c2 * b * Cla / 8 * v2
-    d[:, 3, 4] = c2 * P.Cmd * VT * VT
-    dst = np.zeros((len(b), 6, 2), dtype=fa.dtype)
-    if rows is not None:
-        d[rows] = d_t
-        dst[rows, :, 1] = ds_t
-    out = local_to_host(P, rho * (G @ d))
-    out.update(drho=unit, dstall=rho * (G @ dst))
+    out = local_to_host(P, rho * (G @ ev["d"]))
+    out.update(drho=unit, dstall=rho * (G @ ev["dstall"]))
     return loads, out
+
+
+def strip_circulation(P: StripParams, V, W, wind, delta, lam0, with_jacobian=False, stall=None, nu=None):
+    """Circulation of every strip's lift, m^2/s (Kutta-Joukowski: lift per unit span = rho U Gamma).
+
+    The circulatory part of the loads of :func:`strip_loads` (same arguments): linear model
+    b (cl V_T - Cl_a (v3 + lambda_0 - omega1 b/2 - nu)), tables b U Cl(alpha) (with the dynamic
+    lift on strips with dynamic stall).  Positive for lift along +a3, i.e. a bound vortex along +a1.
+
+    Returns
+    -------
+    gamma : ndarray (n,)
+    jac : dict, only if ``with_jacobian``
+        ``dY`` (n, 6), ``dwind`` (n, 3), ``dlam0``, ``ddelta``, ``dnu`` (n,), ``dstall`` (n, 2).
+    """
+    ev = _strip_eval(P, V, W, wind, delta, lam0, with_jacobian, stall, nu)
+    if not with_jacobian:
+        return ev["circ"]
+    d = local_to_host(P, ev["dcirc"][:, None, :])
+    out = {k: v[:, 0] for k, v in d.items()}
+    out["dstall"] = ev["dcirc_stall"]
+    return ev["circ"], out
 
 
 def rate_rows(P: StripParams, wind: np.ndarray, n_dir: int) -> tuple[np.ndarray, np.ndarray]:

@@ -138,8 +138,11 @@ def test_counts_single_beam():
     assert L.n_eq == 12 * 7 + 3 * 7 + 6 * 8 + 3
 
 
-def aero_model(kind: str, inflow: int, gust_model: str = "kuessner") -> Aircraft:
-    """The multi-member model with strips (flap), a fuselage, a rigid fin (rudder) and an engine."""
+def aero_model(kind: str, inflow: int, gust_model: str = "kuessner", induced: str = "none",
+               stall: bool = False) -> Aircraft:
+    """The multi-member model with strips (flap), a fuselage, a rigid fin (rudder) and an engine;
+    ``induced``: the ``induced_flow`` model; ``stall``: the first surface with the NACA 0012 table
+    and dynamic stall."""
     from flexbeam.aero.data import (Aerodynamics, Airfoil, Control, ControlEffect, Engine, Flight,
                                     Fuselage, LiftingSurface, RigidSurface)
 
@@ -153,7 +156,15 @@ def aero_model(kind: str, inflow: int, gust_model: str = "kuessner") -> Aircraft
     fus = (Fuselage("tail", np.array([0.1, 0.3, 0.3, 0.05]), 0.01, 1.1),)
     fin = (RigidSurface("fin", NodeRef("wing", 9), af, 0.5, 1.3, np.array([0.2, -0.1, 0.6]),
                         np.array([0.1, 0.2, 1.0]), control=ControlEffect("rudder", 0.9, -0.1)),)
-    return replace(base, aero=Aerodynamics(surfaces, fin, fus, inflow_states=inflow, gust_model=gust_model),
+    if stall:
+        from flexbeam.aero.airfoils import naca0012_sk1981
+        from flexbeam.aero.stall import DynamicStall
+
+        t = naca0012_sk1981()
+        surfaces = (replace(surfaces[0], airfoil=Airfoil("naca0012", Cl_alpha=t.lift_slope(), table=t),
+                            dynamic_stall=DynamicStall()),) + surfaces[1:]
+    return replace(base, aero=Aerodynamics(surfaces, fin, fus, inflow_states=inflow, gust_model=gust_model,
+                                           induced_flow=induced),
                    engines=(Engine("motor", NodeRef("arc", 4), np.array([1.0, 0.1, 0.0])),),
                    controls=(Control("flap"), Control("rudder")),
                    flight=Flight(airspeed=15.0, density=0.5, trim_controls=("flap",)))
@@ -181,6 +192,36 @@ def test_aero_jacobians_match_complex_step(kind, inflow, axes, gust, rng):
     skip = () if L.n_dir == 3 else (*range(L.u_wind.start, L.u_wind.stop),
                                     *range(L.u_station_wind.start, L.u_station_wind.stop))
     assert_jacobians(s, xd, x, u, 1e-11, skip)  # no wind input without the three axes
+
+
+@pytest.mark.parametrize("kind,inflow,axes,gust,stall", [
+    ("clamped", 4, False, "kuessner", False), ("free", 0, False, "kuessner", False),
+    ("free", 4, True, "uniform", False), ("clamped", 4, False, "kuessner", True), ("free", 4, False, "kuessner", True)])
+def test_lifting_line_jacobians_match_complex_step(kind, inflow, axes, gust, stall, rng):
+    """The lifting line (flexbeam/aero/lifting_line.py) on the same model: its circulation,
+    induced-velocity unknowns and equations in dR/dx, dR/dxdot (the induced normalwash's rate
+    in Peters' inflow) and dR/du, with and without inflow, the gust lag, tables and dynamic
+    stall.  The influence coefficients come from the real part of the state (frozen geometry),
+    in the residual's complex step as in its Jacobian; what the geometry's own derivative adds is
+    measured in tests/verification/test_lifting_line_geometry.py."""
+    s = System(aero_model(kind, inflow, gust, induced="lifting-line", stall=stall), inertial_axes=axes)
+    L = s.layout
+    assert L.n_ll == s.aero.am.strips.n > 0 and (L.n_stall > 0) == (stall and inflow > 0)
+    x = 0.3 * rng.normal(size=L.n_x)
+    x[L.node_vars()[:, 0:3].ravel()] += np.tile([12.0, 3.0, -1.0], L.n_nodes)
+    x[L.ll_vars()[:, 0]] += 5.0 * rng.normal(size=L.n_ll)  # circulations, m^2/s
+    if L.n_stall:
+        L.stall(x)[:, 1] = rng.uniform(0.2, 1.0, L.n_stall_strips)
+    xd = rng.normal(size=L.n_x)
+    u = rng.normal(size=L.n_u)
+    u[L.u_density] = 0.7
+    if L.n_dir != 3:
+        u[L.u_wind] = 0.0
+        u[L.u_station_wind] = 0.0
+    skip = () if L.n_dir == 3 else (*range(L.u_wind.start, L.u_wind.stop),
+                                    *range(L.u_station_wind.start, L.u_station_wind.stop))
+    assert np.abs(s.f(x, u)[L.ll_eqs().ravel()]).max() > 1.0  # the equations are not trivially met
+    assert_jacobians(s, xd, x, u, 1e-11, skip)
 
 
 @pytest.mark.parametrize("glide", [False, True])

@@ -1,0 +1,186 @@
+"""Rigid planar wings for the lifting-line verification: builders and reference solvers.
+
+``half_wing`` builds a clamped half wing on a tunnel wall (the wall's image vortices make the
+full wing), stiff enough that the air loads leave the geometry as built, quasi-steady strips of
+slope 2 pi; ``vlm`` is an independent steady vortex-lattice solver (horseshoe vortices on the
+panels' quarter chords, control points at their three-quarter chords, Katz & Plotkin 2001
+[KP01] sec. 12.3) used as the three-dimensional reference; ``glauert`` is Prandtl's
+lifting-line equation by Glauert's Fourier series, the classical reference for Prandtl's
+limit of the kernel; ``trefftz_drag`` the induced drag from the trailing vortices alone.
+"""
+from __future__ import annotations
+
+
+import numpy as np
+
+from flexbeam import System
+from flexbeam.aero.data import Aerodynamics, Airfoil, Flight, LiftingSurface
+from flexbeam.model import Aircraft, Boundary, Member, NodeRef, Polyline, Section
+from flexbeam.rotations import rotvec_exp
+from flexbeam.static import solve_static
+
+STIFF = Section.from_properties("stiff", GJ=1e10, EI2=1e10, EI3=1e10, mass_per_length=1.0, EA=1e12, GA2=1e12,
+                                GA3=1e12)
+
+
+def cosine_stations(n: int, semispan: float) -> np.ndarray:
+    """Spanwise stations 0..semispan clustered toward the tip (half-cosine spacing), m."""
+    return semispan * np.sin(0.5 * np.pi * np.arange(n + 1) / n)
+
+
+def half_wing(y: np.ndarray, chord, *, sweep_rad: float = 0.0, alpha_rad: float = 0.05, speed: float = 10.0,
+              induced: str = "lifting-line", inflow_states: int = 0, section: Section = STIFF,
+              wall: bool = True, gravity=(0.0, 0.0, 0.0), z=None) -> Aircraft:
+    """A clamped half wing from the root (y = 0) to the tip (y = -semispan) along the stations ``y``
+    (m, 0 first), one element per station interval, chord ``chord(y_mid)`` (m) per element, the
+    quarter-chord line (beam axis) swept back by ``sweep_rad`` and raised to the heights ``z`` (m,
+    default 0), at incidence ``alpha_rad`` about each element's axis; x forward, z up; the
+    tunnel's wind blows along -x at ``speed``."""
+    pts = np.stack([-np.abs(y) * np.tan(sweep_rad), -np.asarray(y, float),
+                    np.zeros(len(y)) if z is None else np.asarray(z, float)], axis=1)
+    n = len(y) - 1
+    mids = 0.5 * (y[1:] + y[:-1])
+    wing = Member("wing", Polyline(pts, (1,) * n, np.zeros(n + 1)), (section,) * n)
+    af = Airfoil("flat", Cl_alpha=2 * np.pi)
+    surfaces = tuple(LiftingSurface("wing", af, float(chord(mids[i])), elastic_axis=0.25, aerodynamic_center=0.25,
+                                    elements=(i + 1, i + 1), incidence=alpha_rad) for i in range(n))
+    return Aircraft("half wing", (wing,), Boundary("clamped", NodeRef("wing", 1)), gravity=np.asarray(gravity, float),
+                    aero=Aerodynamics(surfaces=surfaces, inflow_states=inflow_states, induced_flow=induced,
+                                      root_wall=wall),
+                    flight=Flight(airspeed=speed, density=1.0))
+
+
+def steady(ac: Aircraft):
+    """Static equilibrium in the tunnel; returns (system, x, u)."""
+    res = solve_static(ac)
+    assert res.converged
+    return res.system, res.x, res.u
+
+
+def strip_force(system: System, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Total aerodynamic force of the strips (N, file frame): the element loads per unit length
+    turned into the file frame by the undeformed mid-length frames (the wings are rigid) times
+    the element lengths."""
+    L, m = system.layout, system.mesh
+    ya, yb = system._element_z(x)
+    z = 0.5 * (ya + yb)
+    llv = L.lifting_line(x) if L.n_ll else None
+    ext = system.aero.element_loads(z, u, system._lam(x), g=system._gst(x), s=system._stl(x),
+                                    ll=None if llv is None else llv[1:])
+    C = m.C_start @ rotvec_exp(m.k, 0.5 * m.dl)
+    return np.einsum("eij,ej->i", C, ext[:, :3] * m.dl[:, None])
+
+
+def trefftz_drag(edges_y: np.ndarray, gamma: np.ndarray, wall: bool = True) -> float:
+    """Induced drag per unit density of a planar wing from its Trefftz plane (N / (kg/m^3)):
+    the trailing vortices of a piecewise-constant span load Gamma_j between the stations
+    ``edges_y`` (m) as two-dimensional point vortices, their normalwash at the strips'
+    mid-points, D = 1/2 sum Gamma_j w_j dy_j (Katz & Plotkin 2001 sec. 8.2); ``wall``: with the
+    mirror image in y = 0 (the returned drag is the half wing's)."""
+    y = np.asarray(edges_y, float)
+    g = np.asarray(gamma, float)
+    strength = np.zeros(len(y))
+    strength[:-1] += g
+    strength[1:] -= g
+    ym = 0.5 * (y[1:] + y[:-1])
+    w = np.sum(strength[None, :] / (2 * np.pi * (ym[:, None] - y[None, :])), axis=1)
+    if wall:
+        w -= np.sum(strength[None, :] / (2 * np.pi * (ym[:, None] + y[None, :])), axis=1)
+    return abs(0.5 * float(np.sum(g * w * np.diff(y))))
+
+
+def glauert(chord, semispan: float, alpha_rad: float, n_terms: int = 40, slope: float = 2 * np.pi):
+    """Prandtl's lifting-line equation solved by Glauert's Fourier series (Glauert 1926, ch. XI;
+    Anderson 2017 [A17] sec. 5.3.2) for a symmetric wing: Gamma = 2 b U sum A_n sin(n theta),
+    y = (b/2) cos(theta), odd n, collocation at n_terms stations.  ``chord(y)`` (m, |y| <=
+    semispan).  Returns (C_L / alpha, e, span load function Gamma(y) / U)."""
+    b = 2.0 * semispan
+    n = 2 * np.arange(n_terms) + 1
+    th = (np.arange(n_terms) + 0.5) * (0.5 * np.pi) / n_terms
+    c = chord(semispan * np.cos(th))
+    M = np.sin(np.outer(th, n)) * (4 * b / (slope * c))[:, None] + n[None, :] * np.sin(np.outer(th, n)) / np.sin(th)[:, None]
+    An = np.linalg.solve(M, alpha_rad * np.ones(n_terms))
+    yq = np.linspace(-semispan, semispan, 2001)
+    area = float(np.sum(0.5 * (chord(yq[1:]) + chord(yq[:-1])) * np.diff(yq)))
+    AR = b * b / area
+    CL = np.pi * AR * An[0]
+    delta = float(np.sum(n[1:] * (An[1:] / An[0]) ** 2))
+
+    def load(y):
+        t = np.arccos(np.clip(np.asarray(y) / semispan, -1, 1))
+        return 2 * b * np.sin(np.outer(t, n)) @ An
+
+    return CL / alpha_rad, 1.0 / (1.0 + delta), load
+
+
+def lift_coefficient(system: System, x: np.ndarray, speed: float) -> float:
+    """C_L of the full wing (half wing and its image) from the circulations: 2 sum Gamma dl / (U S)."""
+    gam, _, _ = system.layout.lifting_line(x)
+    am = system.aero.am
+    dl = system.mesh.dl[am.strip_elems]
+    area = float(np.sum(2 * am.strips.b * dl))
+    return 2.0 * float(np.sum(gam * dl)) / (speed * area)
+
+
+# ---------------------------------------------------------------------- independent VLM
+def _segment(P, A, B):
+    r1, r2 = P - A, P - B
+    c = np.cross(r1, r2)
+    cc = np.sum(c * c, axis=-1)
+    r0 = B - A
+    k = np.einsum("...i,...i->...", r0, r1 / np.linalg.norm(r1, axis=-1)[..., None]
+                  - r2 / np.linalg.norm(r2, axis=-1)[..., None])
+    return c * np.where(cc > 1e-20, k / np.where(cc > 1e-20, cc, 1.0), 0.0)[..., None] / (4 * np.pi)
+
+
+def _leg(P, A, t):
+    r = P - A
+    c = np.cross(t, r)
+    cc = np.sum(c * c, axis=-1)
+    k = 1.0 + np.einsum("...i,...i->...", t, r) / np.linalg.norm(r, axis=-1)
+    return c * np.where(cc > 1e-20, k / np.where(cc > 1e-20, cc, 1.0), 0.0)[..., None] / (4 * np.pi)
+
+
+def vlm(quarter, chord, n_chord: int, alpha_rad: float, wall: bool = True):
+    """Steady vortex lattice of a thin wing at angle of attack ``alpha_rad`` (small angle: the
+    free stream U (1, 0, alpha), wake along +x, which is downstream here), z up.
+
+    Strip j lies between the quarter-chord points ``quarter[j]`` and ``quarter[j + 1]`` (m, 3;
+    a non-planar wing has its strips tilted about x) with the streamwise chord ``chord[j]``
+    (m), cut into ``n_chord`` panels; each panel has a horseshoe vortex on its quarter chord
+    and its control point at its three-quarter chord, with the flow tangency U_inf . n + v . n = 0
+    there (n the strip's normal).  ``wall``: the wing's image in the plane y = 0.  Returns (C_L
+    per unit U: the circulations' force rho U_inf x Gamma (B - A) along z over q S, the strips'
+    circulations per unit U summed over the chord (m,), m).
+    """
+    Q = np.asarray(quarter, float)
+    ch = np.asarray(chord, float)
+    f = np.linspace(0, 1, n_chord + 1)
+    ex = np.array([1.0, 0.0, 0.0])
+    A, B, P, area = [], [], [], []
+    for i in range(len(ch)):
+        la, lb = Q[i] - 0.25 * ch[i] * ex, Q[i + 1] - 0.25 * ch[i] * ex
+        for j in range(n_chord):
+            dc = (f[j + 1] - f[j]) * ch[i]
+            a0, b0 = la + f[j] * ch[i] * ex, lb + f[j] * ch[i] * ex
+            A.append(a0 + 0.25 * dc * ex)
+            B.append(b0 + 0.25 * dc * ex)
+            P.append(0.5 * (a0 + b0) + 0.75 * dc * ex)
+            area.append(abs(Q[i + 1, 1] - Q[i, 1]) * dc)  # projected on the plane z = 0
+    A, B, P = np.array(A), np.array(B), np.array(P)
+    normal = np.cross(ex, B - A)
+    normal *= np.sign(normal[:, 2])[:, None] / np.linalg.norm(normal, axis=1)[:, None]  # upward
+
+    def hs(P, A, B):
+        return _segment(P[:, None], A[None], B[None]) + _leg(P[:, None], B[None], ex) - _leg(P[:, None], A[None], ex)
+
+    V = hs(P, A, B)
+    if wall:
+        mirror = np.array([1.0, -1.0, 1.0])
+        V = V - hs(P, A * mirror, B * mirror)
+    M = np.einsum("pkj,pj->pk", V, normal)
+    free = np.array([1.0, 0.0, alpha_rad])
+    G = np.linalg.solve(M, -(normal @ free))
+    lift = np.cross(free, B - A)[:, 2] * G  # per rho U^2 (G per unit U)
+    CL = 2.0 * abs(np.sum(lift)) / np.sum(area)
+    return CL, G.reshape(len(ch), n_chord).sum(axis=1)
