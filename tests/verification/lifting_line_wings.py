@@ -10,7 +10,6 @@ limit of the kernel; ``trefftz_drag`` the induced drag from the trailing vortice
 """
 from __future__ import annotations
 
-
 import numpy as np
 
 from flexbeam import System
