@@ -308,11 +308,12 @@ class LiftingLine:
         TA, TB = geom.trailing[ia], geom.trailing[ib]
         Pp = points[:, None, :]
         rc = np.asarray(core, float)[:, None]
-        v = horseshoe_velocity(Pp, A[None], B[None], tA[None], tB[None], TA[None], TB[None], rc)
-        if skip_bound is not None:
+        v = horseshoe_velocity(Pp, A[None], B[None], tA[None], tB[None], TA[None], TB[None], rc, bound=False)
+        bound = segment_velocity(Pp, A[None], B[None], rc)
+        if skip_bound is not None:  # (left out, not subtracted: it may be large near its own line)
             own = np.nonzero(skip_bound >= 0)[0]
-            k = skip_bound[own]
-            v[own, k] -= segment_velocity(points[own], A[k], B[k], rc[own, 0])
+            bound[own, skip_bound[own]] = 0.0
+        v = v + bound
         if self.wall is not None:
             point, normal = self.wall
             Ai, Bi, TAi, TBi = (reflect(p, point, normal) for p in (A, B, TA, TB))

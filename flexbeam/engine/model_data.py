@@ -18,6 +18,7 @@ import numpy as np
 
 from . import datafile
 from .aero_data import aero_arrays
+from .induced_data import lifting_line_arrays
 
 #: Version of the "sys.*"/"mesh.*"/"pattern.*" array set (checked by model.c).
 FORMAT = 1
@@ -85,6 +86,7 @@ def model_arrays(system, u_ref: np.ndarray | None = None) -> dict[str, np.ndarra
         "sys.n_gust": i32(L.n_gust),  # Kuessner gust-lag states per strip (after the inflow states)
         # dynamic-stall states per strip with the model, and those strips' count (after the gust lag)
         "sys.n_stall": i32(L.n_stall), "sys.n_stall_strips": i32(L.n_stall_strips),
+        "sys.n_ll": i32(L.n_ll),  # the lifting line's strips (5 unknowns each, after the stall states)
         "sys.root": i32(system.root), "sys.clamped": i32(system.clamped),
         "sys.norm_row": i32(-1 if system.norm_row is None else system.norm_row),
         "sys.has_aero": i32(system.aero is not None),
@@ -108,6 +110,7 @@ def model_arrays(system, u_ref: np.ndarray | None = None) -> dict[str, np.ndarra
     out["sys.E0"] = _csc_values(system._E0, keys, L.n_eq, "E0")
     if system.aero is not None:
         out.update(aero_arrays(system))
+        out.update(lifting_line_arrays(system))
     return out
 
 

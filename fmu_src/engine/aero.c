@@ -8,6 +8,8 @@
 #include <string.h>
 
 #define FB_PI 3.14159265358979323846
+/* Columns of the strip-local derivatives: (v2, v3, omega1, lambda_0, delta, nu) (strip.N_LOCAL). */
+#define FB_LOCAL 6
 
 /* ------------------------------------------------------------------ small helpers */
 
@@ -169,14 +171,22 @@ typedef struct stall_in {
     double f;                     /* separation state */
 } stall_in;
 
-/* Table loads per unit density fa (a frame) of strip i and d fa / d(v2, v3, w1, lam0, delta):
+/* The circulation of a strip's lift (flexbeam.aero.strip.strip_circulation) and its derivatives on
+ * the local (v2, v3, w1, lam0, delta, nu) and on the separation state f. */
+typedef struct strip_circ {
+    double gamma, dloc[FB_LOCAL], df;
+} strip_circ;
+
+/* Table loads per unit density fa (a frame) of strip i and d fa / d(v2, v3, w1, lam0, delta, nu):
  * flexbeam.aero.strip._table_loads; with st (dynamic stall) the lift Cl_dyn, the moment Cm_dyn
- * (flexbeam.aero.stall.dynamic_lift, dynamic_moment) and dfl = d fa / d f. */
+ * (flexbeam.aero.stall.dynamic_lift, dynamic_moment) and dfl = d fa / d f; the circulation b U Cl
+ * into C (may be NULL).  nu: the lifting line's three-quarter-chord excess (0 without). */
 static void table_loads(const fb_strips *P, int i, double v2, double v3, double w1, double lam0, double delta,
-                        const stall_in *st, double fa[6], double d[6][5], double dfl[6])
+                        double nu, const stall_in *st, double fa[6], double d[6][FB_LOCAL], double dfl[6],
+                        strip_circ *C)
 {
     const double b = P->b[i], Cla = P->Cla[i];
-    const double q = v3 + lam0, w = q - w1 * b / 2;
+    const double q = v3 + lam0, w = q - w1 * b / 2 - nu;
     const double alpha = atan2(-w, v2), U = sqrt(v2 * v2 + q * q);
     double val[3], der[3];
     table_eval(P, P->itab[i], P->tab_y, P->tab_m, alpha, val, der);
@@ -212,9 +222,14 @@ static void table_loads(const fb_strips *P, int i, double v2, double v3, double 
     const double Us = U != 0.0 ? U : 1.0;
     double r2 = v2 * v2 + w * w;
     if (r2 == 0.0) r2 = 1.0;
-    const double e_v2[5] = {1, 0, 0, 0, 0}, e_w1[5] = {0, 0, 1, 0, 0}, e_dl[5] = {0, 0, 0, 0, 1};
-    const double dq[5] = {0, 1, 0, 1, 0}, dw[5] = {0, 1, -b / 2, 1, 0};
-    for (int c = 0; c < 5; c++) {
+    const double e_v2[FB_LOCAL] = {1, 0, 0, 0, 0, 0}, e_w1[FB_LOCAL] = {0, 0, 1, 0, 0, 0};
+    const double e_dl[FB_LOCAL] = {0, 0, 0, 0, 1, 0};
+    const double dq[FB_LOCAL] = {0, 1, 0, 1, 0, 0}, dw[FB_LOCAL] = {0, 1, -b / 2, 1, 0, -1};
+    if (C) {
+        C->gamma = b * U * Cl;
+        C->df = b * U * dCl_df;
+    }
+    for (int c = 0; c < FB_LOCAL; c++) {
         const double da = (w / r2) * e_v2[c] - (v2 / r2) * dw[c];
         const double dU = (v2 / Us) * e_v2[c] + (q / Us) * dq[c];
         const double dCl = der[0] * da + Cld * e_dl[c];
@@ -224,6 +239,7 @@ static void table_loads(const fb_strips *P, int i, double v2, double v3, double 
         d[1][c] = b * (dU * (-Cl * q - Cd * v2) + U * (-dCl * q - Cl * dq[c] - dCd * v2 - Cd * e_v2[c]));
         d[2][c] = b * (dU * (Cl * v2 - Cd * q) + U * (dCl * v2 + Cl * e_v2[c] - dCd * q - Cd * dq[c]));
         d[3][c] = c2 * (dCm * U * U + 2 * Cm * U * dU - b * Cla / 8 * (w1 * e_v2[c] + v2 * e_w1[c]));
+        if (C) C->dloc[c] = b * (dU * Cl + U * dCl);
     }
     for (int r = 0; r < 6; r++) dfl[r] = 0.0;
     dfl[1] = -b * U * q * dCl_df;
@@ -503,6 +519,7 @@ typedef struct strip_jac {
     double dwind[6][3];   /* d loads / d host-frame wind */
     double dlam0[6], drho[6], ddelta[6];
     double dstall[6];     /* d loads / d f (dynamic stall; zero without) */
+    double dnu[6];        /* d loads / d nu (the lifting line's three-quarter-chord excess) */
 } strip_jac;
 
 /* strip_velocity: v = R^T (V - wind + W x r_mc), om = R^T W. */
@@ -534,9 +551,45 @@ static void to_host(const fb_strips *P, int i, double G[6][6])
         }
 }
 
-/* strip_loads of one strip: loads[6] (host frame), optionally its Jacobian. */
+/* Rows (v2, v3, w1) per host [V; Omega] of strip i (Kv[1], Kv[2], Kw[0] of StripParams.kin_rows). */
+static void kin_rows3(const fb_strips *P, int i, double dkin[3][6])
+{
+    const double *R = P->R + 9 * i;
+    double S[3][3];
+    skew3(P->r_mc + 3 * i, S);
+    for (int row = 0; row < 2; row++) {
+        const int c = row + 1; /* column a2 or a3 of R */
+        for (int j = 0; j < 3; j++) {
+            dkin[row][j] = R[3 * j + c];
+            dkin[row][3 + j] = -(R[c] * S[0][j] + R[3 + c] * S[1][j] + R[6 + c] * S[2][j]);
+        }
+    }
+    for (int j = 0; j < 3; j++) {
+        dkin[2][j] = 0.0;
+        dkin[2][3 + j] = R[3 * j];
+    }
+}
+
+/* local_to_host of one row of local derivatives dl (v2, v3, w1, ...): dY (6) on host [V; Omega]
+ * and dwind (3) on the host-frame wind. */
+static void local_row_to_host(const fb_strips *P, int i, const double dkin[3][6], const double *dl, double *dY,
+                              double *dwind)
+{
+    const double *R = P->R + 9 * i;
+    for (int c = 0; c < 6; c++) dY[c] = dl[0] * dkin[0][c] + dl[1] * dkin[1][c] + dl[2] * dkin[2][c];
+    for (int j = 0; j < 3; j++) dwind[j] = -(dl[0] * R[3 * j + 1] + dl[1] * R[3 * j + 2]);
+}
+
+/* strip_loads of one strip: loads[6] (host frame), optionally its Jacobian J and its circulation C
+ * (with host derivatives; flexbeam.aero.strip._strip_eval).  nu: the lifting line's
+ * three-quarter-chord excess (NULL: strip theory, seed Eqs. 24-25 as they stand). */
+typedef struct strip_circ_host {
+    double gamma, dY[6], dwind[3], dlam0, ddelta, dnu, dstall;
+} strip_circ_host;
+
 static void strip_loads(const fb_strips *P, int i, const double *V, const double *W, const double *wind,
-                        double rho, double delta, double lam0, const stall_in *st, double *loads, strip_jac *J)
+                        double rho, double delta, double lam0, const stall_in *st, const double *nu, double *loads,
+                        strip_jac *J, strip_circ_host *CH)
 {
     double v[3], om[3];
     strip_velocity(P, i, V, W, wind, v, om);
@@ -548,13 +601,22 @@ static void strip_loads(const fb_strips *P, int i, const double *V, const double
     const double cd = P->Cd0[i] + P->Cdd2[i] * delta * delta;
     const double q = v3 + lam0;
     const double c2 = 2 * b * b;
+    const double nu_ = nu ? *nu : 0.0;
     double fa[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    fa[1] = b * (-cl * VT * v3 + Cla * q * q - cd * VT * v2);
-    fa[2] = b * (cl * VT * v2 - Cla * v2 * (q - w1 * b / 2) - cd * VT * v3);
-    fa[3] = c2 * (cm * VT * VT - Cma * VT * v3 - b * Cla / 8 * v2 * w1);
-    double dt[6][5] = {{0.0}}, dfl[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    if (!nu) {
+        fa[1] = b * (-cl * VT * v3 + Cla * q * q - cd * VT * v2);
+        fa[2] = b * (cl * VT * v2 - Cla * v2 * (q - w1 * b / 2) - cd * VT * v3);
+        fa[3] = c2 * (cm * VT * VT - Cma * VT * v3 - b * Cla / 8 * v2 * w1);
+    } else { /* nu joins the angle of attack (magnitude), not the flow direction */
+        fa[1] = b * (-cl * VT * v3 + Cla * q * (q - nu_) - cd * VT * v2);
+        fa[2] = b * (cl * VT * v2 - Cla * v2 * (q - w1 * b / 2 - nu_) - cd * VT * v3);
+        fa[3] = c2 * (cm * VT * VT - Cma * VT * (v3 - nu_) - b * Cla / 8 * v2 * w1);
+    }
+    strip_circ C = {0.0, {0.0}, 0.0};
+    C.gamma = b * (cl * VT - Cla * (q - w1 * b / 2 - nu_));
+    double dt[6][FB_LOCAL] = {{0.0}}, dfl[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     const int tabled = P->itab[i] >= 0;
-    if (tabled) table_loads(P, i, v2, v3, w1, lam0, delta, st, fa, dt, dfl);
+    if (tabled) table_loads(P, i, v2, v3, w1, lam0, delta, nu_, st, fa, dt, dfl, &C);
     double G[6][6], unit[6];
     to_host(P, i, G);
     for (int r = 0; r < 6; r++) {
@@ -563,54 +625,61 @@ static void strip_loads(const fb_strips *P, int i, const double *V, const double
         unit[r] = s;
         loads[r] = rho * s;
     }
-    if (!J) return;
+    if (CH) CH->gamma = C.gamma;
+    if (!J && !CH) return;
     const double VTs = VT != 0.0 ? VT : 1.0; /* still air: V_T is not differentiable at 0, its products are */
     const double t2 = v2 / VTs, t3 = v3 / VTs;
     const double Cld = P->Cld[i], Cdd2 = P->Cdd2[i], Cmd = P->Cmd[i];
-    double d[6][5];
+    double dkin[3][6];
+    kin_rows3(P, i, dkin);
+    if (CH) {
+        if (!tabled) {
+            C.dloc[0] = b * cl * t2;
+            C.dloc[1] = b * (cl * t3 - Cla);
+            C.dloc[2] = b * Cla * b / 2;
+            C.dloc[3] = -b * Cla;
+            C.dloc[4] = b * Cld * VT;
+            C.dloc[5] = b * Cla;
+        }
+        local_row_to_host(P, i, dkin, C.dloc, CH->dY, CH->dwind);
+        CH->dlam0 = C.dloc[3];
+        CH->ddelta = C.dloc[4];
+        CH->dnu = C.dloc[5];
+        CH->dstall = C.df;
+    }
+    if (!J) return;
+    double d[6][FB_LOCAL];
     memset(d, 0, sizeof d);
     d[1][0] = b * (-cl * v3 * t2 - cd * (VT + v2 * t2));
-    d[1][1] = b * (-cl * (VT + v3 * t3) + 2 * Cla * q - cd * v2 * t3);
-    d[1][3] = b * 2 * Cla * q;
+    d[1][1] = b * (-cl * (VT + v3 * t3) + Cla * (2 * q - nu_) - cd * v2 * t3);
+    d[1][3] = b * Cla * (2 * q - nu_);
     d[1][4] = b * (-Cld * VT * v3 - 2 * Cdd2 * delta * VT * v2);
-    d[2][0] = b * (cl * (VT + v2 * t2) - Cla * (q - w1 * b / 2) - cd * v3 * t2);
+    d[1][5] = -b * Cla * q;
+    d[2][0] = b * (cl * (VT + v2 * t2) - Cla * (q - w1 * b / 2 - nu_) - cd * v3 * t2);
     d[2][1] = b * (cl * v2 * t3 - Cla * v2 - cd * (VT + v3 * t3));
     d[2][2] = b * Cla * v2 * b / 2;
     d[2][3] = -b * Cla * v2;
     d[2][4] = b * (Cld * VT * v2 - 2 * Cdd2 * delta * VT * v3);
-    d[3][0] = c2 * (2 * cm * VT * t2 - Cma * v3 * t2 - b * Cla / 8 * w1);
-    d[3][1] = c2 * (2 * cm * VT * t3 - Cma * (VT + v3 * t3));
+    d[2][5] = b * Cla * v2;
+    d[3][0] = c2 * (2 * cm * VT * t2 - Cma * (v3 - nu_) * t2 - b * Cla / 8 * w1);
+    d[3][1] = c2 * (2 * cm * VT * t3 - Cma * (VT + (v3 - nu_) * t3));
     d[3][2] = -c2 * b * Cla / 8 * v2;
     d[3][4] = c2 * Cmd * VT * VT;
+    d[3][5] = c2 * Cma * VT;
     if (tabled) memcpy(d, dt, sizeof d);
-    double Gd[6][5];
+    double Gd[6][FB_LOCAL];
     for (int r = 0; r < 6; r++)
-        for (int c = 0; c < 5; c++) {
+        for (int c = 0; c < FB_LOCAL; c++) {
             double s = 0.0;
             for (int k = 0; k < 6; k++) s += G[r][k] * d[k][c];
             Gd[r][c] = rho * s;
         }
-    /* dkin: rows (v2, v3, w1) per host [V; Omega] = Kv[1], Kv[2], Kw[0] of StripParams.kin_rows */
-    const double *R = P->R + 9 * i;
-    double S[3][3], dkin[3][6];
-    skew3(P->r_mc + 3 * i, S);
-    for (int row = 0; row < 2; row++) {
-        int a_ = row + 1; /* column a2 or a3 of R */
-        for (int j = 0; j < 3; j++) {
-            dkin[row][j] = R[3 * j + a_];
-            dkin[row][3 + j] = -(R[a_] * S[0][j] + R[3 + a_] * S[1][j] + R[6 + a_] * S[2][j]);
-        }
-    }
-    for (int j = 0; j < 3; j++) {
-        dkin[2][j] = 0.0;
-        dkin[2][3 + j] = R[3 * j];
-    }
     for (int r = 0; r < 6; r++) {
-        for (int c = 0; c < 6; c++) J->dY[r][c] = Gd[r][0] * dkin[0][c] + Gd[r][1] * dkin[1][c] + Gd[r][2] * dkin[2][c];
-        for (int j = 0; j < 3; j++) J->dwind[r][j] = -(Gd[r][0] * R[3 * j + 1] + Gd[r][1] * R[3 * j + 2]);
+        local_row_to_host(P, i, dkin, Gd[r], J->dY[r], J->dwind[r]);
         J->dlam0[r] = Gd[r][3];
         J->drho[r] = unit[r];
         J->ddelta[r] = Gd[r][4];
+        J->dnu[r] = Gd[r][5];
         double sg = 0.0;
         for (int k = 0; k < 6; k++) sg += G[r][k] * dfl[k];
         J->dstall[r] = rho * sg;
@@ -686,6 +755,25 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
                             const double *g, const double *s, double *ext, const fb_aero_loads_jac *jac,
                             double *dgust, double *dstall, char *msg)
 {
+    return fb_aero_element_loads_ll(a, z, u, lam, g, s, NULL, ext, jac, dgust, dstall, NULL, msg);
+}
+
+/* The lifting line's induced velocity w (host frame) of strip i added to its effective wind. */
+static void add_induced(const double *ll, int i, strip_wind_t *sw)
+{
+    if (!ll) return;
+    for (int j = 0; j < 3; j++) sw->wind[j] += ll[(size_t)FB_LL_UNKNOWNS * i + 1 + j];
+}
+
+static const double *induced_nu(const double *ll, int i)
+{
+    return ll ? ll + (size_t)FB_LL_UNKNOWNS * i + 4 : NULL;
+}
+
+int fb_aero_element_loads_ll(const fb_aero *a, const double *z, const double *u, const double *lam,
+                             const double *g, const double *s, const double *ll, double *ext,
+                             const fb_aero_loads_jac *jac, double *dgust, double *dstall, double *dll, char *msg)
+{
     const int E = a->n_elements, nz = a->nz, nd = a->n_dir, N = a->n_inflow, nc = a->n_controls;
     const int ns = a->strips.n, nf = a->n_fus;
     fb_aero_loads_jac none = {NULL, NULL, NULL, NULL, NULL, NULL, NULL};
@@ -701,6 +789,7 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
     zero(j->fus_dwind, (size_t)nf * 6 * 3);
     zero(dgust, (size_t)ns * 6 * a->n_gust);
     zero(dstall, (size_t)a->n_bl * 6 * 2);
+    zero(dll, (size_t)ns * 6 * 4);
     int rc0 = need_g(a, g, msg);
     if (!rc0) rc0 = need_s(a, s, msg);
     if (rc0) return rc0;
@@ -715,6 +804,7 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
         double loads[6];
         int rc = strip_wind(a, i, D, u, g, &sw, msg);
         if (rc) return rc;
+        add_induced(ll, i, &sw);
         const double *wind = sw.wind;
         double lam0 = 0.0;
         if (N > 0) {
@@ -723,6 +813,7 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
             lam0 = 0.5 * s;
         }
         const int wantg = dgust && ng;
+        const int wantl = dll && ll;
         const int jb = a->n_stall ? a->stall_of_strip[i] : -1;
         stall_in st;
         if (jb >= 0) {
@@ -735,8 +826,14 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
         }
         const int wants = dstall && jb >= 0;
         strip_loads(&a->strips, i, ze + 6, ze + 9, wind, rho, deflection(a, &a->strips, i, u), lam0,
-                    jb >= 0 ? &st : NULL, loads, want || wantg || wants ? &J : NULL);
+                    jb >= 0 ? &st : NULL, induced_nu(ll, i), loads, want || wantg || wants || wantl ? &J : NULL, NULL);
         for (int r = 0; r < 6; r++) ext[(size_t)e * 6 + r] += loads[r];
+        if (wantl)
+            for (int r = 0; r < 6; r++) {
+                double *o = dll + ((size_t)i * 6 + r) * 4;
+                for (int k = 0; k < 3; k++) o[k] = J.dwind[r][k];
+                o[3] = J.dnu[r];
+            }
         if (wants)
             for (int r = 0; r < 6; r++) dstall[((size_t)jb * 6 + r) * 2 + 1] = J.dstall[r];
         if (wantg)
@@ -799,6 +896,101 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
         }
     }
     return FB_OK;
+}
+
+/* ------------------------------------------------------------------ lifting line (lifting_line.py) */
+
+int fb_aero_circulation_f(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                          const double *s, const double *ll, double *r, double *dz, double *dlam, double *dgust,
+                          double *dstall, double *dll, double *dwind, double *dstation, double *dctrl, char *msg)
+{
+    const int ns = a->strips.n, nz = a->nz, nd = a->n_dir, N = a->n_inflow, ng = a->n_gust, nc = a->n_controls;
+    if (!a->present || !ll) return FB_OK;
+    int rc0 = need_g(a, g, msg);
+    if (!rc0) rc0 = need_s(a, s, msg);
+    if (rc0) return rc0;
+    zero(dz, (size_t)ns * nz);
+    zero(dlam, (size_t)ns * N);
+    zero(dgust, (size_t)ns * ng);
+    zero(dstall, (size_t)ns * 2);
+    zero(dll, (size_t)ns * FB_LL_UNKNOWNS);
+    zero(dwind, (size_t)ns * 3);
+    zero(dstation, (size_t)ns * 3);
+    zero(dctrl, (size_t)ns * nc);
+    const int jac = dz || dlam || dgust || dstall || dll || dwind || dstation || dctrl;
+    const double rho = u[a->u_density];
+    strip_wind_t sw;
+    strip_circ_host C;
+    for (int i = 0; i < ns; i++) {
+        const int e = a->strip_elems[i];
+        const double *ze = z + (size_t)e * nz, *D = ze + 12;
+        int rc = strip_wind(a, i, D, u, g, &sw, msg);
+        if (rc) return rc;
+        add_induced(ll, i, &sw);
+        double lam0 = 0.0;
+        if (N > 0) {
+            double acc = 0.0;
+            for (int k = 0; k < N; k++) acc += lam[(size_t)i * N + k] * a->inflow_b[k];
+            lam0 = 0.5 * acc;
+        }
+        const int jb = a->n_stall ? a->stall_of_strip[i] : -1;
+        stall_in st;
+        if (jb >= 0) {
+            st.sep_y = a->sep_y;
+            st.sep_m = a->sep_m;
+            st.alpha0 = a->stall_alpha0[jb];
+            st.K1 = a->stall_K1[jb];
+            st.K2 = a->stall_K2[jb];
+            st.f = s[2 * (size_t)jb + 1];
+        }
+        double loads[6];
+        strip_loads(&a->strips, i, ze + 6, ze + 9, sw.wind, rho, deflection(a, &a->strips, i, u), lam0,
+                    jb >= 0 ? &st : NULL, induced_nu(ll, i), loads, NULL, &C);
+        r[i] = ll[(size_t)FB_LL_UNKNOWNS * i] - C.gamma;
+        if (!jac) continue;
+        if (dz) {
+            double *o = dz + (size_t)i * nz;
+            for (int c = 0; c < 6; c++) o[6 + c] = -C.dY[c];
+            if (nd == 3)
+                for (int k = 0; k < 3; k++)
+                    for (int c = 0; c < 3; c++)
+                        o[12 + 3 * k + c] = -(C.dwind[0] * sw.dD[k][0][c] + C.dwind[1] * sw.dD[k][1][c]
+                                              + C.dwind[2] * sw.dD[k][2][c]);
+        }
+        if (dll) {
+            double *o = dll + (size_t)i * FB_LL_UNKNOWNS;
+            o[0] = 1.0;
+            for (int k = 0; k < 3; k++) o[1 + k] = -C.dwind[k];
+            o[4] = -C.dnu;
+        }
+        if (dstall) dstall[2 * (size_t)i + 1] = -C.dstall;
+        if (dlam)
+            for (int k = 0; k < N; k++) dlam[(size_t)i * N + k] = -C.dlam0 * (0.5 * a->inflow_b[k]);
+        if (dgust)
+            for (int l = 0; l < ng; l++)
+                dgust[(size_t)i * ng + l] = -(C.dwind[0] * sw.dg[0][l] + C.dwind[1] * sw.dg[1][l] + C.dwind[2] * sw.dg[2][l]);
+        if (nd == 3)
+            for (int k = 0; k < 3; k++) {
+                if (dwind) dwind[3 * (size_t)i + k] = -(C.dwind[0] * sw.dU[0][k] + C.dwind[1] * sw.dU[1][k]
+                                                        + C.dwind[2] * sw.dU[2][k]);
+                if (dstation) dstation[3 * (size_t)i + k] = -(C.dwind[0] * sw.dS[0][k] + C.dwind[1] * sw.dS[1][k]
+                                                              + C.dwind[2] * sw.dS[2][k]);
+            }
+        if (dctrl && a->strips.ctrl[i] >= 0) dctrl[(size_t)i * nc + a->strips.ctrl[i]] = -C.ddelta * a->strips.gain[i];
+    }
+    return FB_OK;
+}
+
+void fb_aero_inflow_ll_rate_rows(const fb_aero *a, double *out)
+{
+    const int ns = a->strips.n, N = a->n_inflow;
+    if (!a->present || N == 0) return;
+    for (int i = 0; i < ns; i++) {
+        const double *R = a->strips.R + 9 * i;
+        const double row[4] = {R[2], R[5], R[8], 1.0}; /* [a3 (host), 1] */
+        for (int n = 0; n < N; n++)
+            for (int c = 0; c < 4; c++) out[((size_t)i * N + n) * 4 + c] = -a->inflow_c[n] * row[c];
+    }
 }
 
 /* ------------------------------------------------------------------ rates (apparent mass, inflow forcing) */
@@ -872,17 +1064,18 @@ void fb_aero_inflow_rate_rows(const fb_aero *a, const double *u, double *out)
 
 /* AeroCoupling._strip_airspeed of strip i: V_T with the effective wind and its derivatives. */
 typedef struct airspeed_t {
-    double VT, dY[6], dD[3][3], dU[3], dS[3], dg[FB_GUST_MAX];
+    double VT, dY[6], dD[3][3], dU[3], dS[3], dg[FB_GUST_MAX], dll[4];
 } airspeed_t;
 
 static int strip_airspeed(const fb_aero *a, int i, const double *z, const double *u, const double *g,
-                          strip_wind_t *sw, airspeed_t *s, int with_jacobian, char *msg)
+                          const double *ll, strip_wind_t *sw, airspeed_t *s, int with_jacobian, char *msg)
 {
     const fb_strips *P = &a->strips;
     const int e = a->strip_elems[i];
     const double *ze = z + (size_t)e * a->nz, *D = ze + 12;
     int rc = strip_wind(a, i, D, u, g, sw, msg);
     if (rc) return rc;
+    add_induced(ll, i, sw);
     double v[3], om[3];
     strip_velocity(P, i, ze + 6, ze + 9, sw->wind, v, om);
     s->VT = sqrt(v[1] * v[1] + v[2] * v[2]);
@@ -897,7 +1090,9 @@ static int strip_airspeed(const fb_aero *a, int i, const double *z, const double
         s->dY[3 + j] = t2 * -(R[1] * S[0][j] + R[4] * S[1][j] + R[7] * S[2][j])
                      + t3 * -(R[2] * S[0][j] + R[5] * S[1][j] + R[8] * S[2][j]);
         dw[j] = -(t2 * R[3 * j + 1] + t3 * R[3 * j + 2]); /* d V_T / d host wind */
+        s->dll[j] = dw[j];
     }
+    s->dll[3] = 0.0;
     for (int k = 0; k < 3; k++) {
         for (int c = 0; c < 3; c++) s->dD[k][c] = dw[0] * sw->dD[k][0][c] + dw[1] * sw->dD[k][1][c] + dw[2] * sw->dD[k][2][c];
         s->dU[k] = dw[0] * sw->dU[0][k] + dw[1] * sw->dU[1][k] + dw[2] * sw->dU[2][k];
@@ -925,6 +1120,13 @@ int fb_aero_inflow_f_g(const fb_aero *a, const double *z, const double *u, const
                        const double *g, double *r, double *dz, double *dlam, double *dwind,
                        double *dstation, double *dgust, char *msg)
 {
+    return fb_aero_inflow_f_ll(a, z, u, lam, g, NULL, r, dz, dlam, dwind, dstation, dgust, NULL, msg);
+}
+
+int fb_aero_inflow_f_ll(const fb_aero *a, const double *z, const double *u, const double *lam,
+                        const double *g, const double *ll, double *r, double *dz, double *dlam, double *dwind,
+                        double *dstation, double *dgust, double *dll, char *msg)
+{
     const int ns = a->strips.n, N = a->n_inflow, nz = a->nz, nd = a->n_dir, ng = a->n_gust;
     if (!a->present || N == 0) return FB_OK;
     int rc0 = need_g(a, g, msg);
@@ -934,11 +1136,12 @@ int fb_aero_inflow_f_g(const fb_aero *a, const double *z, const double *u, const
     zero(dwind, (size_t)ns * N * 3);
     zero(dstation, (size_t)ns * N * 3);
     zero(dgust, (size_t)ns * N * ng);
-    const int jac = dz || dlam || dwind || dstation || dgust;
+    zero(dll, (size_t)ns * N * 4);
+    const int jac = dz || dlam || dwind || dstation || dgust || (dll && ll);
     strip_wind_t sw;
     airspeed_t s;
     for (int i = 0; i < ns; i++) {
-        int rc = strip_airspeed(a, i, z, u, g, &sw, &s, jac, msg);
+        int rc = strip_airspeed(a, i, z, u, g, ll, &sw, &s, jac, msg);
         if (rc) return rc;
         const double b = a->strips.b[i], VT = s.VT;
         const double *li = lam + (size_t)i * N;
@@ -956,6 +1159,8 @@ int fb_aero_inflow_f_g(const fb_aero *a, const double *z, const double *u, const
                 }
             if (dgust)
                 for (int l = 0; l < ng; l++) dgust[q * ng + l] = c * s.dg[l];
+            if (dll && ll)
+                for (int k = 0; k < 4; k++) dll[q * 4 + k] = c * s.dll[k];
         }
     }
     return FB_OK;
@@ -963,6 +1168,12 @@ int fb_aero_inflow_f_g(const fb_aero *a, const double *z, const double *u, const
 
 int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const double *g, double *r,
                    double *dz, double *dg, double *dwind, double *dstation, char *msg)
+{
+    return fb_aero_gust_f_ll(a, z, u, g, NULL, r, dz, dg, dwind, dstation, NULL, msg);
+}
+
+int fb_aero_gust_f_ll(const fb_aero *a, const double *z, const double *u, const double *g, const double *ll,
+                      double *r, double *dz, double *dg, double *dwind, double *dstation, double *dll, char *msg)
 {
     const int ns = a->strips.n, nz = a->nz, ng = a->n_gust;
     if (!a->present || ng == 0) return FB_OK;
@@ -972,11 +1183,12 @@ int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const dou
     zero(dg, (size_t)ns * ng * ng);
     zero(dwind, (size_t)ns * ng * 3);
     zero(dstation, (size_t)ns * ng * 3);
-    const int jac = dz || dg || dwind || dstation;
+    zero(dll, (size_t)ns * ng * 4);
+    const int jac = dz || dg || dwind || dstation || (dll && ll);
     strip_wind_t sw;
     airspeed_t s;
     for (int i = 0; i < ns; i++) {
-        int rc = strip_airspeed(a, i, z, u, g, &sw, &s, jac, msg);
+        int rc = strip_airspeed(a, i, z, u, g, ll, &sw, &s, jac, msg);
         if (rc) return rc;
         const double b = a->strips.b[i];
         for (int l = 0; l < ng; l++) {
@@ -998,31 +1210,14 @@ int fb_aero_gust_f(const fb_aero *a, const double *z, const double *u, const dou
                 if (dwind) dwind[q * 3 + k] = c * s.dU[k];
                 if (dstation) dstation[q * 3 + k] = c * s.dS[k] - rate * sw.wg_dS[k];
             }
+            if (dll && ll)
+                for (int k = 0; k < 4; k++) dll[q * 4 + k] = c * s.dll[k];
         }
     }
     return FB_OK;
 }
 
 /* ------------------------------------------------------------------ dynamic-stall equations (stall.py) */
-
-/* Rows (v2, v3, w1) per host [V; Omega] of strip i (Kv[1], Kv[2], Kw[0] of StripParams.kin_rows). */
-static void kin_rows3(const fb_strips *P, int i, double dkin[3][6])
-{
-    const double *R = P->R + 9 * i;
-    double S[3][3];
-    skew3(P->r_mc + 3 * i, S);
-    for (int row = 0; row < 2; row++) {
-        const int c = row + 1; /* column a2 or a3 of R */
-        for (int j = 0; j < 3; j++) {
-            dkin[row][j] = R[3 * j + c];
-            dkin[row][3 + j] = -(R[c] * S[0][j] + R[3 + c] * S[1][j] + R[6 + c] * S[2][j]);
-        }
-    }
-    for (int j = 0; j < 3; j++) {
-        dkin[2][j] = 0.0;
-        dkin[2][3 + j] = R[3 * j];
-    }
-}
 
 /* flexbeam.aero.stall.wrap: the angle in (-pi, pi] (rounding half to even, as numpy). */
 static double wrap_angle(double x)
@@ -1035,6 +1230,13 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
                     const double *s, double *r, double *dz, double *dlam, double *dgust, double *ds,
                     double *dwind, double *dstation, char *msg)
 {
+    return fb_aero_stall_f_ll(a, z, u, lam, g, s, NULL, r, dz, dlam, dgust, ds, dwind, dstation, NULL, msg);
+}
+
+int fb_aero_stall_f_ll(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                       const double *s, const double *ll, double *r, double *dz, double *dlam, double *dgust,
+                       double *ds, double *dwind, double *dstation, double *dll, char *msg)
+{
     const int nb = a->n_bl, nz = a->nz, nd = a->n_dir, N = a->n_inflow, ng = a->n_gust;
     if (!a->present || a->n_stall == 0) return FB_OK;
     int rc0 = need_g(a, g, msg);
@@ -1046,7 +1248,8 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
     zero(ds, (size_t)nb * 4);
     zero(dwind, (size_t)nb * 2 * 3);
     zero(dstation, (size_t)nb * 2 * 3);
-    const int jac = dz || dlam || dgust || ds || dwind || dstation;
+    zero(dll, (size_t)nb * 2 * 4);
+    const int jac = dz || dlam || dgust || ds || dwind || dstation || (dll && ll);
     const fb_strips *P = &a->strips;
     strip_wind_t sw;
     for (int j = 0; j < nb; j++) {
@@ -1054,6 +1257,7 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
         const double *ze = z + (size_t)e * nz, *D = ze + 12;
         int rc = strip_wind(a, i, D, u, g, &sw, msg);
         if (rc) return rc;
+        add_induced(ll, i, &sw);
         double v[3], om[3];
         strip_velocity(P, i, ze + 6, ze + 9, sw.wind, v, om);
         double lam0 = 0.0;
@@ -1061,7 +1265,8 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
         lam0 *= 0.5;
         /* effective_flow: alpha_E and U of the table model */
         const double b = P->b[i], v2 = v[1], w1 = om[0];
-        const double q = v[2] + lam0, w = q - w1 * b / 2;
+        const double nu = ll ? *induced_nu(ll, i) : 0.0;
+        const double q = v[2] + lam0, w = q - w1 * b / 2 - nu;
         const double aE = atan2(-w, v2), U = sqrt(v2 * v2 + q * q);
         const double aF = s[2 * (size_t)j], f = s[2 * (size_t)j + 1];
         double sv[3], sd[3];
@@ -1076,10 +1281,10 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
         const double Us = U != 0.0 ? U : 1.0;
         double r2 = v2 * v2 + w * w;
         if (r2 == 0.0) r2 = 1.0;
-        const double e_v2[5] = {1, 0, 0, 0, 0};
-        const double dq[5] = {0, 1, 0, 1, 0}, dw[5] = {0, 1, -b / 2, 1, 0};
-        double dloc[2][5];
-        for (int c = 0; c < 5; c++) {
+        const double e_v2[FB_LOCAL] = {1, 0, 0, 0, 0, 0};
+        const double dq[FB_LOCAL] = {0, 1, 0, 1, 0, 0}, dw[FB_LOCAL] = {0, 1, -b / 2, 1, 0, -1};
+        double dloc[2][FB_LOCAL];
+        for (int c = 0; c < FB_LOCAL; c++) {
             const double da = (w / r2) * e_v2[c] - (v2 / r2) * dw[c];
             const double dU = (v2 / Us) * e_v2[c] + (q / Us) * dq[c];
             dloc[0][c] = (dev / (b * Tp)) * dU - kp * da;
@@ -1113,6 +1318,10 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
                     if (dstation)
                         dstation[qr * 3 + k] = dwh[0] * sw.dS[0][k] + dwh[1] * sw.dS[1][k] + dwh[2] * sw.dS[2][k];
                 }
+            if (dll && ll) {
+                for (int k = 0; k < 3; k++) dll[qr * 4 + k] = dwh[k];
+                dll[qr * 4 + 3] = dl[5];
+            }
         }
         if (ds) {
             double *o = ds + (size_t)j * 4;
@@ -1152,7 +1361,7 @@ int fb_aero_node_loads(const fb_aero *a, const double *V, const double *W, const
         int rc = local_wind(a, w, Dn, wind, msg, "rigid surface", i);
         if (rc) return rc;
         strip_loads(&a->rigid, i, V + 3 * (size_t)n, W + 3 * (size_t)n, wind, rho, deflection(a, &a->rigid, i, u),
-                    0.0, NULL, l, want ? &J : NULL);
+                    0.0, NULL, NULL, l, want ? &J : NULL, NULL);
         for (int r = 0; r < 6; r++) loads[(size_t)i * 6 + r] = span * l[r];
         if (!want) continue;
         for (int r = 0; r < 6; r++) {
@@ -1179,6 +1388,12 @@ int fb_aero_node_loads(const fb_aero *a, const double *V, const double *W, const
 int fb_aero_strip_angles(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
                          double *alpha, char *msg)
 {
+    return fb_aero_strip_angles_ll(a, z, u, lam, g, NULL, alpha, msg);
+}
+
+int fb_aero_strip_angles_ll(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                            const double *ll, double *alpha, char *msg)
+{
     if (!a->present) return FB_OK;
     int rc = need_g(a, g, msg);
     if (rc) return rc;
@@ -1187,6 +1402,7 @@ int fb_aero_strip_angles(const fb_aero *a, const double *z, const double *u, con
     for (int i = 0; i < a->strips.n; i++) {
         const double *ze = z + (size_t)a->strip_elems[i] * nz;
         if ((rc = strip_wind(a, i, ze + 12, u, g, &sw, msg))) return rc;
+        add_induced(ll, i, &sw);
         double lam0 = 0.0, v[3], om[3];
         if (N > 0) {
             double s = 0.0;
@@ -1194,7 +1410,9 @@ int fb_aero_strip_angles(const fb_aero *a, const double *z, const double *u, con
             lam0 = 0.5 * s;
         }
         strip_velocity(&a->strips, i, ze + 6, ze + 9, sw.wind, v, om);
-        alpha[i] = atan2(-(v[2] + lam0 - om[0] * a->strips.b[i] / 2), v[1]);
+        double w = v[2] + lam0 - om[0] * a->strips.b[i] / 2;
+        if (ll) w = w - *induced_nu(ll, i);
+        alpha[i] = atan2(-w, v[1]);
     }
     return FB_OK;
 }

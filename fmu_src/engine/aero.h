@@ -212,4 +212,44 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
                     const double *s, double *r, double *dz, double *dlam, double *dgust, double *ds,
                     double *dwind, double *dstation, char *msg);
 
+/* ---- Lifting line (flexbeam.aero.lifting_line; additions) ----
+ * ll (ns, 5): the strips' lifting-line unknowns [Gamma (m^2/s), w (3, m/s, host frame: the
+ * induced velocity at the quarter chord), nu (m/s along a3: its three-quarter-chord excess)],
+ * NULL for strip theory.  w adds to each strip's effective wind (so its loads, Peters inflow, the
+ * gust lag, stall and the angle see it) and nu to its three-quarter-chord normalwash (its angle
+ * of attack, not its flow direction).  dll outputs: derivatives on [w (3), nu] (4 columns) per
+ * row; the functions above are these with ll = NULL. */
+#define FB_LL_UNKNOWNS 5
+
+int fb_aero_element_loads_ll(const fb_aero *a, const double *z, const double *u, const double *lam,
+                             const double *g, const double *s, const double *ll, double *ext,
+                             const fb_aero_loads_jac *jac, double *dgust, double *dstall, double *dll, char *msg);
+/* dll (ns, 6, 4). */
+int fb_aero_inflow_f_ll(const fb_aero *a, const double *z, const double *u, const double *lam,
+                        const double *g, const double *ll, double *r, double *dz, double *dlam, double *dwind,
+                        double *dstation, double *dgust, double *dll, char *msg);
+/* dll (ns, N, 4). */
+int fb_aero_gust_f_ll(const fb_aero *a, const double *z, const double *u, const double *g, const double *ll,
+                      double *r, double *dz, double *dg, double *dwind, double *dstation, double *dll, char *msg);
+/* dll (ns, ng, 4). */
+int fb_aero_stall_f_ll(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                       const double *s, const double *ll, double *r, double *dz, double *dlam, double *dgust,
+                       double *ds, double *dwind, double *dstation, double *dll, char *msg);
+/* dll (n_bl, 2, 4). */
+int fb_aero_strip_angles_ll(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                            const double *ll, double *alpha, char *msg);
+
+/* AeroCoupling.circulation_f: r (ns) = Gamma - Gamma_KJ, the strip's circulation
+ * (flexbeam.aero.strip.strip_circulation: b (cl V_T - Cl_a (v3 + lambda_0 - omega1 b/2 - nu)) for
+ * the linear model, b U Cl(alpha) with tables).  Optional: dz (ns, nz), dlam (ns, N), dgust
+ * (ns, ng), dstall (ns, 2; zero on strips without dynamic stall), dll (ns, 5) on [Gamma, w, nu],
+ * dwind and dstation (ns, 3), dctrl (ns, nc).  Nothing with ll = NULL.  0 or FB_ERR_INPUT. */
+int fb_aero_circulation_f(const fb_aero *a, const double *z, const double *u, const double *lam, const double *g,
+                          const double *s, const double *ll, double *r, double *dz, double *dlam, double *dgust,
+                          double *dstall, double *dll, double *dwind, double *dstation, double *dctrl, char *msg);
+
+/* AeroCoupling.inflow_ll_rate_rows: the inflow equations' rate part on [w', nu'], out (ns, N, 4)
+ * = -c [a3 (host), 1]; constant.  Nothing when N = 0. */
+void fb_aero_inflow_ll_rate_rows(const fb_aero *a, double *out);
+
 #endif

@@ -13,6 +13,7 @@
 #include "model.h"
 
 #include "aero.h"
+#include "induced.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -69,6 +70,13 @@ struct fb_model {
     double *g_r, *g_dz, *g_dg; /* ns * ng, ns * ng * nz, ns * ng * ng: gust-lag equations */
     double *ext_ds;      /* nbl * 6 * nsl: d ext / d s of the stall strips */
     double *s_r, *s_dz, *s_dlam, *s_dg, *s_ds; /* stall equations: nbl * nsl times 1, nz, nin, ng, nsl */
+    /* the lifting line (flexbeam.aero.lifting_line, induced.c): nll strips with [Gamma, w, nu]
+     * after the stall states; off_ll the first of its pattern blocks (System._ll_shapes) */
+    int nll, ll_ready, off_ll;
+    fb_ll ll;
+    double *llW, *llN;   /* nll * 3 * nll, nll * nll: influence coefficients */
+    double *ll_load, *ll_inf, *ll_gust, *ll_stall; /* d/d[w, nu] of loads (ans*6*4), inflow, gust, stall eqs */
+    double *c_r, *c_dz, *c_dlam, *c_dg, *c_ds, *c_dll; /* circulation equations and their blocks */
     fb_dae dae;
     char msg[FB_MSG_LEN];
     void *allocs[MAX_ALLOCS];
@@ -194,6 +202,32 @@ static int aero_setup(fb_model *m, const fb_data *d, char *msg)
     return FB_OK;
 }
 
+/* Read the "ll.*" arrays (induced.c) and size the lifting line's scratch. */
+static int ll_setup(fb_model *m, const fb_data *d, char *msg)
+{
+    m->ll_ready = 1;
+    int rc = fb_ll_init(&m->ll, d, m->ne, m->nn, m->nd, m->aero.u_wind, msg);
+    if (rc) return rc;
+    if (!m->ll.present || m->ll.n != m->nll || m->nll != m->ans || (m->ns && m->ns != m->nll)) {
+        snprintf(msg, FB_MSG_LEN, "lifting-line data do not fit the model: %d strips in 'll.*', 'sys.n_ll' = %d, %d "
+                 "aerodynamic strips", m->ll.present ? m->ll.n : 0, m->nll, m->ans);
+        return FB_ERR_DATA;
+    }
+    const size_t n = (size_t)m->nll;
+    if (!(m->llW = grab(m, n * 3 * n, sizeof(double))) || !(m->llN = grab(m, n * n, sizeof(double)))
+        || !(m->ll_load = grab(m, n * 24, sizeof(double))) || !(m->ll_inf = grab(m, n * (size_t)m->nin * 4, sizeof(double)))
+        || !(m->ll_gust = grab(m, n * (size_t)m->ng * 4, sizeof(double)))
+        || !(m->ll_stall = grab(m, (size_t)m->nbl * 2 * 4, sizeof(double)))
+        || !(m->c_r = grab(m, n, sizeof(double))) || !(m->c_dz = grab(m, n * (size_t)m->nz, sizeof(double)))
+        || !(m->c_dlam = grab(m, n * (size_t)m->nin, sizeof(double)))
+        || !(m->c_dg = grab(m, n * (size_t)m->ng, sizeof(double))) || !(m->c_ds = grab(m, n * 2, sizeof(double)))
+        || !(m->c_dll = grab(m, n * FB_LL_UNKNOWNS, sizeof(double)))) {
+        snprintf(msg, FB_MSG_LEN, "out of memory creating the lifting line's scratch");
+        return FB_ERR_MEMORY;
+    }
+    return FB_OK;
+}
+
 /* Split the node unknowns [V, Omega, d_k] (stride nw) into V, W, D arrays for aero.c. */
 static void split_nodes(fb_model *m, const double *x)
 {
@@ -274,11 +308,19 @@ int fb_model_open(const fb_data *d, fb_model **out, char *msg)
             goto fail;
         }
     }
+    m->nll = 0;
+    if (fb_data_get(d, "sys.n_ll")) /* the lifting line's strips (flexbeam.aero.lifting_line) */
+        TRY(read_int(d, "sys.n_ll", 0, BIG, &m->nll, msg));
+    if (m->nll && !m->has_aero) {
+        snprintf(msg, FB_MSG_LEN, "model data has %d lifting-line strips but no aerodynamics", m->nll);
+        rc = FB_ERR_DATA;
+        goto fail;
+    }
     m->nz = 12 + 3 * m->nd;
     m->nw = 6 + 3 * m->nd;
     m->ncol = 12 + 2 * m->nw;
     long long nx = 12LL * m->ne + (long long)m->nw * m->nn + (long long)m->ns * (m->nin + m->ng)
-                   + (long long)m->nbl * m->nsl;
+                   + (long long)m->nbl * m->nsl + (long long)FB_LL_UNKNOWNS * m->nll;
     long long nu = 1LL + 6LL * m->nl + 4 + m->nc + m->neng + 3LL * m->nst;
     if (nx != m->nx || nu != m->nu || (long long)m->nz * m->ne + 6LL * m->nn + 3LL * m->nd != 12LL * m->ne +
         (long long)m->nw * m->nn) {
@@ -357,6 +399,13 @@ int fb_model_open(const fb_data *d, fb_model **out, char *msg)
     off += (long long)m->nbl * 6 * m->nsl;
     m->off_seq = (int)off;
     off += (long long)m->nbl * m->nsl * (2LL * m->nw + m->nin + m->ng + m->nsl);
+    m->off_ll = (int)off;
+    if (m->nll) { /* System._ll_shapes: load, inflow, gust, stall, circ, circ_stall, influence, own */
+        const long long n = m->nll;
+        off += n * 6 * 4 + (m->ns ? n * m->nin * 4 : 0) + (m->ng ? n * m->ng * 4 : 0) + (long long)m->nbl * m->nsl * 4;
+        off += n * (2LL * m->nw + (m->ns ? m->nin : 0) + m->ng + FB_LL_UNKNOWNS) + (long long)m->nbl * m->nsl;
+        off += n * 4 * n + n * 16;
+    }
     if (off >= 2147483647LL) {
         snprintf(msg, FB_MSG_LEN, "model too large for the engine: %lld Jacobian block values", off);
         rc = FB_ERR_DATA;
@@ -374,6 +423,7 @@ int fb_model_open(const fb_data *d, fb_model **out, char *msg)
     NEED(m->dext = grab(m, (size_t)ne * 6 * m->nz, sizeof(double)));
     NEED(m->c = grab(m, (size_t)nd, sizeof(double)));
     if (m->has_aero) TRY(aero_setup(m, d, msg));
+    if (m->nll) TRY(ll_setup(m, d, msg));
 
     m->dae.n = m->nx;
     m->dae.nu = m->nu;
@@ -407,6 +457,7 @@ void fb_model_free(fb_model *m)
 {
     if (!m) return;
     if (m->aero_ready) fb_aero_free(&m->aero);
+    if (m->ll_ready) fb_ll_free(&m->ll);
     for (int i = 0; i < m->nallocs; i++) free(m->allocs[i]);
     free(m);
 }
@@ -642,8 +693,9 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
     const double *lam = m->ns ? x + 12 * ne + (size_t)nw * m->nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
     const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
+    const double *ll = m->nll ? x + m->nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
     if (m->has_aero) {
-        rc = fb_aero_element_loads_s(&m->aero, m->z, u, lam, gl, sl, m->ext, NULL, NULL, NULL, m->msg);
+        rc = fb_aero_element_loads_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->ext, NULL, NULL, NULL, NULL, m->msg);
         if (rc) return rc;
     } else {
         memset(m->ext, 0, (size_t)ne * 6 * sizeof(double));
@@ -715,20 +767,46 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
     }
     if (m->ns) {
         /* inflow equations: the non-rate part (V_T / b) lambda */
-        rc = fb_aero_inflow_f_g(&m->aero, m->z, u, lam, gl, ro + 3 * nd, NULL, NULL, NULL, NULL, NULL, m->msg);
+        rc = fb_aero_inflow_f_ll(&m->aero, m->z, u, lam, gl, ll, ro + 3 * nd, NULL, NULL, NULL, NULL, NULL, NULL,
+                                 m->msg);
         if (rc) return rc;
     }
     if (m->ng) {
         /* gust-lag equations: the non-rate part beta_i (V_T / b) (g_i - w_g) */
-        rc = fb_aero_gust_f(&m->aero, m->z, u, gl, ro + 3 * nd + (size_t)m->ns * m->nin, NULL, NULL, NULL, NULL,
-                            m->msg);
+        rc = fb_aero_gust_f_ll(&m->aero, m->z, u, gl, ll, ro + 3 * nd + (size_t)m->ns * m->nin, NULL, NULL, NULL, NULL,
+                               NULL, m->msg);
         if (rc) return rc;
     }
     if (m->nbl) {
         /* dynamic-stall equations of the strips with the model: their non-rate part */
-        rc = fb_aero_stall_f(&m->aero, m->z, u, lam, gl, sl, ro + 3 * nd + (size_t)m->ns * (m->nin + m->ng), NULL,
-                             NULL, NULL, NULL, NULL, NULL, m->msg);
+        rc = fb_aero_stall_f_ll(&m->aero, m->z, u, lam, gl, sl, ll, ro + 3 * nd + (size_t)m->ns * (m->nin + m->ng),
+                                NULL, NULL, NULL, NULL, NULL, NULL, NULL, m->msg);
         if (rc) return rc;
+    }
+    if (m->nll) {
+        /* the lifting line: Gamma - Gamma_KJ, w - W Gamma, nu - N Gamma (induced.c, frozen geometry) */
+        const int n = m->nll;
+        double *lo = out + m->nx - (size_t)FB_LL_UNKNOWNS * n;
+        rc = fb_aero_circulation_f(&m->aero, m->z, u, lam, gl, sl, ll, m->c_r, NULL, NULL, NULL, NULL, NULL, NULL, NULL,
+                                   NULL, m->msg);
+        if (rc) return rc;
+        rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN);
+        if (rc) return rc;
+        for (int j = 0; j < n; j++) {
+            double *o = lo + (size_t)FB_LL_UNKNOWNS * j;
+            const double *lj = ll + (size_t)FB_LL_UNKNOWNS * j;
+            o[0] = m->c_r[j];
+            for (int c = 0; c < 3; c++) {
+                const double *Wr = m->llW + ((size_t)j * 3 + c) * n;
+                double acc = 0.0;
+                for (int k = 0; k < n; k++) acc += Wr[k] * ll[(size_t)FB_LL_UNKNOWNS * k];
+                o[1 + c] = lj[1 + c] - acc;
+            }
+            const double *Nr = m->llN + (size_t)j * n;
+            double acc = 0.0;
+            for (int k = 0; k < n; k++) acc += Nr[k] * ll[(size_t)FB_LL_UNKNOWNS * k];
+            o[4] = lj[4] - acc;
+        }
     }
     return check_out(m, out, m->nx, "f");
 }
@@ -774,6 +852,64 @@ static void inflow_node_blocks(const fb_model *m, double *vals, const double *sr
     own_node_blocks(m, vals, src, width, first, m->nin, m->off_lameq);
 }
 
+/* The lifting line's blocks of dR/dx in System._ll_shapes order (System._ll_blocks): the strips'
+ * equations on their own [w, nu], the circulation equations, the influence coefficients (frozen
+ * geometry) and the identity on the own [w, nu]. */
+static int ll_jac(fb_model *m, const double *x, const double *u, const double *lam, const double *gl,
+                  const double *sl, const double *ll, double *vals)
+{
+    const int n = m->nll, nw = m->nw, nin = m->ns ? m->nin : 0, ng = m->ng, nsl = m->nsl, nz = m->nz;
+    const int *slot = m->slot;
+    int pos = m->off_ll;
+    for (int i = 0; i < n; i++) { /* element loads <- w, nu: dl[e] d ext / d [w, nu] */
+        const double dle = m->dl[m->aero.strip_elems[i]];
+        for (int k = 0; k < 24; k++) ADD(pos + 24 * i + k, dle * m->ll_load[24 * i + k]);
+    }
+    pos += 24 * n;
+    if (nin) { /* inflow equations <- w, nu */
+        for (int k = 0; k < n * nin * 4; k++) ADD(pos + k, m->ll_inf[k]);
+        pos += n * nin * 4;
+    }
+    if (ng) { /* gust-lag equations <- w, nu */
+        for (int k = 0; k < n * ng * 4; k++) ADD(pos + k, m->ll_gust[k]);
+        pos += n * ng * 4;
+    }
+    if (m->nbl) { /* stall equations <- w, nu */
+        for (int k = 0; k < m->nbl * nsl * 4; k++) ADD(pos + k, m->ll_stall[k]);
+        pos += m->nbl * nsl * 4;
+    }
+    /* circulation equations: both end nodes (0.5 d/dz rotated by T), inflow, gust lag, own five */
+    int rc = fb_aero_circulation_f(&m->aero, m->z, u, lam, gl, sl, ll, m->c_r, m->c_dz, nin ? m->c_dlam : NULL,
+                                   ng ? m->c_dg : NULL, m->c_ds, m->c_dll, NULL, NULL, NULL, m->msg);
+    if (rc) return rc;
+    const int cw = 2 * nw + nin + ng + FB_LL_UNKNOWNS;
+    node_blocks(m, vals, m->c_dz, nz, 6, 1, cw, pos, NULL, n);
+    for (int i = 0; i < n; i++) {
+        const int row = pos + i * cw + 2 * nw;
+        for (int k = 0; k < nin; k++) ADD(row + k, m->c_dlam[(size_t)i * nin + k]);
+        for (int k = 0; k < ng; k++) ADD(row + nin + k, m->c_dg[(size_t)i * ng + k]);
+        for (int k = 0; k < FB_LL_UNKNOWNS; k++) ADD(row + nin + ng + k, m->c_dll[(size_t)i * FB_LL_UNKNOWNS + k]);
+    }
+    pos += n * cw;
+    if (m->nbl) { /* circulation equations of the stall strips <- their stall states */
+        for (int j = 0; j < m->nbl; j++)
+            for (int k = 0; k < nsl; k++) ADD(pos + j * nsl + k, m->c_ds[2 * (size_t)m->aero.stall_strips[j] + k]);
+        pos += m->nbl * nsl;
+    }
+    /* w, nu <- every Gamma: minus the influence coefficients */
+    rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN);
+    if (rc) return rc;
+    for (int j = 0; j < n; j++) {
+        for (int c = 0; c < 3; c++)
+            for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + c) * n + k, -m->llW[((size_t)j * 3 + c) * n + k]);
+        for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + 3) * n + k, -m->llN[(size_t)j * n + k]);
+    }
+    pos += 4 * n * n;
+    for (int j = 0; j < n; j++) /* w, nu <- own w, nu: I */
+        for (int c = 0; c < 4; c++) ADD(pos + 16 * j + 5 * c, 1.0);
+    return FB_OK;
+}
+
 int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
 {
     if (!m || !x || !u || !vals) return FB_ERR_INPUT;
@@ -788,13 +924,14 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
     const double *lam = m->ns ? x + 12 * ne + (size_t)nw * nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
     const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
+    const double *ll = m->nll ? x + m->nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
     if (m->has_aero) {
         fb_aero_loads_jac aj;
         memset(&aj, 0, sizeof aj);
         aj.dz = m->dext;
         aj.dlam = m->ns ? m->ext_dlam : NULL;
-        rc = fb_aero_element_loads_s(&m->aero, m->z, u, lam, gl, sl, m->ext, &aj, m->ng ? m->ext_dg : NULL,
-                                     m->nbl ? m->ext_ds : NULL, m->msg);
+        rc = fb_aero_element_loads_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->ext, &aj, m->ng ? m->ext_dg : NULL,
+                                      m->nbl ? m->ext_ds : NULL, ll ? m->ll_load : NULL, m->msg);
         if (rc) return rc;
     }
     double J[27 * 27];
@@ -925,8 +1062,8 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
             for (int k = 0; k < 6 * nin; k++) ADD(m->off_lamload + i * 6 * nin + k, dle * m->ext_dlam[i * 6 * nin + k]);
         }
         /* inflow equations: 0.5 d/dz on both end nodes (columns rotated by T), d/dlambda */
-        rc = fb_aero_inflow_f_g(&m->aero, m->z, u, lam, gl, m->inf_r, m->inf_dz, m->inf_dlam, NULL, NULL,
-                                m->ng ? m->inf_dg : NULL, m->msg);
+        rc = fb_aero_inflow_f_ll(&m->aero, m->z, u, lam, gl, ll, m->inf_r, m->inf_dz, m->inf_dlam, NULL, NULL,
+                                 m->ng ? m->inf_dg : NULL, ll ? m->ll_inf : NULL, m->msg);
         if (rc) return rc;
         inflow_node_blocks(m, vals, m->inf_dz, nz, 6);
         for (int i = 0; i < m->ns; i++)
@@ -944,7 +1081,8 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
             for (int k = 0; k < nin * ng; k++) ADD(m->off_lamg + i * nin * ng + k, m->inf_dg[i * nin * ng + k]);
         }
         /* gust-lag equations: 0.5 d/dz on both end nodes, d/dg */
-        rc = fb_aero_gust_f(&m->aero, m->z, u, gl, m->g_r, m->g_dz, m->g_dg, NULL, NULL, m->msg);
+        rc = fb_aero_gust_f_ll(&m->aero, m->z, u, gl, ll, m->g_r, m->g_dz, m->g_dg, NULL, NULL, ll ? m->ll_gust : NULL,
+                               m->msg);
         if (rc) return rc;
         own_node_blocks(m, vals, m->g_dz, nz, 6, ng, m->off_geq);
         for (int i = 0; i < m->ns; i++)
@@ -961,8 +1099,8 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
             for (int k = 0; k < 6 * nsl; k++) ADD(m->off_sload + j * 6 * nsl + k, dle * m->ext_ds[j * 6 * nsl + k]);
         }
         /* stall equations: 0.5 d/dz on both end nodes, then d/dlambda, d/dg, d/ds */
-        rc = fb_aero_stall_f(&m->aero, m->z, u, lam, gl, sl, m->s_r, m->s_dz, m->s_dlam, ng ? m->s_dg : NULL, m->s_ds,
-                             NULL, NULL, m->msg);
+        rc = fb_aero_stall_f_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->s_r, m->s_dz, m->s_dlam, ng ? m->s_dg : NULL,
+                                m->s_ds, NULL, NULL, ll ? m->ll_stall : NULL, m->msg);
         if (rc) return rc;
         node_blocks(m, vals, m->s_dz, nz, 6, nsl, sw, m->off_seq, bl, m->nbl);
         for (int j = 0; j < m->nbl; j++)
@@ -972,6 +1110,10 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
                 for (int k = 0; k < ng; k++) ADD(row + nin + k, m->s_dg[(j * nsl + q) * ng + k]);
                 for (int k = 0; k < nsl; k++) ADD(row + nin + ng + k, m->s_ds[(j * nsl + q) * nsl + k]);
             }
+    }
+    if (m->nll) {
+        rc = ll_jac(m, x, u, lam, gl, sl, ll, vals);
+        if (rc) return rc;
     }
     return check_out(m, vals, m->nnz, "dR/dx");
 }
@@ -1058,7 +1200,8 @@ int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha
     element_ends(m, x, u);
     const double *lam = m->ns ? x + 12 * m->ne + (size_t)m->nw * m->nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
-    if (m->ans && alpha_strips && (rc = fb_aero_strip_angles(&m->aero, m->z, u, lam, gl, alpha_strips, m->msg)))
+    const double *ll = m->nll ? x + m->nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
+    if (m->ans && alpha_strips && (rc = fb_aero_strip_angles_ll(&m->aero, m->z, u, lam, gl, ll, alpha_strips, m->msg)))
         return rc;
     if (m->nr && alpha_rigid) {
         split_nodes(m, x);

@@ -383,42 +383,50 @@ int fb_outputs_index(const fb_outputs *o, const char *name)
 }
 
 /* ---------------------------------------------------------------- shape recovery */
-int fb_shape_recover(const fb_outputs *o, const double *x, double *pos, double *frame, double *es, double *ee)
+void fb_rotvec_exp_integral(const double *k, double dl, double *M) { rotvec_exp_integral(k, dl, M); }
+
+void fb_shape_maps(int n_elements, const int *elem_vars, const double *compliance, const double *k, const double *dl,
+                   const double *x, double *rot, double *step, double *strain)
 {
-    if (!o || !x || !pos || !frame) return FB_ERR_INPUT;
-    double *cs = es ? es : o->es, *ce = ee ? ee : o->ee;
     /* strains (compliance times the element averages of F, M) and the exact element maps */
-    for (int e = 0; e < o->n_elements; e++) {
-        const int *iv = o->elem_vars + 12 * e;
+    for (int e = 0; e < n_elements; e++) {
+        const int *iv = elem_vars ? elem_vars + 12 * e : NULL;
         double X[6], s[6];
         for (int i = 0; i < 3; i++) {
-            X[i] = 0.5 * (x[iv[i]] + x[iv[6 + i]]);
-            X[3 + i] = 0.5 * (x[iv[3 + i]] + x[iv[9 + i]]);
+            X[i] = 0.5 * (x[iv ? iv[i] : 12 * e + i] + x[iv ? iv[6 + i] : 12 * e + 6 + i]);
+            X[3 + i] = 0.5 * (x[iv ? iv[3 + i] : 12 * e + 3 + i] + x[iv ? iv[9 + i] : 12 * e + 9 + i]);
         }
-        const double *S = o->compliance + 36 * e;
+        const double *S = compliance + 36 * e;
         for (int i = 0; i < 6; i++) {
             double acc = 0.0;
             for (int j = 0; j < 6; j++) acc += S[6 * i + j] * X[j];
             s[i] = acc;
         }
-        double K[3] = {o->k[3 * e] + s[3], o->k[3 * e + 1] + s[4], o->k[3 * e + 2] + s[5]};
+        if (strain) memcpy(strain + 6 * e, s, sizeof s);
+        double K[3] = {k[3 * e] + s[3], k[3 * e + 1] + s[4], k[3 * e + 2] + s[5]};
         double I[9], g1[3] = {1.0 + s[0], 0.0 + s[1], 0.0 + s[2]};
-        rotvec_exp(K, o->dl[e], o->rot + 9 * e);
-        rotvec_exp_integral(K, o->dl[e], I);
-        mv(I, g1, o->step + 3 * e);
+        rotvec_exp(K, dl[e], rot + 9 * e);
+        rotvec_exp_integral(K, dl[e], I);
+        mv(I, g1, step + 3 * e);
     }
-    for (int n = 0; n < o->n_nodes; n++) {
+}
+
+void fb_shape_walk(int n_elements, int n_nodes, const int *order, const int *forward, const int *elem_nodes,
+                   const double *T, const double *rot, const double *step, int root, const double *root_pos,
+                   const double *root_frame, double *pos, double *frame, double *cs, double *ce)
+{
+    for (int n = 0; n < n_nodes; n++) {
         for (int i = 0; i < 3; i++) pos[3 * n + i] = NAN;
         for (int i = 0; i < 9; i++) frame[9 * n + i] = NAN;
     }
-    memcpy(pos + 3 * o->root, o->node_pos + 3 * o->root, 3 * sizeof(double));
-    memcpy(frame + 9 * o->root, o->node_frame + 9 * o->root, 9 * sizeof(double));
-    for (int idx = 0; idx < o->n_elements; idx++) {
-        int e = o->walk_order[idx];
-        int a = o->elem_nodes[2 * e], b = o->elem_nodes[2 * e + 1];
-        const double *T0 = o->T + 18 * e, *T1 = T0 + 9, *R = o->rot + 9 * e, *st = o->step + 3 * e;
+    memcpy(pos + 3 * root, root_pos, 3 * sizeof(double));
+    memcpy(frame + 9 * root, root_frame, 9 * sizeof(double));
+    for (int idx = 0; idx < n_elements; idx++) {
+        int e = order[idx];
+        int a = elem_nodes[2 * e], b = elem_nodes[2 * e + 1];
+        const double *T0 = T + 18 * e, *T1 = T0 + 9, *R = rot + 9 * e, *st = step + 3 * e;
         double *Cs = cs + 9 * e, *Ce = ce + 9 * e, d[3];
-        if (o->walk_forward[idx]) {
+        if (forward[idx]) {
             mmt(frame + 9 * a, T0, Cs);
             mm(Cs, R, Ce);
             mv(Cs, st, d);
@@ -432,6 +440,15 @@ int fb_shape_recover(const fb_outputs *o, const double *x, double *pos, double *
             mm(Cs, T0, frame + 9 * a);
         }
     }
+}
+
+int fb_shape_recover(const fb_outputs *o, const double *x, double *pos, double *frame, double *es, double *ee)
+{
+    if (!o || !x || !pos || !frame) return FB_ERR_INPUT;
+    double *cs = es ? es : o->es, *ce = ee ? ee : o->ee;
+    fb_shape_maps(o->n_elements, o->elem_vars, o->compliance, o->k, o->dl, x, o->rot, o->step, NULL);
+    fb_shape_walk(o->n_elements, o->n_nodes, o->walk_order, o->walk_forward, o->elem_nodes, o->T, o->rot, o->step,
+                  o->root, o->node_pos + 3 * o->root, o->node_frame + 9 * o->root, pos, frame, cs, ce);
     return FB_OK;
 }
 

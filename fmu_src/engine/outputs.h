@@ -105,6 +105,18 @@ int fb_shape_recover(const fb_outputs *o, const double *x, double *pos, double *
 void fb_outputs_quat_matrix(const double *q, double *C);
 /* (addition) expm(skew(k) dl), flexbeam.rotations.rotvec_exp: R 3 x 3 row-major. */
 void fb_rotvec_exp(const double *k, double dl, double *R);
+/* (addition) int_0^dl expm(skew(k) s) ds, flexbeam.rotations.rotvec_exp_integral: M 3 x 3 row-major. */
+void fb_rotvec_exp_integral(const double *k, double dl, double *M);
+/* (addition, the two halves of fb_shape_recover, shared with the lifting line, induced.c)
+ * fb_shape_maps: per element the strains (compliance times the averages of F, M: strain E x 6,
+ * may be NULL) and its exact maps rot (E x 9) = expm(skew(K) dl), step (E x 3) = int expm (e1 +
+ * gamma), K = k + kappa; elem_vars (E x 12) the indices of [F_a, M_a, F_b, M_b] in x (NULL: 12 e ..).
+ * fb_shape_walk: chain them from the root (its position and frame given) over the walk. */
+void fb_shape_maps(int n_elements, const int *elem_vars, const double *compliance, const double *k, const double *dl,
+                   const double *x, double *rot, double *step, double *strain);
+void fb_shape_walk(int n_elements, int n_nodes, const int *order, const int *forward, const int *elem_nodes,
+                   const double *T, const double *rot, const double *step, int root, const double *root_pos,
+                   const double *root_frame, double *pos, double *frame, double *cs, double *ce);
 
 /* Name of output i (NULL if out of range), and the index of a name (-1 if absent). */
 const char *fb_outputs_name(const fb_outputs *o, int i);

@@ -1,0 +1,152 @@
+"""The compiled engine carries the lifting line (flexbeam.aero.lifting_line) as Python does.
+
+Oracle: :class:`flexbeam.System` (its lifting-line Jacobians are checked against complex step in
+tests/unit/test_jacobians.py, its physics in tests/verification/test_lifting_line.py).  Checked
+here: f(x, u), dR/dx and E(u) of fmu_src/engine/model.c with induced.c (the influence coefficients
+on the geometry recovered from the state) and aero.c's lifting-line additions equal Python's to
+1e-12 relative, globally and row by row, at random deformed states (strains of O(20) N / N m,
+velocities, circulations of O(3) m^2/s) of every example aircraft with the key, with and without
+the three inertial axes, and of the multi-member test aircraft with tables, dynamic stall, the
+Kuessner gust lag and quasi-steady strips; the same pattern; bad lifting-line data refused; the
+path runs under AddressSanitizer / UBSan (model_host.c).
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flexbeam as fb
+from flexbeam.engine import build, datafile
+from flexbeam.engine.model_data import model_arrays, write_model
+from flexbeam.system import System
+
+from test_model import TOL, _random_point, _rel, _rel_rows
+
+HERE = Path(__file__).resolve().parent
+EX = HERE.parents[1] / "examples"
+sys.path.insert(0, str(HERE.parent / "unit"))
+from test_jacobians import aero_model  # noqa: E402
+
+try:
+    build.compiler()
+    HAVE_CC = True
+except build.CompilerNotFound:
+    HAVE_CC = False
+needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
+
+
+def _with_lifting_line(ac):
+    return replace(ac, aero=replace(ac.aero, induced_flow="lifting-line"))
+
+
+CASES = {  # name -> (builder, three axes)
+    "hale_wing": (lambda: _with_lifting_line(fb.load_aircraft(EX / "hale_wing.toml")), False),
+    "flying_wing": (lambda: _with_lifting_line(fb.load_aircraft(EX / "flying_wing.toml")), False),
+    "flying_wing/axes": (lambda: _with_lifting_line(fb.load_aircraft(EX / "flying_wing.toml")), True),
+    "conventional/axes": (lambda: _with_lifting_line(fb.load_aircraft(EX / "conventional.toml")), True),
+    "multi/stall/clamped": (lambda: aero_model("clamped", 4, "kuessner", induced="lifting-line", stall=True), False),
+    "multi/quasi-steady/free": (lambda: aero_model("free", 0, induced="lifting-line"), False),
+    "multi/stall/uniform/axes": (lambda: aero_model("free", 4, "uniform", induced="lifting-line", stall=True), True),
+}
+_SYSTEMS: dict[str, System] = {}
+
+
+def _system(case: str) -> System:
+    if case not in _SYSTEMS:
+        make, axes = CASES[case]
+        _SYSTEMS[case] = System(make(), inertial_axes=axes)
+    return _SYSTEMS[case]
+
+
+def _ll_point(s: System, rng):
+    """test_model's random point with circulations of O(3) m^2/s, strip velocities of O(15) m/s
+    and partly separated stall states: a deformed state where every lifting-line term acts."""
+    xdot, x, u = _random_point(s, rng)
+    L = s.layout
+    x[L.node_vars()[:, 0:3].ravel()] += np.tile([15.0, 2.0, -1.0], L.n_nodes)
+    x[L.ll_vars()[:, 0]] = rng.normal(scale=3.0, size=L.n_ll)
+    x[L.ll_vars()[:, 1:].ravel()] = rng.normal(scale=0.5, size=4 * L.n_ll)
+    if L.n_stall:
+        L.stall(x)[:, 1] = rng.uniform(0.2, 1.0, L.n_stall_strips)
+    return xdot, x, u
+
+
+@needs_cc
+@pytest.mark.parametrize("case", list(CASES))
+def test_f_jacobian_rate_equal_python(case):
+    from flexbeam.engine.model import NativeModel
+
+    s = _system(case)
+    L = s.layout
+    assert L.n_ll == s.aero.am.strips.n > 0
+    nm = NativeModel(s)
+    rng = np.random.default_rng(sum(map(ord, case)))
+    for _ in range(2):
+        xdot, x, u = _ll_point(s, rng)
+        f_py, f_c = s.f(x, u), nm.f(x, u)
+        rows = L.ll_eqs().ravel()
+        assert np.abs(f_py[rows]).max() > 1.0  # the lifting-line equations are not trivially met
+        assert _rel(f_c, f_py) < TOL and _rel_rows(f_c, f_py) < TOL
+        J_py, J_c = s.jacobian(xdot, x, u), nm.jacobian(x, u)
+        assert _rel(J_c, J_py) < TOL and _rel_rows(J_c, J_py) < TOL
+        E_py, E_c = s.rate_jacobian(u), nm.rate(u)
+        assert _rel(E_c, E_py) < TOL and _rel_rows(E_c, E_py) < TOL
+        assert _rel(nm.residual(xdot, x, u), s.residual(xdot, x, u)) < TOL
+    pat = s._pattern.assemble(np.ones(len(s._pattern.order)))
+    pat.sum_duplicates()
+    assert np.array_equal(pat.indptr, nm.indptr) and np.array_equal(pat.indices, nm.indices)
+
+
+@needs_cc
+def test_bad_lifting_line_data_refused():
+    from flexbeam.engine.model import EngineError, NativeModel
+
+    arrays = model_arrays(_system("hale_wing"))
+    with pytest.raises(EngineError, match="lifting-line data do not fit"):
+        NativeModel(data=datafile.to_bytes({**arrays, "ll.n": np.int32(0)}))
+    with pytest.raises(EngineError, match="ll.strip_edges"):
+        bad = arrays["ll.strip_edges"].copy()
+        bad[2, 1] = 10_000
+        NativeModel(data=datafile.to_bytes({**arrays, "ll.strip_edges": bad}))
+    with pytest.raises(EngineError, match="ll.chord"):
+        NativeModel(data=datafile.to_bytes({k: v for k, v in arrays.items() if k != "ll.chord"}))
+
+
+@needs_cc
+@pytest.mark.slow
+def test_lifting_line_under_sanitizers(tmp_path):
+    """model_host.c (create, evaluate f / dR/dx / E(u), free, in a loop) on the conventional
+    aircraft with the lifting line, built with -Werror and ASan/UBSan: equal to Python."""
+    import scipy.sparse as sp
+
+    cc = build.compiler()
+    exe = tmp_path / "model_host"
+    cmd = [*cc.split(), "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=address,undefined",
+           "-fno-sanitize-recover=all", f"-I{build.ENGINE_DIR}", *map(str, build.sources()),
+           str(HERE / "model_host.c"), "-o", str(exe), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0 and "san" in proc.stderr and ("cannot find" in proc.stderr or "unrecognized" in proc.stderr):
+        pytest.skip(f"no sanitizer runtime for this compiler: {proc.stderr[-300:]}")
+    assert proc.returncode == 0, proc.stderr
+    s = _system("conventional/axes")
+    model = write_model(s, tmp_path / "ll.fbm")
+    _, x, u = _ll_point(s, np.random.default_rng(7))
+    case = datafile.write(tmp_path / "ll.case", {"test.x": x, "test.u": u})
+    out = tmp_path / "ll.out"
+    run = subprocess.run([str(exe), str(model), str(case), str(out), "5"], capture_output=True, text=True,
+                         env={"ASAN_OPTIONS": "detect_leaks=1", "PATH": "/usr/bin:/bin"}, timeout=600)
+    assert run.returncode == 0, run.stdout + run.stderr
+    vals = np.fromfile(out, dtype="<f8")
+    n = s.layout.n_x
+    nnz = (len(vals) - n) // 2
+    a = model_arrays(s)
+    J = sp.csc_matrix((vals[n:n + nnz], a["pattern.rowidx"], a["pattern.colptr"]), shape=(n, n))
+    E = sp.csc_matrix((vals[n + nnz:], a["pattern.rowidx"], a["pattern.colptr"]), shape=(n, n))
+    assert _rel(vals[:n], s.f(x, u)) < TOL
+    assert _rel(J, s.jacobian(0 * x, x, u)) < TOL
+    assert _rel(E, s.rate_jacobian(u)) < TOL
