@@ -150,3 +150,24 @@ def test_lifting_line_under_sanitizers(tmp_path):
     assert _rel(vals[:n], s.f(x, u)) < TOL
     assert _rel(J, s.jacobian(0 * x, x, u)) < TOL
     assert _rel(E, s.rate_jacobian(u)) < TOL
+
+
+@needs_cc
+def test_gust_march_equals_python():
+    """A 3 s march of examples/flying_wing_lifting_line.toml through a 1-cos gust field (met after
+    0.5 s) equals Python's: outputs to 1e-9 of each peak and the states (test_engine's
+    assert_same_march), with the same steps, Newton iterations and factorisations (the Newton
+    steps on the frozen-geometry Jacobian are the same in both)."""
+    from test_engine import assert_same_march
+
+    ac = fb.load_aircraft(EX / "flying_wing_lifting_line.toml")
+    tr = fb.trim(System(ac, inertial_axes=True))
+    gust = fb.DiscreteGust(3.0, 2.0 * tr.airspeed_m_s, front=0.5 * tr.airspeed_m_s)
+    hp = fb.simulate(ac, tr, t_end=3.0, dt=0.01, inputs={"gust": gust}, engine="python")
+    hn = fb.simulate(ac, tr, t_end=3.0, dt=0.01, inputs={"gust": gust}, engine="native")
+    assert hn.stats.get("engine") == "native" and hp.system.layout.n_ll == 22
+    worst = assert_same_march(hp, hn, "flying wing with the lifting line")
+    assert worst < 1e-9
+    for k in ("steps", "iterations", "factorizations", "rejected"):
+        assert hp.stats[k] == hn.stats[k], (k, hp.stats, hn.stats)
+    assert np.ptp(hp.outputs["tip_dz_wing_m"]) > 1e-2  # the gust did something
