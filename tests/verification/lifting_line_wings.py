@@ -183,3 +183,112 @@ def vlm(quarter, chord, n_chord: int, alpha_rad: float, wall: bool = True):
     lift = np.cross(free, B - A)[:, 2] * G  # per rho U^2 (G per unit U)
     CL = 2.0 * abs(np.sum(lift)) / np.sum(area)
     return CL, G.reshape(len(ch), n_chord).sum(axis=1)
+
+
+# ---------------------------------------------------------------------- independent unsteady VLM
+def _rings(P, corners):
+    """Velocity at P (p, 3) of vortex rings with corners (r, 4, 3), unit circulation: (p, r, 3)."""
+    v = 0.0
+    for a, b in ((0, 1), (1, 2), (2, 3), (3, 0)):
+        v = v + _segment(P[:, None], corners[None, :, a], corners[None, :, b])
+    return v
+
+
+def uvlm_indicial(aspect_ratio: float, n_span: int, n_chord: int, s_end: float, wall: bool = True):
+    """Lift build-up of an impulsively started flat rectangular wing by an unsteady vortex lattice
+    (Katz & Plotkin 2001 [KP01] sec. 13.8-13.10): vortex rings on n_chord x n_span panels (half
+    span, half-cosine stations, with the wall's image), a flat wake of rings shed from the
+    trailing edge every step and convected with the free stream (no roll-up), the lift from the
+    unsteady Bernoulli equation (each panel's rho U dGamma dy + rho dGamma/dt dA).  Chord 1,
+    U = 1, normalwash U alpha from t = 0, time step one panel length.  Returns (s: semichords
+    travelled, C_L / alpha) at the steps."""
+    c, U = 1.0, 1.0
+    y = 0.5 * aspect_ratio * c * np.sin(0.5 * np.pi * np.arange(n_span + 1) / n_span)
+    dx = c / n_chord
+    dt = dx / U
+    corners = np.zeros((n_chord, n_span, 4, 3))
+    P = np.zeros((n_chord, n_span, 3))
+    for i in range(n_chord):
+        x0 = (i + 0.25) * dx
+        for j in range(n_span):
+            corners[i, j] = [[x0, y[j], 0], [x0, y[j + 1], 0], [x0 + dx, y[j + 1], 0], [x0 + dx, y[j], 0]]
+            P[i, j] = [(i + 0.75) * dx, 0.5 * (y[j] + y[j + 1]), 0]
+    Cb, Pb = corners.reshape(-1, 4, 3), P.reshape(-1, 3)
+    mirror = np.array([1.0, -1.0, 1.0])
+
+    def normalwash(corners):
+        v = _rings(Pb, corners)
+        if wall:
+            v = v - _rings(Pb, corners * mirror)
+        return v[:, :, 2]
+
+    A_inv = np.linalg.inv(normalwash(Cb))
+    wake_c, wake_g = np.zeros((0, 4, 3)), np.zeros(0)
+    g_prev = np.zeros(len(Pb))
+    dy = np.diff(y)[None, :]
+    area = y[-1] * c
+    s, CL = [], []
+    x_te = corners[-1, 0, 2, 0]
+    for k in range(1, int(s_end * c / (2 * U * dt)) + 1):
+        w = normalwash(wake_c) @ wake_g if len(wake_g) else 0.0
+        g = A_inv @ -(1.0 + w + np.zeros(len(Pb)))
+        G, Gp = g.reshape(n_chord, n_span), g_prev.reshape(n_chord, n_span)
+        dG = G - np.vstack([np.zeros((1, n_span)), G[:-1]])
+        lift = np.sum(U * dG * dy + (G - Gp) / dt * dx * dy)
+        s.append(k * dt * U / (0.5 * c))
+        CL.append(lift / (0.5 * U * U * area))
+        wake_c = wake_c + np.array([U * dt, 0.0, 0.0])
+        new = np.array([[[x_te, y[j], 0], [x_te, y[j + 1], 0], [x_te + U * dt, y[j + 1], 0], [x_te + U * dt, y[j], 0]]
+                        for j in range(n_span)])
+        wake_c, wake_g = np.concatenate([wake_c, new]), np.concatenate([wake_g, G[-1]])
+        g_prev = g
+    return np.array(s), np.array(CL)
+
+
+def indicial(aspect_ratio: float, n_half: int, induced: str = "lifting-line", s_end: float = 30.0,
+             ds: float = 0.05, inflow_states: int = 8):
+    """flexbeam's lift build-up after a step in plunge velocity: a free, stiff rectangular wing
+    (span 6 m, chord 6 m / aspect ratio, half-cosine strips), its mid node carrying 1e9 kg (and
+    kg m^2), flying at U = 1 m/s, pushed down to w0 = 0.01 m/s within the first step of ds
+    semichords (the BDF2 march restarted after the push).  Returns (s: semichords travelled,
+    C_L / alpha, alpha = w0 / U)."""
+    from flexbeam.integrate import Stepper
+    from flexbeam.model import NodalLoad, PointMass
+
+    span = 6.0
+    chord = span / aspect_ratio
+    yh = cosine_stations(n_half, 0.5 * span)
+    y = np.concatenate([-yh[::-1], yh[1:]])
+    pts = np.stack([0 * y, y[::-1], 0 * y], axis=1)
+    n = len(y) - 1
+    mid = NodeRef("wing", n_half + 1)
+    ac = Aircraft("free wing", (Member("wing", Polyline(pts, (1,) * n, np.zeros(n + 1)), (STIFF,) * n),),
+                  Boundary("free", mid), point_masses=(PointMass(mid, 1e9, np.zeros(3), 1e9 * np.eye(3)),),
+                  loads=(NodalLoad(mid, np.zeros(3), np.zeros(3), follower=True),),
+                  aero=Aerodynamics(surfaces=(LiftingSurface("wing", Airfoil("flat", Cl_alpha=2 * np.pi), chord,
+                                                             elastic_axis=0.25, aerodynamic_center=0.25),),
+                                    inflow_states=inflow_states, induced_flow=induced, gust_model="uniform"),
+                  flight=Flight(airspeed=1.0, density=1.0))
+    s = System(ac)
+    L, m = s.layout, s.mesh
+    x, u = s.initial_state(), s.default_inputs()
+    V = L.split(x)[4]
+    for k in range(L.n_nodes):
+        V[k] = m.node_frame[k].T @ np.array([1.0, 0.0, 0.0])
+    w0, dt = 0.01, 0.5 * chord * ds
+    st = Stepper(s)
+    ms = st.initial_state(x, u)
+    C = m.C_start @ rotvec_exp(m.k, 0.5 * m.dl)
+    out_s, out_CL = [], []
+    for i in range(int(round(s_end / ds))):
+        ui = u.copy()
+        if i == 0:
+            ui[3] = -1e9 * w0 / dt  # the follower force along the mid node's b3 (up)
+        ms = st.step(ms, ui, dt, restart=(i == 1))
+        z = 0.5 * np.add(*s._element_z(ms.x))
+        llv = L.lifting_line(ms.x) if L.n_ll else None
+        ext = s.aero.element_loads(z, u, s._lam(ms.x), ll=None if llv is None else llv[1:])
+        lift = np.einsum("eij,ej->i", C, ext[:, :3] * m.dl[:, None])[2]
+        out_s.append((i + 1) * ds)
+        out_CL.append(lift / (0.5 * span * chord) / w0)
+    return np.array(out_s), np.array(out_CL)
