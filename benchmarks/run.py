@@ -15,7 +15,10 @@ each 0.01 s step (at least 100, goal 300) and its cost over the engine stepped d
 1.1; issue 12); the co-simulation over the FMU alone fed the same inputs (those the master set,
 replayed: the same FMU work) and reading every output each macro step (at most 1.2; issues 6,
 12), and over the FMU left at trim with its inputs held, for reference; a gust-loads campaign's throughput on a Dask LocalCluster of 1
-and of 2 workers (issue 13: speed-up at least 1.7 with 2 workers on 2 cores).
+and of 2 workers (issue 13: speed-up at least 1.7 with 2 workers on 2 cores); the lifting line
+(issue 21: examples/flying_wing_lifting_line.toml, its trim and its real-time factor with every
+output every step, target at least 100; the cost of a 200-strip version of the flying wing:
+f, dR/dx on the compiled engine, trim and real-time factor).
 
 Usage::
 
@@ -23,6 +26,7 @@ Usage::
     python benchmarks/run.py --json     # machine-readable
     python benchmarks/run.py --campaign-only --json    # the campaign entry alone
     python benchmarks/run.py --cosim-only               # the co-simulation's cost alone
+    python benchmarks/run.py --lifting-line-only --json # the lifting line's entries alone
 """
 from __future__ import annotations
 
@@ -204,6 +208,52 @@ def flutter_675() -> dict:
             "flutter_675_speed_m_s": round(res.flutter_speed_m_s, 4)}
 
 
+def _refined_flying_wing(n_elements: int):
+    """The flying wing with its wing cut into ``n_elements`` strips (even), the payload, engine and
+    reference node kept at midspan, and the lifting line on."""
+    from dataclasses import replace
+
+    from flexbeam.model import NodeRef
+
+    ac = fb.load_aircraft(ROOT / "examples" / "flying_wing_lifting_line.toml")
+    wing = ac.members[0]
+    mid = NodeRef(wing.name, n_elements // 2 + 1)
+    return replace(ac, members=(replace(wing, geometry=replace(wing.geometry, elements=(n_elements,))),),
+                   point_masses=tuple(replace(p, at=mid) for p in ac.point_masses),
+                   engines=tuple(replace(e, at=mid) for e in ac.engines), boundary=replace(ac.boundary, at=mid))
+
+
+def lifting_line_bench(repeat: int) -> dict:
+    """The lifting line's cost: the flying wing with it (trim, 60 s with every output every step on
+    both engines) and a 200-strip version (one evaluation of f and of dR/dx on the compiled engine
+    and on Python's System, trim, 5 s of flight)."""
+    from flexbeam.engine.model import NativeModel
+
+    ac = fb.load_aircraft(ROOT / "examples" / "flying_wing_lifting_line.toml")
+    tr = trim(ac)
+    out = {"strips": tr.system.layout.n_ll, "unknowns": tr.system.layout.n_x,
+           "trim_ms": round(median_ms(lambda: trim(ac), repeat), 2)}
+    for engine, key in (("native", "real_time_factor_with_outputs"), ("python", "real_time_factor_with_outputs_python")):
+        hw = simulate(ac, initial=tr, t_end=60.0, dt=0.01, save_every=1, engine=engine)
+        out[key] = round(hw.real_time_factor, 2)
+    big = _refined_flying_wing(200)
+    tb = trim(big)
+    s = tb.system
+    nm = NativeModel(s)
+    x, u = tb.x, tb.u
+    out["strips_200"] = {
+        "unknowns": s.layout.n_x, "jacobian_nonzeros": int(len(nm.indices)),
+        "engine_f_ms": round(median_ms(lambda: nm.f(x, u), repeat), 3),
+        "engine_jacobian_ms": round(median_ms(lambda: nm.jacobian(x, u), repeat), 3),
+        "python_f_ms": round(median_ms(lambda: s.f(x, u), max(1, repeat // 5)), 1),
+        "python_jacobian_ms": round(median_ms(lambda: s.jacobian(0 * x, x, u), max(1, repeat // 5)), 1),
+        "trim_ms": round(median_ms(lambda: trim(big), 1), 1),
+        "real_time_factor_with_outputs": round(
+            simulate(big, initial=tb, t_end=5.0, dt=0.01, save_every=1, engine="native").real_time_factor, 2)}
+    out["load_average_1min"] = round(__import__("os").getloadavg()[0], 2)
+    return out
+
+
 def bench(repeat: int, t_end: float = 60.0) -> dict:
     out = {}
     for name, rel in CASES.items():
@@ -253,7 +303,19 @@ def main() -> None:
     p.add_argument("--t-end", type=float, default=60.0, help="simulated time per aircraft, s")
     p.add_argument("--campaign-only", action="store_true", help="only the campaign throughput (issue 13)")
     p.add_argument("--cosim-only", action="store_true", help="only the co-simulation cost (issue 12)")
+    p.add_argument("--lifting-line-only", action="store_true", help="only the lifting line's cost (issue 21)")
     args = p.parse_args()
+    if args.lifting_line_only:
+        r = lifting_line_bench(args.repeat)
+        b = r["strips_200"]
+        print(json.dumps({"flying_wing_lifting_line": r}) if args.json else
+              f"flying wing with the lifting line ({r['strips']} strips): trim {r['trim_ms']:.1f} ms, all outputs every "
+              f"step {r['real_time_factor_with_outputs']:.1f} x real time (python {r['real_time_factor_with_outputs_python']:.1f}"
+              f" x; target >= 100); 200 strips ({b['unknowns']} unknowns): engine f {b['engine_f_ms']:.2f} ms, dR/dx "
+              f"{b['engine_jacobian_ms']:.2f} ms (python {b['python_f_ms']:.0f} / {b['python_jacobian_ms']:.0f} ms), trim "
+              f"{b['trim_ms']:.0f} ms, {b['real_time_factor_with_outputs']:.1f} x real time; load average "
+              f"{r['load_average_1min']}")
+        return
     if args.cosim_only:
         from cosim.master import cost_ratio
 
@@ -275,6 +337,7 @@ def main() -> None:
               f"(x {r['cpu_speedup_2_workers']}); load average {r['load_average_1min']}")
         return
     res = bench(args.repeat, args.t_end)
+    ll = lifting_line_bench(args.repeat)
     res["hale_cantilever_march"] = cantilever_march()
     res["payload_sweep_23_cases"] = sweep_jobs()
     try:
@@ -306,7 +369,7 @@ def main() -> None:
         res["cosim_over_fmu"] = res["cosim_over_fmu_held_inputs"] = None
         res["cosim_over_fmu_cpu"] = res["cosim_over_fmu_held_inputs_cpu"] = None
     if args.json:
-        print(json.dumps(res))
+        print(json.dumps({**res, "flying_wing_lifting_line": ll}))
         return
     print(f"{'case':<14}{'elements':>9}{'unknowns':>9}{'static ms':>11}{'x GXBeam':>9}{'modes ms':>10}"
           f"{'x GXBeam':>9}{'trim ms':>9}{'trim+stab ms':>13}{'flutter s':>10}")

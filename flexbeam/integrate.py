@@ -247,8 +247,12 @@ class Stepper:
             x_new = trace[k + 1][0].x if k + 1 < len(trace) else x_end
             xdot = a * x_new + w0 * st.x + (w1 * st.x_prev if st.x_prev is not None and w1 else 0.0)
             E = s.rate_jacobian(u)
-            A = (a * E + s.jacobian(np.zeros_like(x_new), x_new, u)).tocsc()
-            rhs = E @ (w0 * d1 + w1 * d2) + s.input_jacobian(xdot, x_new, u) @ du
+            s.hold_lifting_line(st.x, u)  # as the step held it
+            try:
+                A = (a * E + s.jacobian(np.zeros_like(x_new), x_new, u)).tocsc()
+                rhs = E @ (w0 * d1 + w1 * d2) + s.input_jacobian(xdot, x_new, u) @ du
+            finally:
+                s.release_lifting_line()
             d_new = spla.spsolve(A, -rhs)
             d2, d1 = d1, d_new
             out.append(d_new)
@@ -350,7 +354,12 @@ class Stepper:
         return self._step(st, u, dt, restart, 0)
 
     def _step(self, st, u, dt, restart, depth):
-        x_new, iters, res = self._solve(st, u, dt, restart)
+        # the lifting line's influence coefficients are held at the step's start geometry
+        self.s.hold_lifting_line(st.x, u)
+        try:
+            x_new, iters, res = self._solve(st, u, dt, restart)
+        finally:
+            self.s.release_lifting_line()
         if x_new is None:
             self.stats.rejected += 1
             self._factors = []

@@ -106,6 +106,7 @@ class System:
         self.aero = None if am is None else AeroCoupling(self.layout, am, peters_matrices(n_in) if n_in else None,
                                                          m.n_elements, gust)
         self.root = m.node(self.boundary.at)
+        self._ll_held, self._ll_cache = False, None
         if self.layout.n_ll:
             self.aero.lifting_line = LiftingLine(self, wall=aircraft.aero.root_wall)
         self._d0 = self.directions.at_nodes(m.node_frame)
@@ -410,7 +411,8 @@ class System:
 
     def influence(self, x: np.ndarray, u: np.ndarray):
         """The lifting line's influence coefficients on the deformed geometry of the real part of
-        ``x`` (:class:`flexbeam.aero.lifting_line.Influence`), or None without the lifting line.
+        ``x`` (:class:`flexbeam.aero.lifting_line.Influence`), or None without the lifting line;
+        while :meth:`hold_lifting_line` holds them, the held ones.
 
         Parameters
         ----------
@@ -419,8 +421,42 @@ class System:
         """
         if not self.layout.n_ll:
             return None
+        if self._ll_held:
+            return self._ll_cache[1]
         ll = self.aero.lifting_line
         return ll.influence(ll.geometry(self, x, u))
+
+    def hold_lifting_line(self, x: np.ndarray, u: np.ndarray) -> bool:
+        """Hold the lifting line's influence coefficients at those of the geometry of ``x``
+        rounded to :data:`flexbeam.aero.lifting_line.GEOMETRY_QUANTUM` until
+        :meth:`release_lifting_line` (a time step: the integrators hold them at the step's start
+        state); they are recomputed only when that rounded geometry differs from the last one.
+
+        Parameters
+        ----------
+        x, u : ndarray
+            The state and inputs whose geometry sets them.
+
+        Returns
+        -------
+        bool
+            True if they were recomputed.
+        """
+        if not self.layout.n_ll:
+            return False
+        ll = self.aero.lifting_line
+        key = ll.quantize(ll.geometry(self, x, u))
+        old = self._ll_cache
+        same = old is not None and all(np.array_equal(getattr(key, f), getattr(old[0], f))
+                                       for f in ("quarter", "three_quarter", "edges", "trailing", "legs", "frames"))
+        if not same:
+            self._ll_cache = (key, ll.influence(key))
+        self._ll_held = True
+        return not same
+
+    def release_lifting_line(self) -> None:
+        """End :meth:`hold_lifting_line`: the influence coefficients follow the state again."""
+        self._ll_held = False
 
     def _ll_residual(self, z, u, lam, g, st, llv, x):
         """The lifting-line equations (n_ll, 5) (:mod:`flexbeam.aero.lifting_line`)."""

@@ -42,7 +42,12 @@ equations
 
 The geometry (positions of the quarter-chord lines, frames, leg directions) is recovered from
 the strains of the real part of the state at every evaluation (:func:`flexbeam.shape.
-recover_shape`, from the boundary node): the residual is exact.  Its Jacobian holds the
+recover_shape`, from the boundary node): the residual is exact.  Time marching holds the
+coefficients over each step at those of the step's start geometry, rounded to
+``GEOMETRY_QUANTUM`` (1e-6 of the mean chord; directions to 1e-6), and recomputes them only when
+that rounded geometry changes: a one-step lag of the geometry (measured in
+tests/verification/test_lifting_line_geometry.py), no work in steady flight, and results that
+depend on the state alone (a restored FMU state repeats bit for bit).  Its Jacobian holds the
 influence coefficients A, N fixed ("frozen geometry"): d/dx of the geometry is left out, and
 so is it in a complex step, which reads the geometry from the real part.  What that costs is
 measured in tests/verification/test_lifting_line_geometry.py and docs/lifting_line.md.
@@ -75,6 +80,10 @@ CORE_FRACTION = 0.01
 """Vortex core radius, fraction of the smaller of the receiving strip's chord and width."""
 STILL_AIR_BIAS = 1e-3
 """m/s: the trailing legs' bias toward the trailing edge (defines them in still air)."""
+GEOMETRY_QUANTUM = 1e-6
+"""In time marching the influence coefficients are held over a step at those of the step's start
+geometry rounded to this (positions in mean chords, directions and frames as they are) and
+recomputed only when that rounded geometry changes (:meth:`flexbeam.system.System.hold_lifting_line`)."""
 MAX_CHORD_SKEW_COS = 0.5
 """The projected stream's angle from the section's chord is taken as at most 60 deg (cosine 0.5)
 when it stretches the chordwise distances (a flow along the span has no chordwise direction)."""
@@ -124,12 +133,18 @@ def semi_infinite_velocity(P, A, t, core=0.0):
     return c * (k / (4.0 * np.pi))[..., None]
 
 
+def leg_velocity(P, E, T, t, core=0.0):
+    """Velocity per unit circulation at P of a trailing leg E -> T -> infinity (E the edge point
+    on the bound vortex, T its trailing-edge point, t the free leg's direction)."""
+    return semi_infinite_velocity(P, T, t, core) + segment_velocity(P, E, T, core)
+
+
 def horseshoe_velocity(P, A, B, tA, tB, TA, TB, core=0.0, bound=True):
     """Velocity per unit circulation at P of the horseshoe vortex infinity -> TA -> A -> B -> TB
     -> infinity (A, B the bound vortex's ends, TA, TB the legs' trailing-edge points, tA, tB
-    the free legs' directions; ``bound=False`` leaves the bound segment A -> B out)."""
-    v = (semi_infinite_velocity(P, TB, tB, core) - semi_infinite_velocity(P, TA, tA, core)
-         + segment_velocity(P, B, TB, core) + segment_velocity(P, TA, A, core))
+    the free legs' directions; ``bound=False`` leaves the bound segment A -> B out): the leg from
+    B minus the leg from A, plus the bound vortex."""
+    v = leg_velocity(P, B, TB, tB, core) - leg_velocity(P, A, TA, tA, core)
     if bound:
         v = v + segment_velocity(P, A, B, core)
     return v
@@ -298,27 +313,39 @@ class LiftingLine:
         return Geometry(quarter=quarter, three_quarter=three_quarter, edges=edges, trailing=te, legs=legs,
                         frames=frames)
 
+    def quantize(self, geom: Geometry, quantum: float = GEOMETRY_QUANTUM) -> Geometry:
+        """``geom`` rounded to multiples of ``quantum`` (times the mean chord for positions):
+        q floor(v / q + 1/2)."""
+        qp = quantum * float(np.sum(self.chord) / self.n)
+
+        def r(v, q):
+            return q * np.floor(v / q + 0.5)
+
+        return Geometry(quarter=r(geom.quarter, qp), three_quarter=r(geom.three_quarter, qp), edges=r(geom.edges, qp),
+                        trailing=r(geom.trailing, qp), legs=r(geom.legs, quantum), frames=r(geom.frames, quantum))
+
     # ------------------------------------------------------------------ influence
     def velocities(self, geom: Geometry, points, core, skip_bound=None):
         """Velocity (common frame) at ``points`` (p, 3) per unit circulation of every strip:
         (p, 3, n); ``skip_bound`` (p,) of int: the strip whose bound vortex each point leaves
         out (-1: none).  Includes the wall's images."""
         ia, ib = self.strip_edges[:, 0], self.strip_edges[:, 1]
-        A, B, tA, tB = geom.edges[ia], geom.edges[ib], geom.legs[ia], geom.legs[ib]
-        TA, TB = geom.trailing[ia], geom.trailing[ib]
         Pp = points[:, None, :]
         rc = np.asarray(core, float)[:, None]
-        v = horseshoe_velocity(Pp, A[None], B[None], tA[None], tB[None], TA[None], TB[None], rc, bound=False)
-        bound = segment_velocity(Pp, A[None], B[None], rc)
+        # each edge's leg once (strips that share an edge share its leg), then per strip the
+        # leg from its end minus the leg from its start plus its bound vortex
+        legs = leg_velocity(Pp, geom.edges[None], geom.trailing[None], geom.legs[None], rc)
+        bound = segment_velocity(Pp, geom.edges[ia][None], geom.edges[ib][None], rc)
         if skip_bound is not None:  # (left out, not subtracted: it may be large near its own line)
             own = np.nonzero(skip_bound >= 0)[0]
             bound[own, skip_bound[own]] = 0.0
-        v = v + bound
+        v = (legs[:, ib] - legs[:, ia]) + bound
         if self.wall is not None:
             point, normal = self.wall
-            Ai, Bi, TAi, TBi = (reflect(p, point, normal) for p in (A, B, TA, TB))
-            tAi, tBi = reflect(tA, 0.0 * point, normal), reflect(tB, 0.0 * point, normal)
-            v = v - horseshoe_velocity(Pp, Ai[None], Bi[None], tAi[None], tBi[None], TAi[None], TBi[None], rc)
+            E, T = reflect(geom.edges, point, normal), reflect(geom.trailing, point, normal)
+            t = reflect(geom.legs, 0.0 * point, normal)
+            legs = leg_velocity(Pp, E[None], T[None], t[None], rc)
+            v = v - ((legs[:, ib] - legs[:, ia]) + segment_velocity(Pp, E[ia][None], E[ib][None], rc))
         return np.swapaxes(v, 1, 2)
 
     def influence(self, geom: Geometry) -> Influence:
@@ -338,5 +365,5 @@ class LiftingLine:
         return Influence(w=w, nu=nu)
 
 
-__all__ = ["CORE_FRACTION", "Geometry", "Influence", "LiftingLine", "N_UNKNOWNS", "STILL_AIR_BIAS",
-           "horseshoe_velocity", "reflect", "segment_velocity", "semi_infinite_velocity"]
+__all__ = ["CORE_FRACTION", "Geometry", "Influence", "LiftingLine", "MAX_CHORD_SKEW_COS", "N_UNKNOWNS", "STILL_AIR_BIAS",
+           "horseshoe_velocity", "leg_velocity", "reflect", "segment_velocity", "semi_infinite_velocity"]

@@ -29,13 +29,17 @@ FB_OK, FB_ERR_INPUT, FB_ERR_DATA, FB_ERR_MEMORY, FB_ERR_SINGULAR, FB_ERR_NEWTON,
 #: fb_dae callbacks: f(ctx, x, u, out), jac(ctx, x, u, vals), rate(ctx, u, vals).
 F_CALLBACK = C.CFUNCTYPE(C.c_int, C.c_void_p, _dp, _dp, _dp)
 RATE_CALLBACK = C.CFUNCTYPE(C.c_int, C.c_void_p, _dp, _dp)
+#: the optional step hooks: begin_step(ctx, x, u), end_step(ctx).
+BEGIN_CALLBACK = C.CFUNCTYPE(C.c_int, C.c_void_p, _dp, _dp)
+END_CALLBACK = C.CFUNCTYPE(None, C.c_void_p)
 
 
 class FbDae(C.Structure):
     """ctypes mirror of ``fb_dae`` (fb_dae.h)."""
 
     _fields_ = [("n", C.c_int), ("nu", C.c_int), ("nnz", C.c_int), ("colptr", _ip), ("rowidx", _ip),
-                ("ctx", C.c_void_p), ("f", F_CALLBACK), ("jac", F_CALLBACK), ("rate", RATE_CALLBACK)]
+                ("ctx", C.c_void_p), ("f", F_CALLBACK), ("jac", F_CALLBACK), ("rate", RATE_CALLBACK),
+                ("begin_step", BEGIN_CALLBACK), ("end_step", END_CALLBACK), ("n_border", C.c_int)]
 
 
 class Kinematics(C.Structure):
@@ -198,9 +202,11 @@ class PythonDAE:
         self._maps = []  # (indptr, indices, slots, unique) of structures seen
         self._zeros = np.zeros(self.n)
         self.error: BaseException | None = None
-        self._cb = (F_CALLBACK(self._f), F_CALLBACK(self._jac), RATE_CALLBACK(self._rate))
+        self._cb = (F_CALLBACK(self._f), F_CALLBACK(self._jac), RATE_CALLBACK(self._rate),
+                    BEGIN_CALLBACK(self._begin), END_CALLBACK(self._end))
         self.struct = FbDae(self.n, self.nu, len(self.indices), _ptr(self.indptr, _ip), _ptr(self.indices, _ip),
                             None, *self._cb)
+        self.struct.n_border = 5 * getattr(L, "n_ll", 0)  # the lifting line's unknowns: a dense border
         self.pointer = C.pointer(self.struct)
 
     def _slots(self, M):
@@ -246,6 +252,19 @@ class PythonDAE:
 
     def _rate(self, _ctx, u, vals):
         return self._guard(self._rate_py, u, vals)
+
+    def _begin(self, _ctx, x, u):
+        return self._guard(self._begin_py, x, u)
+
+    def _begin_py(self, x, u):
+        hold = getattr(self.s, "hold_lifting_line", None)  # (a System; test doubles may have none)
+        if hold is not None:
+            hold(np.ctypeslib.as_array(x, shape=(self.n,)).copy(), np.ctypeslib.as_array(u, shape=(self.nu,)).copy())
+
+    def _end(self, _ctx):
+        release = getattr(self.s, "release_lifting_line", None)
+        if release is not None:
+            release()
 
     def _f_py(self, x, u, out):
         xv = np.ctypeslib.as_array(x, shape=(self.n,)).copy()

@@ -755,7 +755,7 @@ int fb_aero_element_loads_s(const fb_aero *a, const double *z, const double *u, 
                             const double *g, const double *s, double *ext, const fb_aero_loads_jac *jac,
                             double *dgust, double *dstall, char *msg)
 {
-    return fb_aero_element_loads_ll(a, z, u, lam, g, s, NULL, ext, jac, dgust, dstall, NULL, msg);
+    return fb_aero_element_loads_ll(a, z, u, lam, g, s, NULL, ext, jac, dgust, dstall, NULL, NULL, msg);
 }
 
 /* The lifting line's induced velocity w (host frame) of strip i added to its effective wind. */
@@ -772,7 +772,8 @@ static const double *induced_nu(const double *ll, int i)
 
 int fb_aero_element_loads_ll(const fb_aero *a, const double *z, const double *u, const double *lam,
                              const double *g, const double *s, const double *ll, double *ext,
-                             const fb_aero_loads_jac *jac, double *dgust, double *dstall, double *dll, char *msg)
+                             const fb_aero_loads_jac *jac, double *dgust, double *dstall, double *dll, double *circ,
+                             char *msg)
 {
     const int E = a->n_elements, nz = a->nz, nd = a->n_dir, N = a->n_inflow, nc = a->n_controls;
     const int ns = a->strips.n, nf = a->n_fus;
@@ -825,8 +826,11 @@ int fb_aero_element_loads_ll(const fb_aero *a, const double *z, const double *u,
             st.f = s[2 * (size_t)jb + 1];
         }
         const int wants = dstall && jb >= 0;
+        strip_circ_host C;
         strip_loads(&a->strips, i, ze + 6, ze + 9, wind, rho, deflection(a, &a->strips, i, u), lam0,
-                    jb >= 0 ? &st : NULL, induced_nu(ll, i), loads, want || wantg || wants || wantl ? &J : NULL, NULL);
+                    jb >= 0 ? &st : NULL, induced_nu(ll, i), loads, want || wantg || wants || wantl ? &J : NULL,
+                    circ ? &C : NULL);
+        if (circ) circ[i] = C.gamma;
         for (int r = 0; r < 6; r++) ext[(size_t)e * 6 + r] += loads[r];
         if (wantl)
             for (int r = 0; r < 6; r++) {

@@ -223,8 +223,10 @@ int fb_aero_stall_f(const fb_aero *a, const double *z, const double *u, const do
 
 int fb_aero_element_loads_ll(const fb_aero *a, const double *z, const double *u, const double *lam,
                              const double *g, const double *s, const double *ll, double *ext,
-                             const fb_aero_loads_jac *jac, double *dgust, double *dstall, double *dll, char *msg);
-/* dll (ns, 6, 4). */
+                             const fb_aero_loads_jac *jac, double *dgust, double *dstall, double *dll, double *circ,
+                             char *msg);
+/* dll (ns, 6, 4); circ (ns, may be NULL): each strip's circulation Gamma_KJ
+ * (fb_aero_circulation_f's, from the same evaluation). */
 int fb_aero_inflow_f_ll(const fb_aero *a, const double *z, const double *u, const double *lam,
                         const double *g, const double *ll, double *r, double *dz, double *dlam, double *dwind,
                         double *dstation, double *dgust, double *dll, char *msg);

@@ -39,6 +39,14 @@ typedef struct fb_dae {
     int (*jac)(void *ctx, const double *x, const double *u, double *vals);
     /* E(u), values in pattern order -> vals[nnz] */
     int (*rate)(void *ctx, const double *u, double *vals);
+    /* (optional, NULL: none) called by the stepper before each attempt of a step with the step's
+     * start state and its inputs, and after the attempt: the model may hold data over the step
+     * (the lifting line's influence coefficients, model.c) */
+    int (*begin_step)(void *ctx, const double *x, const double *u);
+    void (*end_step)(void *ctx);
+    /* (optional, 0: none) the last n_border unknowns and equations couple densely to each other
+     * (the lifting line's): the stepper's solver splits them off as a border (border.h) */
+    int n_border;
 } fb_dae;
 
 #endif

@@ -78,21 +78,13 @@ static void semi(const double *P, const double *A, const double *t, double core,
     for (int i = 0; i < 3; i++) v[i] = c[i] * f;
 }
 
-/* The horseshoe infinity -> TA -> A -> B -> TB -> infinity at P; bound: with A -> B. */
-static void horseshoe(const double *P, const double *A, const double *B, const double *tA, const double *tB,
-                      const double *TA, const double *TB, double core, int bound, double *v)
+/* The trailing leg E -> T -> infinity along t at P (leg_velocity). */
+static void leg(const double *P, const double *E, const double *T, const double *t, double core, double *v)
 {
-    double s1[3], s2[3], s3[3], s4[3];
-    semi(P, TB, tB, core, s1);
-    semi(P, TA, tA, core, s2);
-    segment(P, B, TB, core, s3);
-    segment(P, TA, A, core, s4);
-    for (int i = 0; i < 3; i++) v[i] = s1[i] - s2[i] + s3[i] + s4[i];
-    if (bound) {
-        double s5[3];
-        segment(P, A, B, core, s5);
-        for (int i = 0; i < 3; i++) v[i] = v[i] + s5[i];
-    }
+    double s1[3], s2[3];
+    semi(P, T, t, core, s1);
+    segment(P, E, T, core, s2);
+    for (int i = 0; i < 3; i++) v[i] = s1[i] + s2[i];
 }
 
 static void reflect(const double *p, const double *point, const double *normal, double *out)
@@ -191,6 +183,10 @@ static void lay_out(plan *p, fb_ll *l)
     l->legs = scratch(p, 3 * (size_t)m);
     l->trail = scratch(p, 3 * (size_t)m);
     l->count = scratch(p, (size_t)m);
+    l->lq = scratch(p, 3 * (size_t)m);
+    l->lqi = scratch(p, 3 * (size_t)m);
+    l->l3 = scratch(p, 3 * (size_t)m);
+    l->l3i = scratch(p, 3 * (size_t)m);
 }
 
 static int scalar(plan *p, const char *name, double *v)
@@ -278,7 +274,7 @@ static void normalize(double *v)
     for (int i = 0; i < 3; i++) v[i] /= s;
 }
 
-static void geometry(fb_ll *l, const double *x, const double *z, const double *u)
+void fb_ll_geometry(fb_ll *l, const double *x, const double *z, const double *u)
 {
     const int n = l->n, m = l->m, nz = l->nz, nw = l->nw, nd = l->nd;
     fb_shape_maps(l->ne, NULL, l->compliance, l->k, l->dl, x, l->rot, l->step, l->strain);
@@ -365,43 +361,109 @@ static void geometry(fb_ll *l, const double *x, const double *z, const double *u
 }
 
 /* ------------------------------------------------------------------ influence */
-/* The velocity at P of strip k's horseshoe and its image (bound: with its bound vortex). */
-static void strip_velocity(const fb_ll *l, const double *P, int k, double core, int bound, double *v)
+/* Every edge's leg at P (and its image's, with the wall) into lg (m x 3) and lgi. */
+static void edge_legs(const fb_ll *l, const double *P, double core, double *lg, double *lgi)
 {
-    const int ia = l->strip_edges[2 * k], ib = l->strip_edges[2 * k + 1];
-    const double *A = l->edges + 3 * ia, *B = l->edges + 3 * ib, *tA = l->legs + 3 * ia, *tB = l->legs + 3 * ib;
-    const double *TA = l->te + 3 * ia, *TB = l->te + 3 * ib;
-    horseshoe(P, A, B, tA, tB, TA, TB, core, bound, v);
-    if (l->wall) {
-        const double *pt = l->wall_point, *nrm = l->wall_normal, zero[3] = {0.0, 0.0, 0.0};
-        double Ai[3], Bi[3], TAi[3], TBi[3], tAi[3], tBi[3], w[3];
-        reflect(A, pt, nrm, Ai);
-        reflect(B, pt, nrm, Bi);
-        reflect(TA, pt, nrm, TAi);
-        reflect(TB, pt, nrm, TBi);
-        reflect(tA, zero, nrm, tAi);
-        reflect(tB, zero, nrm, tBi);
-        horseshoe(P, Ai, Bi, tAi, tBi, TAi, TBi, core, 1, w);
-        for (int i = 0; i < 3; i++) v[i] = v[i] - w[i];
+    for (int q = 0; q < l->m; q++) {
+        leg(P, l->edges + 3 * q, l->te + 3 * q, l->legs + 3 * q, core, lg + 3 * q);
+        if (l->wall) {
+            const double *pt = l->wall_point, *nrm = l->wall_normal, zero[3] = {0.0, 0.0, 0.0};
+            double E[3], T[3], t[3];
+            reflect(l->edges + 3 * q, pt, nrm, E);
+            reflect(l->te + 3 * q, pt, nrm, T);
+            reflect(l->legs + 3 * q, zero, nrm, t);
+            leg(P, E, T, t, core, lgi + 3 * q);
+        }
     }
 }
+
+/* The velocity at P of strip k's horseshoe (and its image) from the edges' legs (velocities). */
+static void strip_velocity(const fb_ll *l, const double *P, int k, double core, int bound, const double *lg,
+                           const double *lgi, double *v)
+{
+    const int ia = l->strip_edges[2 * k], ib = l->strip_edges[2 * k + 1];
+    const double *A = l->edges + 3 * ia, *B = l->edges + 3 * ib;
+    double b[3] = {0.0, 0.0, 0.0};
+    if (bound) segment(P, A, B, core, b);
+    for (int i = 0; i < 3; i++) v[i] = (lg[3 * ib + i] - lg[3 * ia + i]) + b[i];
+    if (l->wall) {
+        const double *pt = l->wall_point, *nrm = l->wall_normal;
+        double Ai[3], Bi[3], bi[3];
+        reflect(A, pt, nrm, Ai);
+        reflect(B, pt, nrm, Bi);
+        segment(P, Ai, Bi, core, bi);
+        for (int i = 0; i < 3; i++) v[i] = v[i] - ((lgi[3 * ib + i] - lgi[3 * ia + i]) + bi[i]);
+    }
+}
+
+/* Round v (count entries) to multiples of q: q floor(v / q + 1/2) (LiftingLine.quantize). */
+static void quantize(double *v, int count, double q)
+{
+    for (int i = 0; i < count; i++) v[i] = q * floor(v[i] / q + 0.5);
+}
+
+void fb_ll_quantize(fb_ll *l, double quantum)
+{
+    double mean = 0.0;
+    for (int j = 0; j < l->n; j++) mean += l->chord[j];
+    const double qp = quantum * (mean / l->n);
+    quantize(l->quarter, 3 * l->n, qp);
+    quantize(l->three, 3 * l->n, qp);
+    quantize(l->edges, 3 * l->m, qp);
+    quantize(l->te, 3 * l->m, qp);
+    quantize(l->legs, 3 * l->m, quantum);
+    quantize(l->frames, 9 * l->n, quantum);
+}
+
+int fb_ll_key_equal(const fb_ll *l, const double *key)
+{
+    const double *parts[6] = {l->quarter, l->three, l->edges, l->te, l->legs, l->frames};
+    const int sizes[6] = {3 * l->n, 3 * l->n, 3 * l->m, 3 * l->m, 3 * l->m, 9 * l->n};
+    for (int p = 0; p < 6; p++) {
+        if (memcmp(key, parts[p], (size_t)sizes[p] * sizeof(double)) != 0) return 0;
+        key += sizes[p];
+    }
+    return 1;
+}
+
+void fb_ll_key_store(const fb_ll *l, double *key)
+{
+    const double *parts[6] = {l->quarter, l->three, l->edges, l->te, l->legs, l->frames};
+    const int sizes[6] = {3 * l->n, 3 * l->n, 3 * l->m, 3 * l->m, 3 * l->m, 9 * l->n};
+    for (int p = 0; p < 6; p++) {
+        memcpy(key, parts[p], (size_t)sizes[p] * sizeof(double));
+        key += sizes[p];
+    }
+}
+
+int fb_ll_key_len(const fb_ll *l) { return l ? 15 * l->n + 9 * l->m : 0; }
 
 int fb_ll_influence(fb_ll *l, const double *x, const double *z, const double *u, double *W, double *N)
 {
     if (!l || !l->present) return FB_OK;
     if (!x || !z || !u || !W || !N) return FB_ERR_INPUT;
-    geometry(l, x, z, u);
+    fb_ll_geometry(l, x, z, u);
+    return fb_ll_influence_of_geometry(l, W, N);
+}
+
+int fb_ll_influence_of_geometry(fb_ll *l, double *W, double *N)
+{
+    if (!l || !l->present) return FB_OK;
+    if (!W || !N) return FB_ERR_INPUT;
     const int n = l->n;
+    double *lq = l->lq, *lqi = l->lqi, *l3 = l->l3, *l3i = l->l3i;
     for (int j = 0; j < n; j++) {
         const double *F = l->frames + 9 * j, *a3 = l->a3 + 3 * j;
+        edge_legs(l, l->quarter + 3 * j, l->core[j], lq, lqi);
+        if (l->offset > 0) edge_legs(l, l->three + 3 * j, l->core[j], l3, l3i);
         for (int k = 0; k < n; k++) {
             double vq[3], v3[3], wq[3], w3[3];
             /* the legs, then the bound vortex unless it is j's own (left out, not subtracted) */
-            strip_velocity(l, l->quarter + 3 * j, k, l->core[j], k != j, vq);
+            strip_velocity(l, l->quarter + 3 * j, k, l->core[j], k != j, lq, lqi, vq);
             mtv3(F, vq, wq);
             for (int c = 0; c < 3; c++) W[((size_t)j * 3 + c) * n + k] = wq[c];
             if (l->offset > 0) {
-                strip_velocity(l, l->three + 3 * j, k, l->core[j], 1, v3);
+                strip_velocity(l, l->three + 3 * j, k, l->core[j], 1, l3, l3i, v3);
                 mtv3(F, v3, w3);
                 double d[3] = {w3[0] - wq[0], w3[1] - wq[1], w3[2] - wq[2]};
                 N[(size_t)j * n + k] = dot3(a3, d);

@@ -35,6 +35,7 @@ typedef struct fb_ll {
     /* scratch */
     double *rot, *step, *strain, *pos, *frame, *cs, *ce;
     double *frames, *quarter, *three, *chordwise, *edges, *te, *legs, *trail, *count;
+    double *lq, *lqi, *l3, *l3i; /* (m, 3): the edges' legs (and images) at one receiving point */
     void *block;
 } fb_ll;
 
@@ -47,5 +48,17 @@ void fb_ll_free(fb_ll *l);
  * N (n, n).  z (ne, nz): the element averages of the unknowns (the strips' air velocity), u the
  * inputs (the uniform wind).  0 or FB_ERR_INPUT. */
 int fb_ll_influence(fb_ll *l, const double *x, const double *z, const double *u, double *W, double *N);
+
+/* The two halves of fb_ll_influence, and the held geometry of a time step (System.hold_lifting_line):
+ * fb_ll_geometry recovers the geometry of x into the struct; fb_ll_quantize rounds it (positions to
+ * quantum times the mean chord, directions and frames to quantum); fb_ll_influence_of_geometry
+ * evaluates the coefficients on the struct's geometry; fb_ll_key_store / fb_ll_key_equal copy and
+ * compare that geometry (fb_ll_key_len doubles). */
+void fb_ll_geometry(fb_ll *l, const double *x, const double *z, const double *u);
+void fb_ll_quantize(fb_ll *l, double quantum);
+int fb_ll_influence_of_geometry(fb_ll *l, double *W, double *N);
+int fb_ll_key_len(const fb_ll *l);
+void fb_ll_key_store(const fb_ll *l, double *key);
+int fb_ll_key_equal(const fb_ll *l, const double *key);
 
 #endif

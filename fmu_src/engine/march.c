@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "lu.h"
+#include "border.h"
 
 #define FB_MARCH_MAGIC 17986.0 /* "FB" */
 #define FB_MARCH_VERSION 1.0
@@ -29,7 +29,7 @@ typedef struct state {
  * (a = 1 / dt) and the BDF2 steps that follow (a = 3 / (2 dt)) each find their own factor
  * again, instead of refactorising twice per restart (Stepper._factors). */
 typedef struct factor {
-    fb_lu *lu;
+    fb_blu *lu;
     int valid;
     double a;
     double *x_jac, *u_jac, *uE_fac;
@@ -173,6 +173,22 @@ static void free_state(state *s)
     free(s->u);
 }
 
+/* The Newton matrix's solver: the DAE's last n_border unknowns and equations as a dense border. */
+static int border_lu(const fb_march *m, fb_blu **out, char *msg)
+{
+    const int n = m->n, nb = m->dae.n_border;
+    if (nb <= 0 || nb >= n) return fb_blu_create(n, m->colptr, m->rowidx, 0, NULL, NULL, out, msg);
+    int *idx = malloc(sizeof(int) * (size_t)nb);
+    if (!idx) {
+        set_msg(msg, "march: out of memory");
+        return FB_ERR_MEMORY;
+    }
+    for (int k = 0; k < nb; k++) idx[k] = n - nb + k;
+    int rc = fb_blu_create(n, m->colptr, m->rowidx, nb, idx, idx, out, msg);
+    free(idx);
+    return rc;
+}
+
 int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **out, char *msg)
 {
     fb_march *m;
@@ -229,7 +245,7 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     m->dae.colptr = m->colptr;
     m->dae.rowidx = m->rowidx;
     for (int k = 0; k < N_FACTORS; k++) {
-        rc = fb_lu_create(n, m->colptr, m->rowidx, &m->fac[k].lu, msg);
+        rc = border_lu(m, &m->fac[k].lu, msg);
         if (rc) {
             fb_march_destroy(m);
             return rc;
@@ -245,7 +261,7 @@ void fb_march_destroy(fb_march *m)
         return;
     }
     for (int k = 0; k < N_FACTORS; k++) {
-        fb_lu_destroy(m->fac[k].lu);
+        fb_blu_destroy(m->fac[k].lu);
         free(m->fac[k].x_jac);
         free(m->fac[k].u_jac);
         free(m->fac[k].uE_fac);
@@ -412,7 +428,7 @@ static int factorize(fb_march *m, double a, const double *Ev, const double *x, c
         m->Jv[k] = a * Ev[k] + m->Jv[k];
     }
     f->valid = 0;
-    if (fb_lu_factor(f->lu, m->Jv)) {
+    if (fb_blu_factor(f->lu, m->Jv)) {
         return FAILED;
     }
     m->stats.factorizations++;
@@ -478,7 +494,7 @@ static int solve_step(fb_march *m, const double *u, double dt, int first, double
         for (i = 0; i < n; i++) {
             m->r[i] = -m->r[i];
         }
-        fb_lu_solve(m->fac[m->cur].lu, m->r);
+        fb_blu_solve(m->fac[m->cur].lu, m->r);
         for (i = 0; i < n; i++) {
             x[i] = x[i] + m->r[i];
         }
@@ -509,7 +525,15 @@ static int attempt(fb_march *m, const double *u, double dt, int restart, double 
 {
     state *s = &m->s;
     double a = coefficients(m, dt, restart), q[4], pos[3], *tmp;
-    int i, rc = solve_step(m, u, dt, restart, a, res);
+    int i, rc = m->dae.begin_step ? m->dae.begin_step(m->dae.ctx, s->x, u) : FB_OK;
+    *res = INFINITY;
+    if (rc) {
+        return rc;
+    }
+    rc = solve_step(m, u, dt, restart, a, res);
+    if (m->dae.end_step) {
+        m->dae.end_step(m->dae.ctx);
+    }
     if (rc) {
         return rc;
     }
@@ -829,8 +853,8 @@ void fb_march_reset_stats(fb_march *m)
 
 void fb_march_solver_info(const fb_march *m, int *kl, int *ku, size_t *bytes)
 {
-    fb_lu_bandwidth(m->fac[0].lu, kl, ku);
+    fb_blu_bandwidth(m->fac[0].lu, kl, ku);
     if (bytes) {
-        *bytes = N_FACTORS * fb_lu_memory(m->fac[0].lu);
+        *bytes = N_FACTORS * fb_blu_memory(m->fac[0].lu);
     }
 }

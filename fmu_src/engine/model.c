@@ -73,6 +73,9 @@ struct fb_model {
     /* the lifting line (flexbeam.aero.lifting_line, induced.c): nll strips with [Gamma, w, nu]
      * after the stall states; off_ll the first of its pattern blocks (System._ll_shapes) */
     int nll, ll_ready, off_ll;
+    int ll_held, ll_keyed;   /* coefficients held over a time step; a rounded geometry stored */
+    double ll_quantum, *ll_key; /* GEOMETRY_QUANTUM, the rounded geometry of hW, hN */
+    double *hW, *hN;         /* the held coefficients (llW, llN: those of exact evaluations) */
     fb_ll ll;
     double *llW, *llN;   /* nll * 3 * nll, nll * nll: influence coefficients */
     double *ll_load, *ll_inf, *ll_gust, *ll_stall; /* d/d[w, nu] of loads (ans*6*4), inflow, gust, stall eqs */
@@ -214,7 +217,13 @@ static int ll_setup(fb_model *m, const fb_data *d, char *msg)
         return FB_ERR_DATA;
     }
     const size_t n = (size_t)m->nll;
-    if (!(m->llW = grab(m, n * 3 * n, sizeof(double))) || !(m->llN = grab(m, n * n, sizeof(double)))
+    if (fb_data_scalar(d, "ll.quantum", &m->ll_quantum, msg) || !(m->ll_quantum > 0.0)) {
+        if (!msg[0]) snprintf(msg, FB_MSG_LEN, "model data 'll.quantum' must be positive");
+        return FB_ERR_DATA;
+    }
+    if (!(m->ll_key = grab(m, (size_t)fb_ll_key_len(&m->ll), sizeof(double)))
+        || !(m->hW = grab(m, n * 3 * n, sizeof(double))) || !(m->hN = grab(m, n * n, sizeof(double)))
+        || !(m->llW = grab(m, n * 3 * n, sizeof(double))) || !(m->llN = grab(m, n * n, sizeof(double)))
         || !(m->ll_load = grab(m, n * 24, sizeof(double))) || !(m->ll_inf = grab(m, n * (size_t)m->nin * 4, sizeof(double)))
         || !(m->ll_gust = grab(m, n * (size_t)m->ng * 4, sizeof(double)))
         || !(m->ll_stall = grab(m, (size_t)m->nbl * 2 * 4, sizeof(double)))
@@ -695,7 +704,8 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
     const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
     const double *ll = m->nll ? x + m->nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
     if (m->has_aero) {
-        rc = fb_aero_element_loads_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->ext, NULL, NULL, NULL, NULL, m->msg);
+        rc = fb_aero_element_loads_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->ext, NULL, NULL, NULL, NULL,
+                                      ll ? m->c_r : NULL, m->msg);
         if (rc) return rc;
     } else {
         memset(m->ext, 0, (size_t)ne * 6 * sizeof(double));
@@ -786,23 +796,20 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
     if (m->nll) {
         /* the lifting line: Gamma - Gamma_KJ, w - W Gamma, nu - N Gamma (induced.c, frozen geometry) */
         const int n = m->nll;
-        double *lo = out + m->nx - (size_t)FB_LL_UNKNOWNS * n;
-        rc = fb_aero_circulation_f(&m->aero, m->z, u, lam, gl, sl, ll, m->c_r, NULL, NULL, NULL, NULL, NULL, NULL, NULL,
-                                   NULL, m->msg);
-        if (rc) return rc;
-        rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN);
-        if (rc) return rc;
+        double *lo = out + m->nx - (size_t)FB_LL_UNKNOWNS * n; /* (c_r: Gamma_KJ from the element loads) */
+        if (!m->ll_held && (rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN))) return rc;
+        const double *Wi = m->ll_held ? m->hW : m->llW, *Ni = m->ll_held ? m->hN : m->llN;
         for (int j = 0; j < n; j++) {
             double *o = lo + (size_t)FB_LL_UNKNOWNS * j;
             const double *lj = ll + (size_t)FB_LL_UNKNOWNS * j;
-            o[0] = m->c_r[j];
+            o[0] = lj[0] - m->c_r[j];
             for (int c = 0; c < 3; c++) {
-                const double *Wr = m->llW + ((size_t)j * 3 + c) * n;
+                const double *Wr = Wi + ((size_t)j * 3 + c) * n;
                 double acc = 0.0;
                 for (int k = 0; k < n; k++) acc += Wr[k] * ll[(size_t)FB_LL_UNKNOWNS * k];
                 o[1 + c] = lj[1 + c] - acc;
             }
-            const double *Nr = m->llN + (size_t)j * n;
+            const double *Nr = Ni + (size_t)j * n;
             double acc = 0.0;
             for (int k = 0; k < n; k++) acc += Nr[k] * ll[(size_t)FB_LL_UNKNOWNS * k];
             o[4] = lj[4] - acc;
@@ -897,12 +904,12 @@ static int ll_jac(fb_model *m, const double *x, const double *u, const double *l
         pos += m->nbl * nsl;
     }
     /* w, nu <- every Gamma: minus the influence coefficients */
-    rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN);
-    if (rc) return rc;
+    if (!m->ll_held && (rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN))) return rc;
+    const double *Wi = m->ll_held ? m->hW : m->llW, *Ni = m->ll_held ? m->hN : m->llN;
     for (int j = 0; j < n; j++) {
         for (int c = 0; c < 3; c++)
-            for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + c) * n + k, -m->llW[((size_t)j * 3 + c) * n + k]);
-        for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + 3) * n + k, -m->llN[(size_t)j * n + k]);
+            for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + c) * n + k, -Wi[((size_t)j * 3 + c) * n + k]);
+        for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + 3) * n + k, -Ni[(size_t)j * n + k]);
     }
     pos += 4 * n * n;
     for (int j = 0; j < n; j++) /* w, nu <- own w, nu: I */
@@ -931,7 +938,7 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
         aj.dz = m->dext;
         aj.dlam = m->ns ? m->ext_dlam : NULL;
         rc = fb_aero_element_loads_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->ext, &aj, m->ng ? m->ext_dg : NULL,
-                                      m->nbl ? m->ext_ds : NULL, ll ? m->ll_load : NULL, m->msg);
+                                      m->nbl ? m->ext_ds : NULL, ll ? m->ll_load : NULL, NULL, m->msg);
         if (rc) return rc;
     }
     double J[27 * 27];
@@ -1154,6 +1161,31 @@ int fb_model_rate(fb_model *m, const double *u, double *vals)
     return check_out(m, vals, m->nnz, "E(u)");
 }
 
+/* ------------------------------------------------------------------ the lifting line's step hold */
+int fb_model_hold_ll(fb_model *m, const double *x, const double *u)
+{
+    if (!m || !x || !u) return FB_ERR_INPUT;
+    if (!m->nll) return FB_OK;
+    int rc = check_u(m, u);
+    if (rc) return rc;
+    element_ends(m, x, u);
+    fb_ll_geometry(&m->ll, x, m->z, u);
+    fb_ll_quantize(&m->ll, m->ll_quantum);
+    if (!m->ll_keyed || !fb_ll_key_equal(&m->ll, m->ll_key)) {
+        if ((rc = fb_ll_influence_of_geometry(&m->ll, m->hW, m->hN))) return rc;
+        fb_ll_key_store(&m->ll, m->ll_key);
+        m->ll_keyed = 1;
+    }
+    m->ll_held = 1;
+    return FB_OK;
+}
+
+void fb_model_release_ll(fb_model *m)
+{
+    if (!m) return;
+    m->ll_held = 0;
+}
+
 /* ------------------------------------------------------------------ the DAE */
 static int dae_f(void *ctx, const double *x, const double *u, double *out)
 {
@@ -1170,16 +1202,30 @@ static int dae_rate(void *ctx, const double *u, double *vals)
     return fb_model_rate((fb_model *)ctx, u, vals);
 }
 
+static int dae_begin(void *ctx, const double *x, const double *u)
+{
+    return fb_model_hold_ll((fb_model *)ctx, x, u);
+}
+
+static void dae_end(void *ctx)
+{
+    fb_model_release_ll((fb_model *)ctx);
+}
+
 fb_dae *fb_model_dae(fb_model *m)
 {
     if (!m) return NULL;
     m->dae.f = dae_f;
     m->dae.jac = dae_jac;
     m->dae.rate = dae_rate;
+    m->dae.n_border = FB_LL_UNKNOWNS * m->nll;
+    m->dae.begin_step = m->nll ? dae_begin : NULL;
+    m->dae.end_step = m->nll ? dae_end : NULL;
     return &m->dae;
 }
 
 int fb_model_n(const fb_model *m) { return m ? m->nx : 0; }
+int fb_model_n_border(const fb_model *m) { return m ? FB_LL_UNKNOWNS * m->nll : 0; }
 int fb_model_nu(const fb_model *m) { return m ? m->nu : 0; }
 int fb_model_nnz(const fb_model *m) { return m ? m->nnz : 0; }
 const int *fb_model_colptr(const fb_model *m) { return m ? m->colptr : NULL; }

@@ -36,6 +36,16 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out);
 int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals);
 /* E(u) = dR/dxdot -> vals[nnz] in the CSC pattern. */
 int fb_model_rate(fb_model *m, const double *u, double *vals);
+/* The lifting line (flexbeam.System.hold_lifting_line / release_lifting_line): hold its influence
+ * coefficients at those of the geometry of x (rounded to 'll.quantum'; recomputed only when the
+ * rounded geometry changes) until the release; f and dR/dx use them meanwhile.  The stepper calls
+ * both around each attempt of a step through fb_dae's begin_step / end_step.  Nothing without the
+ * lifting line. */
+int fb_model_hold_ll(fb_model *m, const double *x, const double *u);
+/* The lifting line's unknowns and equations, the last of each (0 without): a dense border for
+ * the solvers (border.h). */
+int fb_model_n_border(const fb_model *m);
+void fb_model_release_ll(fb_model *m);
 
 /* The model as the stepper's DAE (points into the model; valid while it lives). */
 fb_dae *fb_model_dae(fb_model *m);

@@ -3,7 +3,7 @@
 
 #include "fb_dae.h"
 #include "kinematics.h"
-#include "lu.h"
+#include "border.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -34,7 +34,7 @@ struct fb_trim {
     /* the bordered matrix's sparse part M0 ((n + 6) square) */
     int m, mnnz;
     int *mcolptr, *mrowidx, *jmap, ones[3 * FB_KIN_MAX_DIR + 12], n_ones;
-    fb_lu *lu;
+    fb_blu *lu;
     /* work (allocated once) */
     double *jv, *mv, *z, *zacc, *r, *dz, *zs, *rs, *Y, *u, *up_, *um, *f1, *f2;
     double U, rho, gamma;        /* the condition being solved */
@@ -81,7 +81,7 @@ static double *dalloc(size_t n, int *ok)
 void fb_trim_free(fb_trim *t)
 {
     if (!t) return;
-    fb_lu_destroy(t->lu);
+    fb_blu_destroy(t->lu);
     double *bufs[] = {t->x0, t->xs_c, t->xs_a, t->xs_b, t->rs_c, t->rs_a, t->rs_b, t->jv, t->mv, t->z, t->zacc,
                       t->r, t->dz, t->zs, t->rs, t->Y, t->u, t->up_, t->um, t->f1, t->f2};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) free(bufs[i]);
@@ -90,6 +90,23 @@ void fb_trim_free(fb_trim *t)
     free(t->mrowidx);
     free(t->jmap);
     free(t);
+}
+
+/* The solver of a size-m matrix whose unknowns and equations n - nb .. n - 1 are the model's
+ * lifting line (fb_model_n_border): split off as a dense border (border.h). */
+static int border_lu(fb_trim *t, int m, const int *colptr, const int *rowidx, char *msg)
+{
+    const int nb = fb_model_n_border(t->model), n = t->n;
+    if (nb <= 0) return fb_blu_create(m, colptr, rowidx, 0, NULL, NULL, &t->lu, msg);
+    int *idx = malloc(sizeof(int) * (size_t)nb);
+    if (!idx) {
+        snprintf(msg, FB_MSG_LEN, "out of memory creating the trim solver");
+        return FB_ERR_MEMORY;
+    }
+    for (int k = 0; k < nb; k++) idx[k] = n - nb + k;
+    int rc = fb_blu_create(m, colptr, rowidx, nb, idx, idx, &t->lu, msg);
+    free(idx);
+    return rc;
 }
 
 /* M0's pattern: dR/dx without the direction rows of the reference node, plus the ones of
@@ -147,7 +164,7 @@ static int build_pattern(fb_trim *t, char *msg)
     t->mnnz = q;
     free(is_root);
     if (t->n_ones != nr + 12) return bad(msg, "root_rows/d_cols/v_cols/w_cols");
-    return fb_lu_create(m, t->mcolptr, t->mrowidx, &t->lu, msg);
+    return border_lu(t, m, t->mcolptr, t->mrowidx, msg);
 }
 
 /* the arrays both modes read: start, Newton rules, scales */
@@ -200,7 +217,7 @@ static int create_static(fb_trim *t, const fb_data *d, char *msg)
         snprintf(msg, FB_MSG_LEN, "out of memory creating the trim solver");
         return FB_ERR_MEMORY;
     }
-    return fb_lu_create(n, fb_model_colptr(t->model), fb_model_rowidx(t->model), &t->lu, msg);
+    return border_lu(t, n, fb_model_colptr(t->model), fb_model_rowidx(t->model), msg);
 }
 
 int fb_trim_create(const fb_data *d, fb_model *model, fb_trim **out, char *msg)
@@ -414,9 +431,9 @@ static int static_step(fb_trim *t, const double *u_base, const double *z, const 
     static_inputs(t, u_base, t->u);
     int rc = fb_model_jac(t->model, z, t->u, t->jv);
     if (rc) return rc;
-    if (fb_lu_factor(t->lu, t->jv)) return FB_ERR_SINGULAR;
+    if (fb_blu_factor(t->lu, t->jv)) return FB_ERR_SINGULAR;
     for (int i = 0; i < t->n; i++) dz[i] = -r[i];
-    return fb_lu_solve(t->lu, dz);
+    return fb_blu_solve(t->lu, dz);
 }
 
 /* column of f by the inputs in slots [s0, s0 + cnt) each moved by w dp: central difference */
@@ -448,7 +465,7 @@ static int newton_step(fb_trim *t, const double *u_base, const double *z, const 
     for (int p = 0; p < t->nnz; p++)
         if (t->jmap[p] >= 0) t->mv[t->jmap[p]] = t->jv[p];
     for (int k = 0; k < t->n_ones; k++) t->mv[t->ones[k]] = 1.0;
-    if (fb_lu_factor(t->lu, t->mv)) return FB_ERR_SINGULAR;
+    if (fb_blu_factor(t->lu, t->mv)) return FB_ERR_SINGULAR;
     /* the border's columns: alpha, thrust (gamma in a glide), control */
     double vt[3], dt[3 * FB_KIN_MAX_DIR], dv[3], dd[3 * FB_KIN_MAX_DIR];
     targets(t, z[n + 6], z_gamma(t, z), vt, dt, dv, dd);
@@ -464,7 +481,7 @@ static int newton_step(fb_trim *t, const double *u_base, const double *z, const 
     }
     if ((rc = input_column(t, z, t->u_ctrl, 1, 1.0, 1e-6, Yc))) return rc;
     for (int i = 0; i < m; i++) y0[i] = -r[i];
-    for (int j = 0; j < NB + 1; j++) fb_lu_solve(t->lu, t->Y + (size_t)j * m);
+    for (int j = 0; j < NB + 1; j++) fb_blu_solve(t->lu, t->Y + (size_t)j * m);
     /* Schur complement S p = g: S = -C Y, g = -r_border - C y0 */
     double S[NB][NB], g[NB], row[6];
     for (int i = 0; i < NB; i++) {

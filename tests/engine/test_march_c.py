@@ -34,7 +34,7 @@ def test_c_stepper_program(tmp_path):
     cc = _cc()
     flags = STRICT + (SANITIZE if _sanitizers_work(cc, tmp_path) else [])
     exe = tmp_path / "march_dae_test"
-    sources = [HERE / "march_dae_test.c", *(ENGINE_DIR / f for f in ("lu.c", "march.c", "kinematics.c"))]
+    sources = [HERE / "march_dae_test.c", *(ENGINE_DIR / f for f in ("lu.c", "border.c", "march.c", "kinematics.c"))]
     build = subprocess.run([*cc, *flags, f"-I{ENGINE_DIR}", *map(str, sources), "-o", str(exe), "-lm"],
                            capture_output=True, text=True)
     assert build.returncode == 0, build.stderr
@@ -44,9 +44,9 @@ def test_c_stepper_program(tmp_path):
 
 
 def test_stepper_sources_compile_pedantic(tmp_path):
-    """lu.c, march.c and kinematics.c compile as strict C99 (-Werror -pedantic) on their own."""
+    """lu.c, border.c, march.c and kinematics.c compile as strict C99 (-Werror -pedantic) on their own."""
     cc = _cc()
-    for name in ("lu.c", "march.c", "kinematics.c"):
+    for name in ("lu.c", "border.c", "march.c", "kinematics.c"):
         proc = subprocess.run([*cc, *STRICT, f"-I{ENGINE_DIR}", "-c", str(ENGINE_DIR / name), "-o",
                                str(tmp_path / (name + ".o"))], capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
