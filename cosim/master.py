@@ -27,9 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flexbeam.aero.validity import report_from_outputs
-from flexbeam.fmu_slave import FMUSlave
-from flexbeam.progress import Progress
+from flexbeam.fmu import FMUSlave, report_from_outputs
+from flexbeam.io import Progress
 
 from .atmosphere import JSBSimAtmosphere
 from .checks import Ports, check_scenario
@@ -68,9 +67,9 @@ def fmu_for(aircraft, cache_dir=None, airspeed_m_s: float | None = None, density
 
     for src in sorted(Path(flexbeam.__file__).parent.rglob("*.py")):
         h.update(src.read_bytes())
-    from flexbeam.fmu import _fmu_src
+    from flexbeam.fmu import SOURCE_DIR
 
-    for src in sorted(Path(_fmu_src().__file__).parent.rglob("*.[pc]*")):
+    for src in sorted(SOURCE_DIR.rglob("*.[pc]*")):
         if src.suffix in (".py", ".c", ".h"):
             h.update(src.read_bytes())
     digest = h.hexdigest()[:12]
@@ -109,7 +108,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
     plot : path-like, optional
         Write a plot of the recording here.
     progress : bool
-        A progress bar on stderr when it is a terminal (:mod:`flexbeam.progress`).
+        A progress bar on stderr when it is a terminal (:mod:`flexbeam.io.progress`).
     fmu_path : path-like, optional
         Use this FMU instead of the scenario's (or the one built from its aircraft).
 
@@ -183,7 +182,7 @@ def run(scenario: Scenario | str | Path, out=None, plot=None, progress: bool = T
     finally:
         slave.close()
     rec = recorder.recording(status, message, retries, sc.record, stepping, stepping_cpu)
-    if limits:  # the validity monitoring of the recorded outputs (flexbeam.aero.validity)
+    if limits:  # the validity monitoring of the recorded outputs (flexbeam.timedomain.validity)
         rec.validity = report_from_outputs(rec.time_s, rec.outputs, limits)
         rec.validity_log = validity_log
     if out is not None:

@@ -33,7 +33,7 @@ slope 2 pi the circulation solves Weissinger's three-quarter-chord condition exa
 lift is Weissinger's (closer to lifting-surface theory than Prandtl's at low aspect ratio);
 the kernel's ``control_offset = 0`` gives Prandtl's classical lifting line on a straight wing.
 
-Unknowns per strip (:mod:`flexbeam.state`): Gamma_j, w_j (3), nu_j, with the algebraic
+Unknowns per strip (:mod:`flexbeam.structure.state`): Gamma_j, w_j (3), nu_j, with the algebraic
 equations
 
     Gamma_j - Gamma_KJ,j(strip state, w_j, nu_j) = 0        (flexbeam.aero.strip.strip_circulation)
@@ -41,7 +41,7 @@ equations
     nu_j - sum_k N_jk Gamma_k = 0                            (three-quarter chord excess)
 
 The geometry (positions of the quarter-chord lines, frames, leg directions) is recovered from
-the strains of the real part of the state at every evaluation (:func:`flexbeam.shape.
+the strains of the real part of the state at every evaluation (:func:`flexbeam.analysis.shape.
 recover_shape`, from the boundary node): the residual is exact.  Time marching holds the
 coefficients over each step at those of the step's start geometry, rounded to
 ``GEOMETRY_QUANTUM`` (1e-6 of the mean chord; directions to 1e-6), and recomputes them only when
@@ -66,7 +66,7 @@ strip's span as nearly as that allows (a wind-tunnel wall) is mirrored in that p
 circulation), unless ``root_wall = false``.
 
 Common frame: the file frame anchored at the boundary node (its undeformed position and
-orientation), as :func:`flexbeam.shape.recover_shape` gives it.
+orientation), as :func:`flexbeam.analysis.shape.recover_shape` gives it.
 """
 from __future__ import annotations
 
@@ -74,7 +74,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..rotations import rotvec_exp, rotvec_exp_integral
+from ..structure.rotations import rotvec_exp, rotvec_exp_integral
 
 CORE_FRACTION = 0.01
 """Vortex core radius, fraction of the smaller of the receiving strip's chord and width."""
@@ -83,7 +83,7 @@ STILL_AIR_BIAS = 1e-3
 GEOMETRY_QUANTUM = 1e-6
 """In time marching the influence coefficients are held over a step at those of the step's start
 geometry rounded to this (positions in mean chords, directions and frames as they are) and
-recomputed only when that rounded geometry changes (:meth:`flexbeam.system.System.hold_lifting_line`)."""
+recomputed only when that rounded geometry changes (:meth:`flexbeam.system.system.System.hold_lifting_line`)."""
 MAX_CHORD_SKEW_COS = 0.5
 """The projected stream's angle from the section's chord is taken as at most 60 deg (cosine 0.5)
 when it stretches the chordwise distances (a flow along the span has no chordwise direction)."""
@@ -254,15 +254,12 @@ class LiftingLine:
         return point, normal
 
     # ------------------------------------------------------------------ geometry
-    def geometry(self, system, x, u) -> Geometry:
-        """The lifting line on the real part of state ``x`` with inputs ``u``."""
-        from ..shape import element_strains, recover_shape
-
-        x = np.real(x)
-        u = np.real(u)
+    def geometry(self, system, x, u, shape, strains) -> Geometry:
+        """The lifting line on the real state ``x`` with inputs ``u``, whose deformed ``shape``
+        (:class:`flexbeam.analysis.shape.Shape`) and element ``strains`` (gamma, kappa) are given
+        (:meth:`flexbeam.system.system.System.lifting_line_geometry`)."""
         m, L = system.mesh, system.layout
-        shape = recover_shape(system, x)
-        gam, kap = element_strains(system, x)
+        gam, kap = strains
         e = self.elems
         K = m.k[e] + kap[e]
         half = 0.5 * m.dl[e]

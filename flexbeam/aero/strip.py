@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..rotations import cross, skew
+from ..structure.rotations import cross, skew
 
 N_LOCAL = 6
 """Columns of the strip-local derivatives: (v2, v3, omega1, lambda_0, delta, nu)."""

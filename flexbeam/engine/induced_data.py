@@ -2,7 +2,7 @@
 
 Written from the :class:`flexbeam.aero.lifting_line.LiftingLine` of a :class:`flexbeam.System`
 with ``induced_flow = "lifting-line"`` (``{"ll.n": 0}`` without it).  The C module recovers the
-deformed geometry from the state as :func:`flexbeam.shape.recover_shape` does (the mesh arrays
+deformed geometry from the state as :func:`flexbeam.analysis.shape.recover_shape` does (the mesh arrays
 "mesh.*" of :mod:`flexbeam.engine.model_data` and the walk below) and evaluates the influence
 coefficients of :meth:`LiftingLine.influence`; it makes no modelling choice of its own.
 
@@ -48,7 +48,7 @@ def lifting_line_arrays(system) -> dict[str, np.ndarray]:
     dict of str -> ndarray
     """
     from ..aero.lifting_line import GEOMETRY_QUANTUM, MAX_CHORD_SKEW_COS, STILL_AIR_BIAS
-    from ..shape import _traversal
+    from ..analysis.shape import _traversal
 
     if not system.layout.n_ll:
         return {"ll.n": np.int32(0)}

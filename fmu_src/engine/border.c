@@ -243,15 +243,16 @@ int fb_blu_solve(fb_blu *b, double *rhs)
     fb_lu_solve(b->lu, y);                                   /* y = A_II^-1 b_I */
     for (int k = b->ib_ptr[nb]; k < b->bi_end; k++)          /* t = b_B - A_BI y */
         t[b->ca[k]] -= b->cval[k] * y[b->cb[k]];
-    for (int j = 0; j < nb; j++) {                           /* x_B = S^-1 t */
-        const int p = b->piv[j];
+    for (int j = 0; j < nb; j++) {                           /* x_B = S^-1 t: P t (the factor swapped */
+        const int p = b->piv[j];                             /* whole rows, multipliers too), then L */
         if (p != j) {
             double s = t[j];
             t[j] = t[p];
             t[p] = s;
         }
-        for (int i = j + 1; i < nb; i++) t[i] -= b->S[(size_t)i * nb + j] * t[j];
     }
+    for (int j = 0; j < nb; j++)
+        for (int i = j + 1; i < nb; i++) t[i] -= b->S[(size_t)i * nb + j] * t[j];
     for (int i = nb - 1; i >= 0; i--) {
         double s = t[i];
         for (int c = i + 1; c < nb; c++) s -= b->S[(size_t)i * nb + c] * t[c];

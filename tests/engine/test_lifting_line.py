@@ -23,7 +23,7 @@ import pytest
 import flexbeam as fb
 from flexbeam.engine import build, datafile
 from flexbeam.engine.model_data import model_arrays, write_model
-from flexbeam.system import System
+from flexbeam.system.system import System
 
 from test_model import TOL, _random_point, _rel, _rel_rows
 

@@ -14,9 +14,9 @@ import numpy as np
 
 from flexbeam import System
 from flexbeam.aero.data import Aerodynamics, Airfoil, Flight, LiftingSurface
-from flexbeam.model import Aircraft, Boundary, Member, NodeRef, Polyline, Section
-from flexbeam.rotations import rotvec_exp
-from flexbeam.static import solve_static
+from flexbeam.model.aircraft import Aircraft, Boundary, Member, NodeRef, Polyline, Section
+from flexbeam.structure.rotations import rotvec_exp
+from flexbeam.analysis.static import solve_static
 
 STIFF = Section.from_properties("stiff", GJ=1e10, EI2=1e10, EI3=1e10, mass_per_length=1.0, EA=1e12, GA2=1e12,
                                 GA3=1e12)
@@ -252,8 +252,8 @@ def indicial(aspect_ratio: float, n_half: int, induced: str = "lifting-line", s_
     kg m^2), flying at U = 1 m/s, pushed down to w0 = 0.01 m/s within the first step of ds
     semichords (the BDF2 march restarted after the push).  Returns (s: semichords travelled,
     C_L / alpha, alpha = w0 / U)."""
-    from flexbeam.integrate import Stepper
-    from flexbeam.model import NodalLoad, PointMass
+    from flexbeam.timedomain.integrate import Stepper
+    from flexbeam.model.aircraft import NodalLoad, PointMass
 
     span = 6.0
     chord = span / aspect_ratio

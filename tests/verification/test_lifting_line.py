@@ -34,8 +34,8 @@ import pytest
 from flexbeam import System
 from flexbeam.aero.data import Airfoil, LiftingSurface
 from flexbeam.aero.lifting_line import LiftingLine
-from flexbeam.model import Joint, Member, NodeRef, Polyline
-from flexbeam.static import solve_static
+from flexbeam.model.aircraft import Joint, Member, NodeRef, Polyline
+from flexbeam.analysis.static import solve_static
 
 from lifting_line_wings import (STIFF, cosine_stations, glauert, half_wing, lift_coefficient, strip_force,
                                 trefftz_drag, vlm)
@@ -189,7 +189,7 @@ def test_downwash_behind_an_elliptic_wing_at_a_tail():
     inf = sy.influence(x, u)
     w_tail = np.einsum("jak,k->ja", inf.w[nw:, :, :nw], gam[:nw])  # the wing's vortices only
     eps = -np.sum(am.strips.R[nw:, :, 2] * w_tail, axis=1) / U
-    yt = -sy.aero.lifting_line.geometry(sy, x, u).quarter[nw:, 1]
+    yt = -sy.lifting_line_geometry(x, u).quarter[nw:, 1]
     zeta = yt + 1j * h
     ref = 2 * CL / (np.pi * AR) * np.real(1 - zeta / (np.sqrt(zeta - s) * np.sqrt(zeta + s)))
     assert eps == pytest.approx(ref, rel=0.01)
