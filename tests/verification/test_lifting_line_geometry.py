@@ -17,7 +17,9 @@ of the full residual,
   its last steps, in 6 iterations from the undeformed state.
 
 On the flutter of the same wing at 2 deg (the unstable root near 28 m/s), the growth rate
-changes by 1.3 %, the flutter speed by under 0.1 % (docs/lifting_line.md).
+changes by 1.3 %, the flutter speed by under 0.1 % (docs/lifting_line.md).  The time march's
+hold of the coefficients over each step (at the step's start geometry) is measured against
+coefficients that follow every Newton iterate: 1.4e-4 of a gust's root-moment change.
 """
 from __future__ import annotations
 
@@ -82,3 +84,26 @@ def test_frozen_geometry_against_the_full_jacobian():
     assert rel.max() < 0.01 and np.sort(rel)[-2] < 1e-3
     light = np.argmin(np.abs(b.real) / np.abs(b))  # the lightly damped root
     assert abs(a[light].real - b[light].real) < 0.1 * abs(b[light].real)
+
+
+@pytest.mark.slow
+def test_per_step_hold_against_the_geometry_following_every_iterate():
+    """Time marching holds the influence coefficients over a step at the start geometry (rounded
+    to 1e-6 mean chords): through a 1 s, 5 m/s 1-cos updraft on the deformed wing (dt = 10 ms),
+    its root bending moment against a march whose coefficients follow every Newton iterate
+    differs by 1.4e-4 of the moment's largest change (measured; asserted below 2e-3)."""
+    r = _deformed_hale()
+    s = r.system
+
+    def gust(t):
+        return -2.5 * (1 - np.cos(2 * np.pi * t)) if t < 1.0 else 0.0
+
+    runs = {}
+    for mode in ("hold", "follow"):
+        if mode == "follow":
+            s.hold_lifting_line = lambda x, u: False  # the residual then reads the iterate's geometry
+        h = fb.simulate(s, r, t_end=2.0, dt=0.01, inputs={"wind_down_m_s": gust}, engine="python")
+        runs[mode] = np.asarray(h.outputs["root_M2_wing_Nm"])
+    change = runs["follow"] - runs["follow"][0]
+    assert np.abs(change).max() > 500.0
+    assert np.abs(runs["hold"] - runs["follow"]).max() < 2e-3 * np.abs(change).max()
