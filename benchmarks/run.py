@@ -213,7 +213,7 @@ def _refined_flying_wing(n_elements: int):
     reference node kept at midspan, and the lifting line on."""
     from dataclasses import replace
 
-    from flexbeam.model import NodeRef
+    from flexbeam.model.aircraft import NodeRef
 
     ac = fb.load_aircraft(ROOT / "examples" / "flying_wing_lifting_line.toml")
     wing = ac.members[0]
