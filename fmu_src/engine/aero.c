@@ -171,6 +171,31 @@ typedef struct stall_in {
     double f;                     /* separation state */
 } stall_in;
 
+/* Strip i's dynamic-stall inputs from the stall states s (2 per stall strip): its stall strip
+ * index, -1 without the model (then *st is untouched). */
+static int stall_inputs(const fb_aero *a, int i, const double *s, stall_in *st)
+{
+    const int jb = a->n_stall ? a->stall_of_strip[i] : -1;
+    if (jb >= 0) {
+        st->sep_y = a->sep_y;
+        st->sep_m = a->sep_m;
+        st->alpha0 = a->stall_alpha0[jb];
+        st->K1 = a->stall_K1[jb];
+        st->K2 = a->stall_K2[jb];
+        st->f = s[2 * (size_t)jb + 1];
+    }
+    return jb;
+}
+
+/* Strip i's mean inflow lambda_0 = (1/2) sum_k b_k lambda_k (0 when quasi-steady). */
+static double inflow_mean(const fb_aero *a, const double *lam, int i)
+{
+    const int N = a->n_inflow;
+    double acc = 0.0;
+    for (int k = 0; k < N; k++) acc += lam[(size_t)i * N + k] * a->inflow_b[k];
+    return 0.5 * acc;
+}
+
 /* The circulation of a strip's lift (flexbeam.aero.strip.strip_circulation) and its derivatives on
  * the local (v2, v3, w1, lam0, delta, nu) and on the separation state f. */
 typedef struct strip_circ {
@@ -572,7 +597,7 @@ static void kin_rows3(const fb_strips *P, int i, double dkin[3][6])
 
 /* local_to_host of one row of local derivatives dl (v2, v3, w1, ...): dY (6) on host [V; Omega]
  * and dwind (3) on the host-frame wind. */
-static void local_row_to_host(const fb_strips *P, int i, const double dkin[3][6], const double *dl, double *dY,
+static void local_row_to_host(const fb_strips *P, int i, double dkin[3][6], const double *dl, double *dY,
                               double *dwind)
 {
     const double *R = P->R + 9 * i;
@@ -807,24 +832,11 @@ int fb_aero_element_loads_ll(const fb_aero *a, const double *z, const double *u,
         if (rc) return rc;
         add_induced(ll, i, &sw);
         const double *wind = sw.wind;
-        double lam0 = 0.0;
-        if (N > 0) {
-            double s = 0.0;
-            for (int k = 0; k < N; k++) s += lam[(size_t)i * N + k] * a->inflow_b[k];
-            lam0 = 0.5 * s;
-        }
+        const double lam0 = inflow_mean(a, lam, i);
         const int wantg = dgust && ng;
         const int wantl = dll && ll;
-        const int jb = a->n_stall ? a->stall_of_strip[i] : -1;
         stall_in st;
-        if (jb >= 0) {
-            st.sep_y = a->sep_y;
-            st.sep_m = a->sep_m;
-            st.alpha0 = a->stall_alpha0[jb];
-            st.K1 = a->stall_K1[jb];
-            st.K2 = a->stall_K2[jb];
-            st.f = s[2 * (size_t)jb + 1];
-        }
+        const int jb = stall_inputs(a, i, s, &st);
         const int wants = dstall && jb >= 0;
         strip_circ_host C;
         strip_loads(&a->strips, i, ze + 6, ze + 9, wind, rho, deflection(a, &a->strips, i, u), lam0,
@@ -931,22 +943,9 @@ int fb_aero_circulation_f(const fb_aero *a, const double *z, const double *u, co
         int rc = strip_wind(a, i, D, u, g, &sw, msg);
         if (rc) return rc;
         add_induced(ll, i, &sw);
-        double lam0 = 0.0;
-        if (N > 0) {
-            double acc = 0.0;
-            for (int k = 0; k < N; k++) acc += lam[(size_t)i * N + k] * a->inflow_b[k];
-            lam0 = 0.5 * acc;
-        }
-        const int jb = a->n_stall ? a->stall_of_strip[i] : -1;
+        const double lam0 = inflow_mean(a, lam, i);
         stall_in st;
-        if (jb >= 0) {
-            st.sep_y = a->sep_y;
-            st.sep_m = a->sep_m;
-            st.alpha0 = a->stall_alpha0[jb];
-            st.K1 = a->stall_K1[jb];
-            st.K2 = a->stall_K2[jb];
-            st.f = s[2 * (size_t)jb + 1];
-        }
+        const int jb = stall_inputs(a, i, s, &st);
         double loads[6];
         strip_loads(&a->strips, i, ze + 6, ze + 9, sw.wind, rho, deflection(a, &a->strips, i, u), lam0,
                     jb >= 0 ? &st : NULL, induced_nu(ll, i), loads, NULL, &C);
@@ -1401,18 +1400,14 @@ int fb_aero_strip_angles_ll(const fb_aero *a, const double *z, const double *u, 
     if (!a->present) return FB_OK;
     int rc = need_g(a, g, msg);
     if (rc) return rc;
-    const int nz = a->nz, N = a->n_inflow;
+    const int nz = a->nz;
     strip_wind_t sw;
     for (int i = 0; i < a->strips.n; i++) {
         const double *ze = z + (size_t)a->strip_elems[i] * nz;
         if ((rc = strip_wind(a, i, ze + 12, u, g, &sw, msg))) return rc;
         add_induced(ll, i, &sw);
-        double lam0 = 0.0, v[3], om[3];
-        if (N > 0) {
-            double s = 0.0;
-            for (int k = 0; k < N; k++) s += lam[(size_t)i * N + k] * a->inflow_b[k];
-            lam0 = 0.5 * s;
-        }
+        double v[3], om[3];
+        const double lam0 = inflow_mean(a, lam, i);
         strip_velocity(&a->strips, i, ze + 6, ze + 9, sw.wind, v, om);
         double w = v[2] + lam0 - om[0] * a->strips.b[i] / 2;
         if (ll) w = w - *induced_nu(ll, i);

@@ -206,26 +206,16 @@ def _sanitizer_build(tmp_path, main: Path):
     return exe
 
 
-@needs_cc
-@pytest.mark.slow
-def test_stall_path_under_sanitizers(tmp_path):
-    """model_host.c (create, evaluate f / dR/dx / E(u), free, in a loop) on the two-surface
-    aircraft with the model on one surface, and engine_check.c (create/destroy, a march through
-    the stalling gust equal to the optimised library's, save/restore, bad states and inputs) on
-    the stalled flying wing, both built with -Werror and ASan/UBSan."""
+def host_equals_python(host: Path, s: System, x, u, tmp_path, loops: int = 10):
+    """Run model_host (``host``) on system ``s`` at (x, u) and check its f, dR/dx, E(u) equal
+    Python's to TOL."""
     import scipy.sparse as sp
 
-    from flexbeam.engine.data import write_engine
-    from flexbeam.engine.native import NativeEngine
-
-    host = _sanitizer_build(tmp_path, HERE / "model_host.c")
-    s = _system("conventional/one/axes")
-    model = write_model(s, tmp_path / "stall.fbm")
-    _, x, u = _stall_point(s, np.random.default_rng(7))
-    case = datafile.write(tmp_path / "stall.case", {"test.x": x, "test.u": u})
-    out = tmp_path / "stall.out"
-    run = subprocess.run([str(host), str(model), str(case), str(out), "10"], capture_output=True, text=True,
-                         env={"ASAN_OPTIONS": "detect_leaks=1", "PATH": "/usr/bin:/bin"}, timeout=300)
+    model = write_model(s, tmp_path / "host.fbm")
+    case = datafile.write(tmp_path / "host.case", {"test.x": x, "test.u": u})
+    out = tmp_path / "host.out"
+    run = subprocess.run([str(host), str(model), str(case), str(out), str(loops)], capture_output=True, text=True,
+                         env={"ASAN_OPTIONS": "detect_leaks=1", "PATH": "/usr/bin:/bin"}, timeout=600)
     assert run.returncode == 0, run.stdout + run.stderr
     vals = np.fromfile(out, dtype="<f8")
     n = s.layout.n_x
@@ -236,6 +226,22 @@ def test_stall_path_under_sanitizers(tmp_path):
     assert _rel(vals[:n], s.f(x, u)) < TOL
     assert _rel(J, s.jacobian(0 * x, x, u)) < TOL
     assert _rel(E, s.rate_jacobian(u)) < TOL
+
+
+@needs_cc
+@pytest.mark.slow
+def test_stall_path_under_sanitizers(tmp_path):
+    """model_host.c (create, evaluate f / dR/dx / E(u), free, in a loop) on the two-surface
+    aircraft with the model on one surface, and engine_check.c (create/destroy, a march through
+    the stalling gust equal to the optimised library's, save/restore, bad states and inputs) on
+    the stalled flying wing, both built with -Werror and ASan/UBSan."""
+    from flexbeam.engine.data import write_engine
+    from flexbeam.engine.native import NativeEngine
+
+    host = _sanitizer_build(tmp_path, HERE / "model_host.c")
+    s = _system("conventional/one/axes")
+    _, x, u = _stall_point(s, np.random.default_rng(7))
+    host_equals_python(host, s, x, u, tmp_path)
 
     check = _sanitizer_build(tmp_path, HERE / "engine_check.c")
     tr, gust = _stalled_flying_wing()

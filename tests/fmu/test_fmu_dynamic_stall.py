@@ -31,6 +31,30 @@ def updraft(t):
     return -8.0 if 0.2 + 1e-9 < t <= 1.2 + 1e-9 else 0.0
 
 
+def fmu_march_equals(fmu, name: str, ref, wind_down, outputs, h: float = H, t_end: float = T_END):
+    """March the FMU ``fmu`` in macro steps of ``h`` through ``wind_down_m_s = wind_down(t)``
+    (held over each step, as simulate's inputs) and check the ``outputs`` equal those of the
+    history ``ref`` (simulate at dt = 0.01 s) to 1e-9 of each peak; returns them (steps, outputs)."""
+    s = FMUSlave(fmu, name)
+    got = []
+    try:
+        s.initialize({})
+        got.append(s.get(list(outputs)))
+        for i in range(int(round(t_end / h))):
+            s.set(wind_down_m_s=wind_down((i + 0.5) * h))
+            s.step(h)
+            got.append(s.get(list(outputs)))
+    finally:
+        s.close()
+    got = np.array(got)
+    every = int(round(h / 0.01))
+    for j, out in enumerate(outputs):
+        r = np.asarray(ref.outputs[out])[::every]
+        peak = np.max(np.abs(r))
+        np.testing.assert_allclose(got[:, j], r, rtol=0, atol=1e-9 * peak, err_msg=out)
+    return got
+
+
 @pytest.mark.slow
 def test_dynamic_stall_fmu_equals_simulate_through_stall(tmp_path):
     system = System(flexbeam.load_aircraft(AIRCRAFT), inertial_axes=True)
@@ -40,22 +64,6 @@ def test_dynamic_stall_fmu_equals_simulate_through_stall(tmp_path):
     assert ref.validity.ok  # a table over the whole circle: its range is never left, no sideslip
     f = np.array([system.layout.stall(x)[:, 1] for x in ref.states])
     assert f.min() < 0.5  # the model is active: the flow separates on some strips
-    s = FMUSlave(build_fmu(AIRCRAFT, tmp_path / "fw_ds.fmu"), "ds")
-    got = []
-    try:
-        s.initialize({})
-        got.append(s.get(list(OUTPUTS)))
-        for i in range(int(round(T_END / H))):
-            s.set(wind_down_m_s=updraft((i + 0.5) * H))  # held over the step, as simulate's inputs
-            s.step(H)
-            got.append(s.get(list(OUTPUTS)))
-    finally:
-        s.close()
-    got = np.array(got)
-    every = int(round(H / 0.01))
-    for j, name in enumerate(OUTPUTS):
-        r = np.asarray(ref.outputs[name])[::every]
-        peak = np.max(np.abs(r))
-        np.testing.assert_allclose(got[:, j], r, rtol=0, atol=1e-9 * peak, err_msg=name)
+    got = fmu_march_equals(build_fmu(AIRCRAFT, tmp_path / "fw_ds.fmu"), "ds", ref, updraft, OUTPUTS)
     # the case does stall: the strips pass the table's static stall angle (12 deg)
     assert np.max(np.abs(got[:, OUTPUTS.index("max_alpha_wing_rad")])) > np.radians(13.0)

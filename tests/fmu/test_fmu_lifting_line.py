@@ -2,7 +2,7 @@
 ``examples/flying_wing_lifting_line.toml`` (the key ``induced_flow = "lifting-line"``, no other
 switch) flying through a 2 m/s downdraft equals ``flexbeam.simulate`` on the native engine.
 
-The engine's equality with the Python model is tests/engine/test_lifting_line.py; this checks that
+The engine's equality with the Python model is tests/engine/test_engine_lifting_line.py; this checks that
 the FMU's model data carry the lifting line (its unknowns join the FMU state) and that its
 outputs follow it: tolerance 1e-9 of each output's peak, as the FMU's other outputs against
 simulate (tests/fmu/test_fmu.py).  Slow: it builds its own FMU.
@@ -18,8 +18,8 @@ pytest.importorskip("fmpy")
 
 import flexbeam  # noqa: E402
 from flexbeam.fmu import build_fmu  # noqa: E402
-from flexbeam.fmu.fmu_slave import FMUSlave  # noqa: E402
 from flexbeam.system.system import System  # noqa: E402
+from test_fmu_dynamic_stall import fmu_march_equals  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 AIRCRAFT = ROOT / "examples" / "flying_wing_lifting_line.toml"
@@ -39,20 +39,4 @@ def test_lifting_line_fmu_equals_simulate(tmp_path):
     ref = flexbeam.simulate(system, tr, t_end=T_END, dt=0.01, inputs={"wind_down_m_s": downdraft}, engine="native")
     gam = np.array([system.layout.lifting_line(x)[0] for x in ref.states])
     assert np.ptp(gam[:, 11]) > 0.05 * np.abs(gam[0, 11])  # the circulations move with the gust
-    s = FMUSlave(build_fmu(AIRCRAFT, tmp_path / "fw_ll.fmu"), "ll")
-    got = []
-    try:
-        s.initialize({})
-        got.append(s.get(list(OUTPUTS)))
-        for i in range(int(round(T_END / H))):
-            s.set(wind_down_m_s=downdraft((i + 0.5) * H))
-            s.step(H)
-            got.append(s.get(list(OUTPUTS)))
-    finally:
-        s.close()
-    got = np.array(got)
-    every = int(round(H / 0.01))
-    for j, name in enumerate(OUTPUTS):
-        r = np.asarray(ref.outputs[name])[::every]
-        peak = np.max(np.abs(r))
-        np.testing.assert_allclose(got[:, j], r, rtol=0, atol=1e-9 * peak, err_msg=name)
+    fmu_march_equals(build_fmu(AIRCRAFT, tmp_path / "fw_ll.fmu"), "ll", ref, downdraft, OUTPUTS, H, T_END)

@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from conftest import hale_section, straight_beam
-from test_jacobians import aero_model, assert_jacobians
+from test_jacobians import aero_model, assert_jacobians, random_rates_and_inputs
 
 from flexbeam.aero.airfoils import AirfoilTable, builtin, flat_plate, naca0012_sk1981, naca0015_sk1981
 from flexbeam.aero.data import Aerodynamics, Airfoil, ControlEffect, Flight, LiftingSurface
@@ -144,14 +144,7 @@ def test_table_jacobians_match_complex_step(kind, inflow, axes, rng):
     L = s.layout
     x = 0.3 * rng.normal(size=L.n_x)
     x[L.node_vars()[:, 0:3].ravel()] += np.tile([12.0, 3.0, -4.0], L.n_nodes)
-    xd = rng.normal(size=L.n_x)
-    u = rng.normal(size=L.n_u)
-    u[L.u_density] = 0.7
-    if L.n_dir != 3:
-        u[L.u_wind] = 0.0
-        u[L.u_station_wind] = 0.0
-    skip = () if L.n_dir == 3 else (*range(L.u_wind.start, L.u_wind.stop),
-                                    *range(L.u_station_wind.start, L.u_station_wind.stop))
+    xd, u, skip = random_rates_and_inputs(L, rng)
     assert_jacobians(s, xd, x, u, 1e-11, skip)
 
 
@@ -318,14 +311,7 @@ def test_dynamic_stall_jacobians_match_complex_step(kind, axes, rng):
     x = 0.3 * rng.normal(size=L.n_x)
     x[L.node_vars()[:, 0:3].ravel()] += np.tile([12.0, 3.0, -4.0], L.n_nodes)
     L.stall(x)[:, 1] = rng.uniform(0, 1, L.n_stall_strips)
-    xd = rng.normal(size=L.n_x)
-    u = rng.normal(size=L.n_u)
-    u[L.u_density] = 0.7
-    if L.n_dir != 3:
-        u[L.u_wind] = 0.0
-        u[L.u_station_wind] = 0.0
-    skip = () if L.n_dir == 3 else (*range(L.u_wind.start, L.u_wind.stop),
-                                    *range(L.u_station_wind.start, L.u_station_wind.stop))
+    xd, u, skip = random_rates_and_inputs(L, rng)
     assert_jacobians(s, xd, x, u, 1e-11, skip)
 
 

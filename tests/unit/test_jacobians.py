@@ -65,6 +65,20 @@ def complex_step(fun, x, n):
     return np.array(out).T
 
 
+def random_rates_and_inputs(L, rng):
+    """Random rates xdot and inputs u (density 0.7 kg/m^3; no wind without the three inertial
+    axes, whose columns are then skipped): (xd, u, skip_inputs) for :func:`assert_jacobians`."""
+    xd = rng.normal(size=L.n_x)
+    u = rng.normal(size=L.n_u)
+    u[L.u_density] = 0.7
+    if L.n_dir != 3:
+        u[L.u_wind] = 0.0
+        u[L.u_station_wind] = 0.0
+    skip = () if L.n_dir == 3 else (*range(L.u_wind.start, L.u_wind.stop),
+                                    *range(L.u_station_wind.start, L.u_station_wind.stop))
+    return xd, u, skip
+
+
 def assert_jacobians(s, xd, x, u, rtol, skip_inputs=()):
     """dR/dx, dR/dxdot and dR/du of ``s`` against complex step (input columns in
     ``skip_inputs`` are left out of the input check)."""
@@ -183,14 +197,7 @@ def test_aero_jacobians_match_complex_step(kind, inflow, axes, gust, rng):
     assert L.n_gust == (3 if inflow and gust == "kuessner" and L.n_dir == 3 else 0)
     x = 0.3 * rng.normal(size=L.n_x)
     x[L.node_vars()[:, 0:3].ravel()] += np.tile([12.0, 3.0, -1.0], L.n_nodes)  # airspeed-like V
-    xd = rng.normal(size=L.n_x)
-    u = rng.normal(size=L.n_u)
-    u[L.u_density] = 0.7
-    if L.n_dir != 3:
-        u[L.u_wind] = 0.0
-        u[L.u_station_wind] = 0.0
-    skip = () if L.n_dir == 3 else (*range(L.u_wind.start, L.u_wind.stop),
-                                    *range(L.u_station_wind.start, L.u_station_wind.stop))
+    xd, u, skip = random_rates_and_inputs(L, rng)
     assert_jacobians(s, xd, x, u, 1e-11, skip)  # no wind input without the three axes
 
 
@@ -212,14 +219,7 @@ def test_lifting_line_jacobians_match_complex_step(kind, inflow, axes, gust, sta
     x[L.ll_vars()[:, 0]] += 5.0 * rng.normal(size=L.n_ll)  # circulations, m^2/s
     if L.n_stall:
         L.stall(x)[:, 1] = rng.uniform(0.2, 1.0, L.n_stall_strips)
-    xd = rng.normal(size=L.n_x)
-    u = rng.normal(size=L.n_u)
-    u[L.u_density] = 0.7
-    if L.n_dir != 3:
-        u[L.u_wind] = 0.0
-        u[L.u_station_wind] = 0.0
-    skip = () if L.n_dir == 3 else (*range(L.u_wind.start, L.u_wind.stop),
-                                    *range(L.u_station_wind.start, L.u_station_wind.stop))
+    xd, u, skip = random_rates_and_inputs(L, rng)
     assert np.abs(s.f(x, u)[L.ll_eqs().ravel()]).max() > 1.0  # the equations are not trivially met
     assert_jacobians(s, xd, x, u, 1e-11, skip)
 

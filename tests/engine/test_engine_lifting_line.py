@@ -12,7 +12,6 @@ path runs under AddressSanitizer / UBSan (model_host.c).
 """
 from __future__ import annotations
 
-import subprocess
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -21,23 +20,17 @@ import numpy as np
 import pytest
 
 import flexbeam as fb
-from flexbeam.engine import build, datafile
-from flexbeam.engine.model_data import model_arrays, write_model
+from flexbeam.engine import datafile
+from flexbeam.engine.model_data import model_arrays
 from flexbeam.system.system import System
 
-from test_model import TOL, _random_point, _rel, _rel_rows
+from test_model import TOL, _random_point, _rel, _rel_rows, needs_cc
+from test_stall import _sanitizer_build, host_equals_python
 
 HERE = Path(__file__).resolve().parent
 EX = HERE.parents[1] / "examples"
 sys.path.insert(0, str(HERE.parent / "unit"))
 from test_jacobians import aero_model  # noqa: E402
-
-try:
-    build.compiler()
-    HAVE_CC = True
-except build.CompilerNotFound:
-    HAVE_CC = False
-needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
 
 
 def _with_lifting_line(ac):
@@ -122,34 +115,10 @@ def test_bad_lifting_line_data_refused():
 def test_lifting_line_under_sanitizers(tmp_path):
     """model_host.c (create, evaluate f / dR/dx / E(u), free, in a loop) on the conventional
     aircraft with the lifting line, built with -Werror and ASan/UBSan: equal to Python."""
-    import scipy.sparse as sp
-
-    cc = build.compiler()
-    exe = tmp_path / "model_host"
-    cmd = [*cc.split(), "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=address,undefined",
-           "-fno-sanitize-recover=all", f"-I{build.ENGINE_DIR}", *map(str, build.sources()),
-           str(HERE / "model_host.c"), "-o", str(exe), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0 and "san" in proc.stderr and ("cannot find" in proc.stderr or "unrecognized" in proc.stderr):
-        pytest.skip(f"no sanitizer runtime for this compiler: {proc.stderr[-300:]}")
-    assert proc.returncode == 0, proc.stderr
+    host = _sanitizer_build(tmp_path, HERE / "model_host.c")
     s = _system("conventional/axes")
-    model = write_model(s, tmp_path / "ll.fbm")
     _, x, u = _ll_point(s, np.random.default_rng(7))
-    case = datafile.write(tmp_path / "ll.case", {"test.x": x, "test.u": u})
-    out = tmp_path / "ll.out"
-    run = subprocess.run([str(exe), str(model), str(case), str(out), "5"], capture_output=True, text=True,
-                         env={"ASAN_OPTIONS": "detect_leaks=1", "PATH": "/usr/bin:/bin"}, timeout=600)
-    assert run.returncode == 0, run.stdout + run.stderr
-    vals = np.fromfile(out, dtype="<f8")
-    n = s.layout.n_x
-    nnz = (len(vals) - n) // 2
-    a = model_arrays(s)
-    J = sp.csc_matrix((vals[n:n + nnz], a["pattern.rowidx"], a["pattern.colptr"]), shape=(n, n))
-    E = sp.csc_matrix((vals[n + nnz:], a["pattern.rowidx"], a["pattern.colptr"]), shape=(n, n))
-    assert _rel(vals[:n], s.f(x, u)) < TOL
-    assert _rel(J, s.jacobian(0 * x, x, u)) < TOL
-    assert _rel(E, s.rate_jacobian(u)) < TOL
+    host_equals_python(host, s, x, u, tmp_path, loops=5)
 
 
 @needs_cc
