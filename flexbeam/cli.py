@@ -15,6 +15,7 @@ Sub-commands::
     flexbeam sweep     SWEEP_FILE [--jobs N | --local N | --scheduler ADDRESS] [--plot PNG] [--out FILE] [--json]
     flexbeam campaign  CAMPAIGN_FILE --out DIR [--local N | --scheduler ADDRESS]
     flexbeam fmu build FILE [-o OUT.fmu] [--fmi-version 2|3] [--internal-step DT] [--no-validate]
+                       [--platform linux64,win64]
     flexbeam linearize FILE [--airspeed V] [--density RHO] [--gamma DEG] [--inputs A B] [--outputs A B]
                        [--reduce modal:K|balanced:N|matchdc:N] [--plot PNG] [--json] -o MODEL.npz|.mat
 
@@ -34,14 +35,15 @@ import time
 import numpy as np
 
 from .errors import (EXIT_BAD_INPUT, EXIT_MISSING_DEPENDENCY, EXIT_NOT_CONVERGED, EXIT_UNSTABLE_AT_START, EXTRAS,
-                     ConfigError, ConvergenceError, FlexbeamError, MissingDependency)
+                     ConfigError, ConvergenceError, FlexbeamError, FlutterWindowError, MissingDependency)
 from .model.config import load_aircraft
 from .timedomain.integrate import IntegrationError
 
 EXIT_CODES = f"""exit codes:
   0  success
   {EXIT_BAD_INPUT}  bad input: an invalid file, key or option (the message names it)
-  {EXIT_NOT_CONVERGED}  a solver did not converge, or the time march failed
+  {EXIT_NOT_CONVERGED}  a solver did not converge, or the time march failed, or a flutter sweep could not
+     bring an unstable root into its followed set (the message says which --max-frequency to give)
   {EXIT_MISSING_DEPENDENCY}  an optional dependency is missing (a package of an extra, or the C compiler);
      the message says what to install
   {EXIT_UNSTABLE_AT_START}  flutter: the wing is already unstable at the lowest speed of the sweep"""
@@ -82,9 +84,11 @@ def _parser() -> argparse.ArgumentParser:
                        description="Flutter and divergence of a clamped wing: the roots are tracked over the "
                                    "airspeed grid and each crossing into the right half-plane is located to "
                                    "1e-3 m/s between grid points.",
-                       epilog="Exit codes: 0 success, 2 bad input, 3 a solver that did not converge, 4 a missing "
-                              "dependency, 5 the wing is already unstable at the lowest speed (the flutter or "
-                              "divergence speed is below the range: lower START or pass --extend).")
+                       epilog="Exit codes: 0 success, 2 bad input, 3 a solver that did not converge, or an "
+                              "unstable root the sweep could not bring into its followed set (the message says "
+                              "which --max-frequency to give), 4 a missing dependency, 5 the wing is already "
+                              "unstable at the lowest speed (the flutter or divergence speed is below the range: "
+                              "lower START or pass --extend).")
     f.add_argument("file", help="aircraft description (TOML), clamped, with lifting surfaces")
     f.add_argument("--speeds", required=True, metavar="START:STOP:N",
                    help="airspeed grid, m/s, e.g. 20:45:26 (roots are tracked on it; crossings are refined "
@@ -95,8 +99,10 @@ def _parser() -> argparse.ArgumentParser:
                         "aeroelastic equilibrium at each speed")
     f.add_argument("--extend", action="store_true",
                    help="if the wing is unstable at START, extend the range down until it is stable")
-    f.add_argument("--max-frequency", type=float, default=60.0, metavar="W",
-                   help="track the roots with |lambda| below W, 1/s (default 60)")
+    f.add_argument("--max-frequency", type=float, default=None, metavar="W",
+                   help="follow the roots with |lambda| below W, 1/s, and the structural ones below 2 W (default: "
+                        "W = twice the highest of the wing's first torsion, second flatwise and first chordwise "
+                        "bending frequencies; widened when an unstable root lies outside)")
     f.add_argument("--json", action="store_true", help="print the result as JSON (with the tracked branches)")
     f.add_argument("--plot", metavar="PNG", help="write the V-g and V-f diagrams of the tracked branches")
     sm = sub.add_parser("simulate", help="nonlinear time history from trim (free aircraft) or from the static "
@@ -127,6 +133,10 @@ def _parser() -> argparse.ArgumentParser:
     fbld.add_argument("--fmi-version", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     fbld.add_argument("--internal-step", type=float, default=0.01, help="default internal step, s (default 0.01)")
     fbld.add_argument("--no-validate", action="store_true", help="skip the fmpy validation")
+    fbld.add_argument("--platform", metavar="NAMES",
+                      help="comma-separated platforms to compile the binary for (default: this machine's, e.g. "
+                           "linux64); win64 is cross-compiled with MinGW-w64 (x86_64-w64-mingw32-gcc), e.g. "
+                           "--platform linux64,win64")
     lz = sub.add_parser("linearize", help="trim, then a linear state-space model with named signals "
                         "(needs the control extra for --reduce)")
     lz.add_argument("file", help="aircraft description (TOML)")
@@ -184,8 +194,10 @@ def _static(args) -> int:
         und = res.system.mesh.node_pos[res.system.mesh.member_nodes[name]]
         d = np.linalg.norm(ms.positions - und, axis=1)
         k = int(np.argmax(d))
+        tip = res.tip_node(name)
         print(f"  {name}: largest displacement {d[k]:.4f} m at node {k + 1}, "
-              f"position {np.round(ms.positions[k], 4).tolist()} m")
+              f"position {np.round(ms.positions[k], 4).tolist()} m; tip twist {ms.twist[tip]:.5f} rad "
+              f"(node {tip + 1}, about b1)")
     if args.plot:
         print(f"  plot written to {args.plot}")
     return 0
@@ -285,7 +297,7 @@ def _flutter(args) -> int:
 
     ac = load_aircraft(args.file)
     speeds = _speeds(args.speeds)
-    if not args.max_frequency > 0:
+    if args.max_frequency is not None and not args.max_frequency > 0:
         raise ConfigError(f"--max-frequency must be a positive number of 1/s, got {args.max_frequency}",
                           source="command line", key="--max-frequency")
     t0 = time.perf_counter()
@@ -321,6 +333,9 @@ def _flutter(args) -> int:
     sp = res.speeds_m_s
     print(f"{ac.name}: {len(sp)} speeds, {sp[0]:g}..{sp[-1]:g} m/s, density {res.density_kg_m3:g} kg/m^3, "
           f"about the {res.about} state, {len(res.branches)} tracked branches ({wall:.2f} s)")
+    print(f"  followed roots    {res.window.describe()}")
+    for why in res.window.extensions:
+        print(f"  {why}")
     if res.extended_from_m_s is not None:
         print(f"  range extended down from {res.extended_from_m_s:g} m/s (unstable there)")
     print(f"  flutter speed     {fmt(res.flutter_speed_m_s, 'm/s', 'flutter')}")
@@ -343,7 +358,7 @@ def _simulate(args) -> int:
     if clamped:
         # a wind-tunnel run: start from the static aeroelastic equilibrium in the tunnel flow
         from .analysis.static import solve_static
-        from .system.system import System
+        from .engine.system import System
 
         system = System(ac)
         u = system.default_inputs()
@@ -402,17 +417,20 @@ def _simulate(args) -> int:
 
 
 def _fmu(args) -> int:
-    from .engine.build import compiler
     from .errors import require
+    from .fmu.platforms import resolve
 
     require("fmpy", "building an FMU", "fmu")  # the FMI headers and the validation
-    # the FMU's binary is compiled here: a missing compiler is a missing dependency, said before
-    # the build starts rather than as a traceback from inside it
-    compiler()
+    # the FMU's binaries are compiled here: a missing compiler (or MinGW-w64 for win64) is a
+    # missing dependency, said before the build starts rather than as a traceback from inside it
+    try:
+        resolve(args.platform)
+    except ValueError as err:
+        raise ConfigError(str(err), source="command line", key="--platform", hint="e.g. --platform linux64,win64") from None
     from .fmu import build_fmu
 
     path = build_fmu(args.file, args.out, fmi_version=args.fmi_version, internal_step_s=args.internal_step,
-                     validate=not args.no_validate)
+                     validate=not args.no_validate, platforms=args.platform)
     print(f"FMU written to {path}" + ("" if args.no_validate else " (fmpy validation: no problems)"))
     return 0
 
@@ -502,6 +520,9 @@ def main(argv: list[str] | None = None) -> int:
         return {"static": _static, "modes": _modes, "trim": _trim, "stability": _stability,
                 "flutter": _flutter, "simulate": _simulate, "fmu": _fmu,
                 "linearize": _linearize}[args.command](args)
+    except FlutterWindowError as err:
+        print(f"flexbeam: error: {err}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
     except ConvergenceError as err:
         print(f"flexbeam: the solver did not converge: {err}", file=sys.stderr)
         return EXIT_NOT_CONVERGED

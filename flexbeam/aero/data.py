@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .airfoils import AirfoilTable
-from .stall import DynamicStall
+from .stall_model import DynamicStall
 
 INDUCED_FLOW_MODELS = ("none", "lifting-line")
 """Values of ``[aerodynamics] induced_flow``."""

@@ -83,7 +83,7 @@ STILL_AIR_BIAS = 1e-3
 GEOMETRY_QUANTUM = 1e-6
 """In time marching the influence coefficients are held over a step at those of the step's start
 geometry rounded to this (positions in mean chords, directions and frames as they are) and
-recomputed only when that rounded geometry changes (:meth:`flexbeam.system.system.System.hold_lifting_line`)."""
+recomputed only when that rounded geometry changes (:meth:`flexbeam.system.system.ReferenceSystem.hold_lifting_line`)."""
 MAX_CHORD_SKEW_COS = 0.5
 """The projected stream's angle from the section's chord is taken as at most 60 deg (cosine 0.5)
 when it stretches the chordwise distances (a flow along the span has no chordwise direction)."""
@@ -254,18 +254,19 @@ class LiftingLine:
         return point, normal
 
     # ------------------------------------------------------------------ geometry
-    def geometry(self, system, x, u, shape, strains) -> Geometry:
-        """The lifting line on the real state ``x`` with inputs ``u``, whose deformed ``shape``
-        (:class:`flexbeam.analysis.shape.Shape`) and element ``strains`` (gamma, kappa) are given
-        (:meth:`flexbeam.system.system.System.lifting_line_geometry`)."""
+    def geometry(self, system, x, u, node_pos, node_frame, elem_start, strains) -> Geometry:
+        """The lifting line on the real state ``x`` with inputs ``u``, whose deformed shape (node
+        positions, node frames, element start frames: the shape recovery's, common frame) and
+        element ``strains`` (gamma, kappa) are given
+        (:meth:`flexbeam.system.system.ReferenceSystem.lifting_line_geometry`)."""
         m, L = system.mesh, system.layout
         gam, kap = strains
         e = self.elems
         K = m.k[e] + kap[e]
         half = 0.5 * m.dl[e]
-        Cs = shape.elem_start[e]
+        Cs = elem_start[e]
         frames = Cs @ rotvec_exp(K, half)
-        start = shape.node_pos[m.elem_nodes[e, 0]]
+        start = node_pos[m.elem_nodes[e, 0]]
         mid = start + np.einsum("nij,nj->ni", Cs @ rotvec_exp_integral(K, half), E1 + gam[e])
         off = np.einsum("nij,nj->ni", frames, self.r_ac)
         quarter = mid + off
@@ -293,8 +294,8 @@ class LiftingLine:
         te = np.zeros((len(nodes), 3))
         for side in (0, 1):
             idx = self.strip_edges[:, side]
-            np.add.at(edges, idx, shape.node_pos[m.elem_nodes[e, side]] + off)
-            np.add.at(te, idx, shape.node_pos[m.elem_nodes[e, side]] + off + 0.75 * chordwise)
+            np.add.at(edges, idx, node_pos[m.elem_nodes[e, side]] + off)
+            np.add.at(te, idx, node_pos[m.elem_nodes[e, side]] + off + 0.75 * chordwise)
             np.add.at(count, idx, 1.0)
             np.add.at(trail, idx, -a2)
         edges /= count[:, None]
@@ -303,7 +304,7 @@ class LiftingLine:
         air = -V[nodes]
         if L.n_dir == 3:
             air = air + np.einsum("k,nkj->nj", u[L.u_wind], D[nodes])
-        air = np.einsum("nij,nj->ni", shape.node_frame[nodes], air)
+        air = np.einsum("nij,nj->ni", node_frame[nodes], air)
         trail /= np.linalg.norm(trail, axis=1)[:, None]
         legs = air + STILL_AIR_BIAS * trail
         legs /= np.linalg.norm(legs, axis=1)[:, None]

@@ -48,13 +48,12 @@ def lifting_line_arrays(system) -> dict[str, np.ndarray]:
     dict of str -> ndarray
     """
     from ..aero.lifting_line import GEOMETRY_QUANTUM, MAX_CHORD_SKEW_COS, STILL_AIR_BIAS
-    from ..analysis.shape import _traversal
 
     if not system.layout.n_ll:
         return {"ll.n": np.int32(0)}
     ll = system.aero.lifting_line
     m = system.mesh
-    order, forward = _traversal(system)
+    order, forward = system.walk()
     point, normal = ll.wall if ll.wall is not None else (np.zeros(3), np.zeros(3))
     i32 = np.int32
     return {

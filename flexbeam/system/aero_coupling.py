@@ -26,46 +26,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..aero.build import AeroMesh
 from ..aero.fuselage import fuselage_loads
-from ..aero.gust import GustLag
-from ..aero.inflow import PetersInflow
 from ..aero.stall import stall_equations
 from ..aero.strip import (StripParams, apparent_mass, effective_flow, local_to_host, rate_rows, strip_alpha,
                           strip_circulation, strip_loads, strip_velocity)
-from ..structure.state import Layout
 from .kernels import strip_loads_fast
+from .setup import AeroSetup
 
 
-class AeroCoupling:
-    """Aerodynamic terms of the system for one mesh.
-
-    Parameters
-    ----------
-    layout : Layout
-    am : AeroMesh
-    inflow : PetersInflow or None
-        None for quasi-steady aerodynamics.
-    n_elements : int
-    gust : GustLag or None
-        The gust-lag model of the strips (Kuessner), or None for gusts that change the
-        normalwash at once.
-    lifting_line : LiftingLine or None
-        The strips' horseshoe vortices (:mod:`flexbeam.aero.lifting_line`), or None for strip
-        theory.
-    """
-
-    def __init__(self, layout: Layout, am: AeroMesh, inflow: PetersInflow | None, n_elements: int,
-                 gust: GustLag | None = None, lifting_line=None):
-        self.L = layout
-        self.am = am
-        self.inflow = inflow
-        self.ne = n_elements
-        self.gust = gust
-        self.lifting_line = lifting_line
-        bl = am.strips.bl
-        #: strips of the surfaces with dynamic stall (the rows of the layout's stall states)
-        self.stall_strips = np.nonzero(bl)[0] if bl is not None else np.zeros(0, dtype=int)
+class AeroCoupling(AeroSetup):
+    """Aerodynamic terms of the reference system for one mesh (set-up: :class:`AeroSetup`'s
+    parameters and attributes)."""
 
     def _stall_full(self, s):
         """The dynamic-stall states ``s`` (n_stall_strips, 2) spread to every strip (n_strips, 2),
@@ -77,11 +48,6 @@ class AeroCoupling:
         return full
 
     # ----------------------------------------------------------------- helpers
-    def station_offsets(self) -> dict[str, int]:
-        """First station index of each kind: strips, fuselage elements, rigid surfaces."""
-        am = self.am
-        return {"strips": 0, "fuselage": am.strips.n, "rigid": am.strips.n + len(am.fus_elems)}
-
     def station_wind(self, u, kind: str, n: int) -> np.ndarray:
         """Inertial wind at ``n`` stations of ``kind``: uniform plus per station, (n, 3)."""
         L = self.L
@@ -396,15 +362,6 @@ class AeroCoupling:
         v3, w1 = rate_rows(self.am.strips, self._rate_wind(u), self.L.n_dir)
         w = -v3 + (self.am.strips.b / 2)[:, None] * w1
         return -self.inflow.c[None, :, None] * w[:, None, :]
-
-    def inflow_ll_rate_rows(self):
-        """Rate part of the inflow equations on the strip's lifting-line unknowns' rates
-        [w', nu']: (n, N, 4), constant.  The induced flow changes the three-quarter-chord
-        normalwash by a3 . w + nu, whose rate forces Peters' shed wake as the strip's own
-        motion does: -c (a3 . w' + nu')."""
-        a3 = self.am.strips.R[:, :, 2]
-        rows = np.concatenate([a3, np.ones((len(a3), 1))], axis=1)  # (n, 4)
-        return -self.inflow.c[None, :, None] * rows[:, None, :]
 
     def circulation_f(self, z, u, lam, g, s, ll, with_jacobian=False):
         """Residual Gamma - Gamma_KJ of the lifting line's circulation equations (n_strips,), with

@@ -20,7 +20,7 @@ import scipy.sparse as sp
 from flexbeam.engine.build import CompilerNotFound
 
 try:
-    from flexbeam.engine.march import engine_library
+    from march_binding import engine_library
 
     LIB = engine_library()
 except (CompilerNotFound, RuntimeError) as exc:  # pragma: no cover - no compiler on this machine

@@ -1,10 +1,11 @@
-"""The compiled engine carries the lifting line (flexbeam.aero.lifting_line) as Python does.
+"""The compiled engine carries the lifting line (flexbeam.aero.lifting_line) as the reference does.
 
-Oracle: :class:`flexbeam.System` (its lifting-line Jacobians are checked against complex step in
-tests/unit/test_jacobians.py, its physics in tests/verification/test_lifting_line.py).  Checked
-here: f(x, u), dR/dx and E(u) of fmu_src/engine/model.c with induced.c (the influence coefficients
-on the geometry recovered from the state) and aero.c's lifting-line additions equal Python's to
-1e-12 relative, globally and row by row, at random deformed states (strains of O(20) N / N m,
+Oracle: :class:`flexbeam.system.system.ReferenceSystem` (its lifting-line Jacobians are checked
+against complex step in tests/unit/test_jacobians.py, its physics in
+tests/verification/test_lifting_line.py).  Checked here: f(x, u), dR/dx, E(u) and dR/du of
+fmu_src/engine/model.c with induced.c (the influence coefficients on the geometry recovered from
+the state) and aero.c's lifting-line additions equal the reference's to 1e-12 relative, globally
+and row by row, at random deformed states (strains of O(20) N / N m,
 velocities, circulations of O(3) m^2/s) of every example aircraft with the key, with and without
 the three inertial axes, and of the multi-member test aircraft with tables, dynamic stall, the
 Kuessner gust lag and quasi-steady strips; the same pattern; bad lifting-line data refused; the
@@ -22,7 +23,7 @@ import pytest
 import flexbeam as fb
 from flexbeam.engine import datafile
 from flexbeam.engine.model_data import model_arrays
-from flexbeam.system.system import System
+from flexbeam.system.system import ReferenceSystem
 
 from test_model import TOL, _random_point, _rel, _rel_rows, needs_cc
 from test_stall import _sanitizer_build, host_equals_python
@@ -46,17 +47,17 @@ CASES = {  # name -> (builder, three axes)
     "multi/quasi-steady/free": (lambda: aero_model("free", 0, induced="lifting-line"), False),
     "multi/stall/uniform/axes": (lambda: aero_model("free", 4, "uniform", induced="lifting-line", stall=True), True),
 }
-_SYSTEMS: dict[str, System] = {}
+_SYSTEMS: dict[str, ReferenceSystem] = {}
 
 
-def _system(case: str) -> System:
+def _system(case: str) -> ReferenceSystem:
     if case not in _SYSTEMS:
         make, axes = CASES[case]
-        _SYSTEMS[case] = System(make(), inertial_axes=axes)
+        _SYSTEMS[case] = ReferenceSystem(make(), inertial_axes=axes)
     return _SYSTEMS[case]
 
 
-def _ll_point(s: System, rng):
+def _ll_point(s: ReferenceSystem, rng):
     """test_model's random point with circulations of O(3) m^2/s, strip velocities of O(15) m/s
     and partly separated stall states: a deformed state where every lifting-line term acts."""
     xdot, x, u = _random_point(s, rng)
@@ -90,6 +91,9 @@ def test_f_jacobian_rate_equal_python(case):
         E_py, E_c = s.rate_jacobian(u), nm.rate(u)
         assert _rel(E_c, E_py) < TOL and _rel_rows(E_c, E_py) < TOL
         assert _rel(nm.residual(xdot, x, u), s.residual(xdot, x, u)) < TOL
+        B_py, B_c = s.input_jacobian(xdot, x, u), nm.input_jacobian(xdot, x, u)
+        assert abs(B_py[rows]).max() > 0.1  # the circulations see the winds
+        assert _rel(B_c, B_py) < TOL and _rel_rows(B_c, B_py) < TOL
     pat = s._pattern.assemble(np.ones(len(s._pattern.order)))
     pat.sum_duplicates()
     assert np.array_equal(pat.indptr, nm.indptr) and np.array_equal(pat.indices, nm.indices)
@@ -130,7 +134,7 @@ def test_gust_march_equals_python():
     from test_engine import assert_same_march
 
     ac = fb.load_aircraft(EX / "flying_wing_lifting_line.toml")
-    tr = fb.trim(System(ac, inertial_axes=True))
+    tr = fb.trim(fb.System(ac, inertial_axes=True))
     gust = fb.DiscreteGust(3.0, 2.0 * tr.airspeed_m_s, front=0.5 * tr.airspeed_m_s)
     hp = fb.simulate(ac, tr, t_end=3.0, dt=0.01, inputs={"gust": gust}, engine="python")
     hn = fb.simulate(ac, tr, t_end=3.0, dt=0.01, inputs={"gust": gust}, engine="native")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from flexbeam import System
+from flexbeam.system.system import ReferenceSystem
 from flexbeam.aero.data import Aerodynamics, Airfoil, Flight, LiftingSurface
 from flexbeam.model.aircraft import Aircraft, Boundary, Member, NodeRef, Polyline, Section
 from flexbeam.structure.rotations import rotvec_exp
@@ -50,13 +51,14 @@ def half_wing(y: np.ndarray, chord, *, sweep_rad: float = 0.0, alpha_rad: float 
 
 
 def steady(ac: Aircraft):
-    """Static equilibrium in the tunnel; returns (system, x, u)."""
-    res = solve_static(ac)
+    """Static equilibrium in the tunnel, solved on the numpy reference (whose aerodynamic terms
+    the helpers read); returns (system, x, u)."""
+    res = solve_static(ReferenceSystem(ac))
     assert res.converged
     return res.system, res.x, res.u
 
 
-def strip_force(system: System, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+def strip_force(system: ReferenceSystem, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Total aerodynamic force of the strips (N, file frame): the element loads per unit length
     turned into the file frame by the undeformed mid-length frames (the wings are rigid) times
     the element lengths."""
@@ -112,7 +114,7 @@ def glauert(chord, semispan: float, alpha_rad: float, n_terms: int = 40, slope: 
     return CL / alpha_rad, 1.0 / (1.0 + delta), load
 
 
-def lift_coefficient(system: System, x: np.ndarray, speed: float) -> float:
+def lift_coefficient(system: ReferenceSystem, x: np.ndarray, speed: float) -> float:
     """C_L of the full wing (half wing and its image) from the circulations: 2 sum Gamma dl / (U S)."""
     gam, _, _ = system.layout.lifting_line(x)
     am = system.aero.am
@@ -269,7 +271,8 @@ def indicial(aspect_ratio: float, n_half: int, induced: str = "lifting-line", s_
                                                              elastic_axis=0.25, aerodynamic_center=0.25),),
                                     inflow_states=inflow_states, induced_flow=induced, gust_model="uniform"),
                   flight=Flight(airspeed=1.0, density=1.0))
-    s = System(ac)
+    s = System(ac)  # marched by the compiled engine; its loads read from the reference
+    ref = ReferenceSystem(ac)
     L, m = s.layout, s.mesh
     x, u = s.initial_state(), s.default_inputs()
     V = L.split(x)[4]
@@ -285,9 +288,9 @@ def indicial(aspect_ratio: float, n_half: int, induced: str = "lifting-line", s_
         if i == 0:
             ui[3] = -1e9 * w0 / dt  # the follower force along the mid node's b3 (up)
         ms = st.step(ms, ui, dt, restart=(i == 1))
-        z = 0.5 * np.add(*s._element_z(ms.x))
+        z = 0.5 * np.add(*ref._element_z(ms.x))
         llv = L.lifting_line(ms.x) if L.n_ll else None
-        ext = s.aero.element_loads(z, u, s._lam(ms.x), ll=None if llv is None else llv[1:])
+        ext = ref.aero.element_loads(z, u, ref._lam(ms.x), ll=None if llv is None else llv[1:])
         lift = np.einsum("eij,ej->i", C, ext[:, :3] * m.dl[:, None])[2]
         out_s.append((i + 1) * ds)
         out_CL.append(lift / (0.5 * span * chord) / w0)

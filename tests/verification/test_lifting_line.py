@@ -31,7 +31,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flexbeam import System
+from flexbeam.system.system import ReferenceSystem
 from flexbeam.aero.data import Airfoil, LiftingSurface
 from flexbeam.aero.lifting_line import LiftingLine
 from flexbeam.model.aircraft import Joint, Member, NodeRef, Polyline
@@ -55,8 +55,9 @@ def tapered(AR, taper, s=1.0):
 
 
 def solve(ac, control_offset=0.5, u=None):
-    """Steady state of ``ac``; ``control_offset = 0`` swaps in Prandtl's lifting line."""
-    s = System(ac)
+    """Steady state of ``ac`` on the numpy reference; ``control_offset = 0`` swaps in Prandtl's
+    lifting line."""
+    s = ReferenceSystem(ac)
     if control_offset != 0.5:
         s.aero.lifting_line = LiftingLine(s, control_offset=control_offset)
     r = solve_static(s, u=u)
@@ -244,7 +245,7 @@ def test_bent_wing_against_vortex_lattice():
     phi = (1.0 / R) * np.sin(0.5 * np.pi * np.arange(n + 1) / n)
     y, z = R * np.sin(phi), R * (1 - np.cos(phi))
     ac = half_wing(y, lambda yy: c + 0 * yy, alpha_rad=0.0, speed=U, z=z)
-    s = System(ac)
+    s = ReferenceSystem(ac)
     u = s.default_inputs()
     u[s.layout.u_wind] = [-U * np.cos(a), 0.0, U * np.sin(a)]
     sy, x, u = solve(ac, u=u)
