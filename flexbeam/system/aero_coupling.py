@@ -19,7 +19,7 @@ frame) and its three-quarter-chord excess (n,); ``w`` joins the strips' effectiv
 their loads, Peters inflow, the gust lag, stall and the angles see it) and ``nu`` their angle of
 attack; derivatives on them are returned as ``dll`` (..., 4): [d/dw (3), d/dnu].
 
-Everything returns values and analytic derivatives; :class:`flexbeam.system.system.System` places
+Everything returns values and analytic derivatives; :class:`flexbeam.system.system.ReferenceSystem` places
 them in its residual and sparse Jacobians.
 """
 from __future__ import annotations

@@ -18,7 +18,7 @@ pytest.importorskip("fmpy")
 
 import flexbeam  # noqa: E402
 from flexbeam.fmu import build_fmu  # noqa: E402
-from flexbeam.system.system import System  # noqa: E402
+from flexbeam.engine.system import System  # noqa: E402
 from test_fmu_dynamic_stall import fmu_march_equals  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
