@@ -36,7 +36,7 @@ tr = flexbeam.trim(ac)
 h = flexbeam.simulate(ac, tr, t_end=0.2, dt=0.01, inputs={"flap_rad": tr.controls_rad["flap"] + 0.02})
 print(json.dumps({
     "flexbeam": flexbeam.__file__, "library": binding._LIB._name if binding._LIB is not None else None,
-    "bundled": str(build.bundled()), "unavailable": binding._UNAVAILABLE,
+    "bundled": str(build.bundled()), "unavailable": binding.unavailable_reason(),
     "compilers": [c for c in ("cc", "gcc", "clang") if shutil.which(c)],
     "pitch_rad": [float(v) for v in h.outputs["pitch_rad"]],
 }))
