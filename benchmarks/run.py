@@ -34,7 +34,8 @@ Usage::
     python benchmarks/run.py --json     # machine-readable
     python benchmarks/run.py --campaign-only --json    # the campaign entry alone
     python benchmarks/run.py --cosim-only               # the co-simulation's cost alone
-    python benchmarks/run.py --lifting-line-only --json # the lifting line's entries alone
+    python benchmarks/run.py --lifting-line-only --json # the lifting line's two keys alone
+    python benchmarks/run.py --lifting-line-200         # the lifting line's cost at 200 strips
     python benchmarks/run.py --flutter-only             # the flutter sweeps alone
 """
 from __future__ import annotations
@@ -233,35 +234,68 @@ def _refined_flying_wing(n_elements: int):
 
 
 def lifting_line_bench(repeat: int) -> dict:
-    """The lifting line's cost: the flying wing with it (trim, 60 s with every output every step on
-    both engines) and a 200-strip version (one evaluation of f and of dR/dx on the compiled engine
-    and on the numpy reference, trim, 5 s of flight)."""
+    """The issue-21 keys, the flying wing with the lifting line through the public calls:
+    ``trim_ms`` is ``trim(aircraft)`` (median of ``repeat`` after a warm-up);
+    ``real_time_factor_with_outputs`` 60 s of flight from its trim at dt = 0.01 s with every
+    output saved at every step, simulated time over the wall time of ``simulate()`` (median of 3;
+    ``real_time_factor_cpu``: over its CPU time, what a loaded machine does not inflate;
+    ``real_time_factor_own_clock``: the history's own ``real_time_factor``, the march alone), with
+    the load average before and after."""
+    import os
+
+    load0 = os.getloadavg()[0]
+    ac = fb.load_aircraft(ROOT / "examples" / "flying_wing_lifting_line.toml")
+    tr = trim(ac)
+    out = {"strips": tr.system.layout.n_ll, "unknowns": tr.system.layout.n_x,
+           "trim_ms": round(median_ms(lambda: trim(ac), repeat), 2)}
+    simulate(ac, initial=tr, t_end=1.0, dt=0.01)
+    walls, cpus, own = [], [], []
+    for _ in range(3):
+        t0, c0 = time.perf_counter(), time.process_time()
+        h = simulate(ac, initial=tr, t_end=60.0, dt=0.01, save_every=1)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+        own.append(h.real_time_factor)
+    out["real_time_factor_with_outputs"] = round(60.0 / statistics.median(walls), 1)
+    out["real_time_factor_cpu"] = round(60.0 / statistics.median(cpus), 1)
+    out["real_time_factor_own_clock"] = round(statistics.median(own), 1)
+    out["load_average_1min"] = [round(load0, 2), round(os.getloadavg()[0], 2)]
+    out["targets"] = {"real_time_factor_with_outputs": ">= 100"}
+    return out
+
+
+def lifting_line_200(repeat: int) -> dict:
+    """The lifting line's cost at 200 strips (the flying wing refined, the influence matrix
+    dense in them): one evaluation of f and of dR/dx on the compiled engine and on the numpy
+    reference, trim, and 5 s of flight with every output every step (simulated time over the
+    wall time of ``simulate()``); the 22-strip wing's Python stepper for comparison."""
+    import os
+
     from flexbeam.engine.model import NativeModel
     from flexbeam.system.system import ReferenceSystem
 
     ac = fb.load_aircraft(ROOT / "examples" / "flying_wing_lifting_line.toml")
     tr = trim(ac)
-    out = {"strips": tr.system.layout.n_ll, "unknowns": tr.system.layout.n_x,
-           "trim_ms": round(median_ms(lambda: trim(ac), repeat), 2)}
-    for engine, key in (("native", "real_time_factor_with_outputs"), ("python", "real_time_factor_with_outputs_python")):
-        hw = simulate(ac, initial=tr, t_end=60.0, dt=0.01, save_every=1, engine=engine)
-        out[key] = round(hw.real_time_factor, 2)
+    hw = simulate(ac, initial=tr, t_end=10.0, dt=0.01, save_every=1, engine="python")
+    out = {"real_time_factor_with_outputs_python_22_strips": round(hw.real_time_factor, 2)}
     big = _refined_flying_wing(200)
     tb = trim(big)
     s = tb.system
     nm = NativeModel(s)
     ref = ReferenceSystem(big)
     x, u = tb.x, tb.u
-    out["strips_200"] = {
-        "unknowns": s.layout.n_x, "jacobian_nonzeros": int(len(nm.indices)),
+    t0 = time.perf_counter()
+    simulate(big, initial=tb, t_end=5.0, dt=0.01, save_every=1)
+    wall = time.perf_counter() - t0
+    out.update({
+        "strips": s.layout.n_ll, "unknowns": s.layout.n_x, "jacobian_nonzeros": int(len(nm.indices)),
         "engine_f_ms": round(median_ms(lambda: nm.f(x, u), repeat), 3),
         "engine_jacobian_ms": round(median_ms(lambda: nm.jacobian(x, u), repeat), 3),
         "python_f_ms": round(median_ms(lambda: ref.f(x, u), max(1, repeat // 5)), 1),
         "python_jacobian_ms": round(median_ms(lambda: ref.jacobian(0 * x, x, u), max(1, repeat // 5)), 1),
         "trim_ms": round(median_ms(lambda: trim(big), 1), 1),
-        "real_time_factor_with_outputs": round(
-            simulate(big, initial=tb, t_end=5.0, dt=0.01, save_every=1, engine="native").real_time_factor, 2)}
-    out["load_average_1min"] = round(__import__("os").getloadavg()[0], 2)
+        "real_time_factor_with_outputs": round(5.0 / wall, 2)})
+    out["load_average_1min"] = round(os.getloadavg()[0], 2)
     return out
 
 
@@ -369,20 +403,26 @@ def main() -> None:
     p.add_argument("--t-end", type=float, default=60.0, help="simulated time per aircraft, s")
     p.add_argument("--campaign-only", action="store_true", help="only the campaign throughput (issue 13)")
     p.add_argument("--cosim-only", action="store_true", help="only the co-simulation cost (issue 12)")
-    p.add_argument("--lifting-line-only", action="store_true", help="only the lifting line's cost (issue 21)")
+    p.add_argument("--lifting-line-only", action="store_true", help="only the lifting line's keys (issue 21)")
+    p.add_argument("--lifting-line-200", action="store_true", help="only the lifting line's cost at 200 strips")
     p.add_argument("--targets-only", action="store_true", help="only the issue-22 targets, through the public calls")
     p.add_argument("--flutter-only", action="store_true", help="only the flutter sweeps (issues 15, 23)")
     args = p.parse_args()
     if args.lifting_line_only:
         r = lifting_line_bench(args.repeat)
-        b = r["strips_200"]
         print(json.dumps({"flying_wing_lifting_line": r}) if args.json else
-              f"flying wing with the lifting line ({r['strips']} strips): trim {r['trim_ms']:.1f} ms, all outputs every "
-              f"step {r['real_time_factor_with_outputs']:.1f} x real time (python {r['real_time_factor_with_outputs_python']:.1f}"
-              f" x; target >= 100); 200 strips ({b['unknowns']} unknowns): engine f {b['engine_f_ms']:.2f} ms, dR/dx "
+              f"flying wing with the lifting line ({r['strips']} strips): trim {r['trim_ms']:.1f} ms, 60 s with all "
+              f"outputs every step {r['real_time_factor_with_outputs']:.1f} x real time through simulate (target >= "
+              f"100; CPU time {r['real_time_factor_cpu']:.1f} x, own clock {r['real_time_factor_own_clock']:.1f} x); "
+              f"load average {r['load_average_1min']}")
+        return
+    if args.lifting_line_200:
+        b = lifting_line_200(args.repeat)
+        print(json.dumps({"flying_wing_lifting_line_200": b}) if args.json else
+              f"200 strips ({b['unknowns']} unknowns): engine f {b['engine_f_ms']:.2f} ms, dR/dx "
               f"{b['engine_jacobian_ms']:.2f} ms (python {b['python_f_ms']:.0f} / {b['python_jacobian_ms']:.0f} ms), trim "
               f"{b['trim_ms']:.0f} ms, {b['real_time_factor_with_outputs']:.1f} x real time; load average "
-              f"{r['load_average_1min']}")
+              f"{b['load_average_1min']}")
         return
     if args.targets_only:
         r = targets(args.repeat)
@@ -415,6 +455,7 @@ def main() -> None:
         return
     res = bench(args.repeat, args.t_end)
     ll = lifting_line_bench(args.repeat)
+    ll["strips_200"] = lifting_line_200(args.repeat)
     res["targets"] = targets(args.repeat)
     res["hale_cantilever_march"] = cantilever_march()
     res["payload_sweep_23_cases"] = sweep_jobs()
@@ -498,6 +539,10 @@ def main() -> None:
               f"scenario, per 0.1 s macro step: {cosim_ms[0]:.3f} / {cosim_ms[1]:.3f} ms): {cosim_ratio:.3f} "
               f"(target <= 1.2); over the FMU left at trim, inputs held: {cosim_held:.3f}; in CPU time "
               f"{cosim_cpu[0]:.3f} and {cosim_cpu[1]:.3f}")
+    b = ll["strips_200"]
+    print(f"flying wing with the lifting line: trim {ll['trim_ms']:.1f} ms, {ll['real_time_factor_with_outputs']:.1f} x "
+          f"real time through simulate (target >= 100); 200 strips: trim {b['trim_ms']:.0f} ms, "
+          f"{b['real_time_factor_with_outputs']:.1f} x real time")
 
 
 if __name__ == "__main__":

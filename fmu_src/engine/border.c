@@ -25,6 +25,7 @@ struct fb_blu {
     double *cval;
     double *ivals;       /* the inner block's values (its pattern order) */
     double *S;           /* nb x nb, row-major: the Schur complement, then its LU */
+    double *W;           /* ni x nb, column c at W + c ni: A_II^-1 A_IB (kept: one solve with A_II per solve) */
     int *piv;            /* nb: row interchanges of S */
     double *wi, *wb;     /* ni, nb: work */
     size_t bytes;
@@ -84,6 +85,7 @@ int fb_blu_create(int n, const int *colptr, const int *rowidx, int nb, const int
     b->cval = grab(b, (size_t)nnz, sizeof(double), &ok);
     b->ivals = grab(b, (size_t)nnz, sizeof(double), &ok);
     b->S = grab(b, (size_t)nb * nb, sizeof(double), &ok);
+    b->W = grab(b, (size_t)nb * b->ni, sizeof(double), &ok);
     b->piv = grab(b, (size_t)nb, sizeof(int), &ok);
     b->wi = grab(b, (size_t)b->ni, sizeof(double), &ok);
     b->wb = grab(b, (size_t)nb, sizeof(double), &ok);
@@ -179,7 +181,7 @@ void fb_blu_destroy(fb_blu *b)
     free(b->irow), free(b->icol), free(b->brow), free(b->bcol);
     free(b->inner_rows), free(b->inner_cols), free(b->border_rows), free(b->border_cols);
     free(b->dest), free(b->ckind), free(b->ca), free(b->cb), free(b->cval), free(b->ivals), free(b->ib_ptr);
-    free(b->S), free(b->piv), free(b->wi), free(b->wb);
+    free(b->S), free(b->W), free(b->piv), free(b->wi), free(b->wb);
     free(b);
 }
 
@@ -199,11 +201,12 @@ int fb_blu_factor(fb_blu *b, const double *vals)
     memset(S, 0, (size_t)nb * nb * sizeof *S);
     for (int k = b->bi_end; k < b->nc; k++) S[(size_t)b->ca[k] * nb + b->cb[k]] += b->cval[k];
     for (int c = 0; c < nb; c++) {
+        double *w = b->W + (size_t)c * ni;
+        memset(w, 0, (size_t)ni * sizeof *w);
         if (b->ib_ptr[c + 1] == b->ib_ptr[c]) continue; /* no coupling: A_II^-1 A_IB's column is zero */
-        memset(b->wi, 0, (size_t)ni * sizeof *b->wi);
-        for (int k = b->ib_ptr[c]; k < b->ib_ptr[c + 1]; k++) b->wi[b->ca[k]] += b->cval[k];
-        fb_lu_solve(b->lu, b->wi);
-        for (int k = b->ib_ptr[nb]; k < b->bi_end; k++) S[(size_t)b->ca[k] * nb + c] -= b->cval[k] * b->wi[b->cb[k]];
+        for (int k = b->ib_ptr[c]; k < b->ib_ptr[c + 1]; k++) w[b->ca[k]] += b->cval[k];
+        fb_lu_solve(b->lu, w);
+        for (int k = b->ib_ptr[nb]; k < b->bi_end; k++) S[(size_t)b->ca[k] * nb + c] -= b->cval[k] * w[b->cb[k]];
     }
     /* LU of S with partial pivoting (row-major, in place) */
     for (int j = 0; j < nb; j++) {
@@ -258,9 +261,11 @@ int fb_blu_solve(fb_blu *b, double *rhs)
         for (int c = i + 1; c < nb; c++) s -= b->S[(size_t)i * nb + c] * t[c];
         t[i] = s / b->S[(size_t)i * nb + i];
     }
-    for (int i = 0; i < ni; i++) y[i] = rhs[b->inner_rows[i]];  /* x_I = A_II^-1 (b_I - A_IB x_B) */
-    for (int k = 0; k < b->ib_ptr[nb]; k++) y[b->ca[k]] -= b->cval[k] * t[b->cb[k]];
-    fb_lu_solve(b->lu, y);
+    for (int c = 0; c < nb; c++) {                           /* x_I = y - (A_II^-1 A_IB) x_B */
+        const double *w = b->W + (size_t)c * ni, tc = t[c];
+        if (tc != 0.0)
+            for (int i = 0; i < ni; i++) y[i] -= w[i] * tc;
+    }
     for (int i = 0; i < ni; i++) rhs[b->inner_cols[i]] = y[i];
     for (int k = 0; k < nb; k++) rhs[b->border_cols[k]] = t[k];
     return FB_OK;

@@ -5,9 +5,10 @@
  * With the border rows r_B and columns c_B (nb each) and the rest I,
  *     A = [A_II A_IB; A_BI A_BB],   S = A_BB - A_BI A_II^-1 A_IB   (nb x nb, dense),
  * fb_blu_factor factorises A_II by lu.c (its pattern ordered once, banded as without the border),
- * forms S by nb solves with it and factorises S by Gaussian elimination with partial pivoting;
- * fb_blu_solve then takes two solves with A_II and one with S:
- *     y = A_II^-1 b_I,  x_B = S^-1 (b_B - A_BI y),  x_I = A_II^-1 (b_I - A_IB x_B).
+ * forms W = A_II^-1 A_IB (ni x nb, kept) by nb solves with it, S from W, and factorises S by
+ * Gaussian elimination with partial pivoting; fb_blu_solve then takes one solve with A_II and one
+ * with S:
+ *     y = A_II^-1 b_I,  x_B = S^-1 (b_B - A_BI y),  x_I = y - W x_B.
  * nb = 0 is lu.c itself.  All memory is allocated by fb_blu_create.  C99, libc and libm only.
  */
 #ifndef FB_BORDER_H

@@ -44,9 +44,11 @@ typedef struct fb_dae {
      * (the lifting line's influence coefficients, model.c) */
     int (*begin_step)(void *ctx, const double *x, const double *u);
     void (*end_step)(void *ctx);
-    /* (optional, 0: none) the last n_border unknowns and equations couple densely to each other
-     * (the lifting line's): the stepper's solver splits them off as a border (border.h) */
+    /* (optional, 0: none) n_border unknowns, each with the equation of the same index, couple
+     * densely to many others (the lifting line's circulations): the stepper's solver splits them
+     * off as a border (border.h); their indices border[n_border] */
     int n_border;
+    const int *border;
 } fb_dae;
 
 #endif

@@ -44,6 +44,8 @@ struct fb_march {
     fb_kinematics kin;
     double *Ev, *Jv, *Sv;          /* E values, Jacobian / Newton matrix values, scratch (nnz) */
     int E_valid;                   /* Ev holds E(u_E) */
+    int *ecol, *enz, n_enz;        /* column of each pattern entry; the entries of Ev not zero (E is
+                                    * sparse in the shared pattern: the residual's product skips the rest) */
     double *u_E;                   /* nu */
     factor fac[N_FACTORS];         /* fac[cur] in use, the other the one used before it */
     int cur;
@@ -171,20 +173,12 @@ static void free_state(state *s)
     free(s->u);
 }
 
-/* The Newton matrix's solver: the DAE's last n_border unknowns and equations as a dense border. */
+/* The Newton matrix's solver: the DAE's border unknowns and equations split off (border.h). */
 static int border_lu(const fb_march *m, fb_blu **out, char *msg)
 {
     const int n = m->n, nb = m->dae.n_border;
-    if (nb <= 0 || nb >= n) return fb_blu_create(n, m->colptr, m->rowidx, 0, NULL, NULL, out, msg);
-    int *idx = malloc(sizeof(int) * (size_t)nb);
-    if (!idx) {
-        set_msg(msg, "march: out of memory");
-        return FB_ERR_MEMORY;
-    }
-    for (int k = 0; k < nb; k++) idx[k] = n - nb + k;
-    int rc = fb_blu_create(n, m->colptr, m->rowidx, nb, idx, idx, out, msg);
-    free(idx);
-    return rc;
+    if (nb <= 0 || nb >= n || !m->dae.border) return fb_blu_create(n, m->colptr, m->rowidx, 0, NULL, NULL, out, msg);
+    return fb_blu_create(n, m->colptr, m->rowidx, nb, m->dae.border, m->dae.border, out, msg);
 }
 
 int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **out, char *msg)
@@ -216,6 +210,9 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     ok = m->colptr && m->rowidx && m->keys;
     m->x_scale = alloc_doubles((size_t)n, &ok);
     m->Ev = alloc_doubles((size_t)nnz, &ok);
+    m->ecol = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
+    m->enz = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
+    ok = ok && m->ecol && m->enz;
     m->Jv = alloc_doubles((size_t)nnz, &ok);
     m->Sv = alloc_doubles((size_t)nnz, &ok);
     m->u_E = alloc_doubles((size_t)nu, &ok);
@@ -242,6 +239,8 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     memcpy(m->x_scale, opt->x_scale, sizeof(double) * (size_t)n);
     m->dae.colptr = m->colptr;
     m->dae.rowidx = m->rowidx;
+    for (int j = 0; j < n; j++)
+        for (int k = m->colptr[j]; k < m->colptr[j + 1]; k++) m->ecol[k] = j;
     for (int k = 0; k < N_FACTORS; k++) {
         rc = border_lu(m, &m->fac[k].lu, msg);
         if (rc) {
@@ -269,6 +268,8 @@ void fb_march_destroy(fb_march *m)
     free(m->keys);
     free(m->x_scale);
     free(m->Ev);
+    free(m->ecol);
+    free(m->enz);
     free(m->Jv);
     free(m->Sv);
     free(m->u_E);
@@ -340,6 +341,14 @@ static double coefficients(fb_march *m, double dt, int first)
     return a;
 }
 
+/* The entries of Ev not zero, in pattern order (after every evaluation of E). */
+static void index_E(fb_march *m)
+{
+    m->n_enz = 0;
+    for (int k = 0; k < m->nnz; k++)
+        if (m->Ev[k] != 0.0) m->enz[m->n_enz++] = k;
+}
+
 /* E(u), re-evaluated when an input it depends on changed (Stepper._rate_matrix). */
 static int rate_matrix(fb_march *m, const double *u)
 {
@@ -358,14 +367,16 @@ static int rate_matrix(fb_march *m, const double *u)
         return rc;
     }
     memcpy(m->u_E, u, sizeof(double) * (size_t)m->nu);
+    index_E(m);
     m->E_valid = 1;
     return FB_OK;
 }
 
-/* r = E xd + f(x, u), the product in CSC column order (as scipy's). */
+/* r = E xd + f(x, u), the product in CSC column order (as scipy's; the entries of E that are zero
+ * only add zeros to sums that start at +0, so skipping them changes no bit). */
 static int residual(fb_march *m, const double *x, const double *xd, const double *u)
 {
-    int j, k, rc;
+    int j, rc;
     rc = callback_code(m->dae.f(m->dae.ctx, x, u, m->fx));
     if (rc) {
         snprintf(m->msg, FB_MSG_LEN, "march: the model's residual callback failed (code %d) at t = %g s", rc,
@@ -373,10 +384,9 @@ static int residual(fb_march *m, const double *x, const double *xd, const double
         return rc;
     }
     memset(m->r, 0, sizeof(double) * (size_t)m->n);
-    for (j = 0; j < m->n; j++) {
-        for (k = m->colptr[j]; k < m->colptr[j + 1]; k++) {
-            m->r[m->rowidx[k]] += m->Ev[k] * xd[j];
-        }
+    for (int q = 0; q < m->n_enz; q++) {
+        const int k = m->enz[q];
+        m->r[m->rowidx[k]] += m->Ev[k] * xd[m->ecol[k]];
     }
     for (j = 0; j < m->n; j++) {
         m->r[j] = m->r[j] + m->fx[j];
@@ -802,6 +812,7 @@ int fb_march_restore(fb_march *m, const double *buf, size_t len)
             return rc;
         }
         memcpy(m->u_E, uE, sizeof(double) * (size_t)nu);
+        index_E(m);
         m->E_valid = 1;
     } else if (!has_E) {
         m->E_valid = 0;

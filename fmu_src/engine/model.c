@@ -89,6 +89,7 @@ struct fb_model {
     double *llW, *llN;   /* nll * 3 * nll, nll * nll: influence coefficients */
     double *ll_load, *ll_inf, *ll_gust, *ll_stall; /* d/d[w, nu] of loads (ans*6*4), inflow, gust, stall eqs */
     double *c_r, *c_dz, *c_dlam, *c_dg, *c_ds, *c_dll; /* circulation equations and their blocks */
+    int *border;             /* nll: the circulations' unknowns = equations, the solvers' dense border */
     fb_dae dae;
     char msg[FB_MSG_LEN];
     void *allocs[MAX_ALLOCS];
@@ -251,12 +252,15 @@ static int ll_setup(fb_model *m, const fb_data *d, char *msg)
         || !(m->c_r = grab(m, n, sizeof(double))) || !(m->c_dz = grab(m, n * (size_t)m->nz, sizeof(double)))
         || !(m->c_dlam = grab(m, n * (size_t)m->nin, sizeof(double)))
         || !(m->c_dg = grab(m, n * (size_t)m->ng, sizeof(double))) || !(m->c_ds = grab(m, n * 2, sizeof(double)))
-        || !(m->c_dll = grab(m, n * FB_LL_UNKNOWNS, sizeof(double)))
+        || !(m->c_dll = grab(m, n * FB_LL_UNKNOWNS, sizeof(double))) || !(m->border = grab(m, n, sizeof(int)))
         || !(m->du_cw = grab(m, n * 3, sizeof(double))) || !(m->du_cs = grab(m, n * 3, sizeof(double)))
         || !(m->du_cc = grab(m, n * (size_t)(m->nc ? m->nc : 1), sizeof(double)))) {
         snprintf(msg, FB_MSG_LEN, "out of memory creating the lifting line's scratch");
         return FB_ERR_MEMORY;
     }
+    /* the border: only the circulations couple to every strip (the induced velocities' rows are
+     * dense in them; everything else is local to a strip), so a border of nll keeps S small */
+    for (int j = 0; j < m->nll; j++) m->border[j] = m->nx - FB_LL_UNKNOWNS * (m->nll - j);
     return FB_OK;
 }
 
@@ -1464,14 +1468,16 @@ fb_dae *fb_model_dae(fb_model *m)
     m->dae.f = dae_f;
     m->dae.jac = dae_jac;
     m->dae.rate = dae_rate;
-    m->dae.n_border = FB_LL_UNKNOWNS * m->nll;
+    m->dae.n_border = m->nll;
+    m->dae.border = m->nll ? m->border : NULL;
     m->dae.begin_step = m->nll ? dae_begin : NULL;
     m->dae.end_step = m->nll ? dae_end : NULL;
     return &m->dae;
 }
 
 int fb_model_n(const fb_model *m) { return m ? m->nx : 0; }
-int fb_model_n_border(const fb_model *m) { return m ? FB_LL_UNKNOWNS * m->nll : 0; }
+int fb_model_n_border(const fb_model *m) { return m ? m->nll : 0; }
+const int *fb_model_border(const fb_model *m) { return m && m->nll ? m->border : NULL; }
 int fb_model_nu(const fb_model *m) { return m ? m->nu : 0; }
 int fb_model_nnz(const fb_model *m) { return m ? m->nnz : 0; }
 const int *fb_model_colptr(const fb_model *m) { return m ? m->colptr : NULL; }

@@ -42,9 +42,10 @@ int fb_model_rate(fb_model *m, const double *u, double *vals);
  * both around each attempt of a step through fb_dae's begin_step / end_step.  Nothing without the
  * lifting line. */
 int fb_model_hold_ll(fb_model *m, const double *x, const double *u);
-/* The lifting line's unknowns and equations, the last of each (0 without): a dense border for
- * the solvers (border.h). */
+/* The lifting line's circulations: their count (0 without) and their indices (unknowns and the
+ * equations of the same index; NULL without), the dense border of the solvers (border.h). */
 int fb_model_n_border(const fb_model *m);
+const int *fb_model_border(const fb_model *m);
 void fb_model_release_ll(fb_model *m);
 
 /* dR/du at (xdot, x, u) -> J[n * nu], column-major (column k: the derivative by u[k]), as

@@ -94,21 +94,13 @@ void fb_trim_free(fb_trim *t)
     free(t);
 }
 
-/* The solver of a size-m matrix whose unknowns and equations n - nb .. n - 1 are the model's
- * lifting line (fb_model_n_border): split off as a dense border (border.h). */
+/* The solver of a size-m matrix with the model's lifting-line circulations (fb_model_border,
+ * indices below n) split off as a dense border (border.h). */
 static int border_lu(fb_trim *t, int m, const int *colptr, const int *rowidx, char *msg)
 {
-    const int nb = fb_model_n_border(t->model), n = t->n;
+    const int nb = fb_model_n_border(t->model);
     if (nb <= 0) return fb_blu_create(m, colptr, rowidx, 0, NULL, NULL, &t->lu, msg);
-    int *idx = malloc(sizeof(int) * (size_t)nb);
-    if (!idx) {
-        snprintf(msg, FB_MSG_LEN, "out of memory creating the trim solver");
-        return FB_ERR_MEMORY;
-    }
-    for (int k = 0; k < nb; k++) idx[k] = n - nb + k;
-    int rc = fb_blu_create(m, colptr, rowidx, nb, idx, idx, &t->lu, msg);
-    free(idx);
-    return rc;
+    return fb_blu_create(m, colptr, rowidx, nb, fb_model_border(t->model), fb_model_border(t->model), &t->lu, msg);
 }
 
 /* M0's pattern: dR/dx without the direction rows of the reference node, plus the ones of
