@@ -261,10 +261,15 @@ int fb_blu_solve(fb_blu *b, double *rhs)
         for (int c = i + 1; c < nb; c++) s -= b->S[(size_t)i * nb + c] * t[c];
         t[i] = s / b->S[(size_t)i * nb + i];
     }
-    for (int c = 0; c < nb; c++) {                           /* x_I = y - (A_II^-1 A_IB) x_B */
+    int c = 0;                                               /* x_I = y - W x_B, four columns */
+    for (; c + 4 <= nb; c += 4) {                            /* a pass (y read and written once) */
+        const double *w0 = b->W + (size_t)c * ni, *w1 = w0 + ni, *w2 = w1 + ni, *w3 = w2 + ni;
+        const double t0 = t[c], t1 = t[c + 1], t2 = t[c + 2], t3 = t[c + 3];
+        for (int i = 0; i < ni; i++) y[i] -= (w0[i] * t0 + w1[i] * t1) + (w2[i] * t2 + w3[i] * t3);
+    }
+    for (; c < nb; c++) {
         const double *w = b->W + (size_t)c * ni, tc = t[c];
-        if (tc != 0.0)
-            for (int i = 0; i < ni; i++) y[i] -= w[i] * tc;
+        for (int i = 0; i < ni; i++) y[i] -= w[i] * tc;
     }
     for (int i = 0; i < ni; i++) rhs[b->inner_cols[i]] = y[i];
     for (int k = 0; k < nb; k++) rhs[b->border_cols[k]] = t[k];
