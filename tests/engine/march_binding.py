@@ -41,7 +41,8 @@ class FbDae(C.Structure):
 
     _fields_ = [("n", C.c_int), ("nu", C.c_int), ("nnz", C.c_int), ("colptr", _ip), ("rowidx", _ip),
                 ("ctx", C.c_void_p), ("f", F_CALLBACK), ("jac", F_CALLBACK), ("rate", RATE_CALLBACK),
-                ("begin_step", BEGIN_CALLBACK), ("end_step", END_CALLBACK), ("n_border", C.c_int)]
+                ("begin_step", BEGIN_CALLBACK), ("end_step", END_CALLBACK), ("n_border", C.c_int),
+                ("border", _ip)]
 
 
 class Kinematics(C.Structure):
@@ -208,7 +209,12 @@ class PythonDAE:
                     BEGIN_CALLBACK(self._begin), END_CALLBACK(self._end))
         self.struct = FbDae(self.n, self.nu, len(self.indices), _ptr(self.indptr, _ip), _ptr(self.indices, _ip),
                             None, *self._cb)
-        self.struct.n_border = 5 * getattr(L, "n_ll", 0)  # the lifting line's unknowns: a dense border
+        # the lifting line's circulations (the last 5 n_ll unknowns, Gamma first of each strip's
+        # five): the dense border, as the model's (fb_model_border)
+        n_ll = getattr(L, "n_ll", 0)
+        self._border = (self.n - 5 * n_ll + 5 * np.arange(n_ll)).astype(np.int32)
+        self.struct.n_border = n_ll
+        self.struct.border = _ptr(self._border, _ip) if n_ll else None
         self.pointer = C.pointer(self.struct)
 
     def _slots(self, M):

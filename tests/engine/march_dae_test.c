@@ -93,7 +93,7 @@ static fb_dae make_dae(ctx *k)
     fb_dae d;
     d.n = 4, d.nu = 1, d.nnz = 7, d.colptr = COLPTR, d.rowidx = ROWIDX, d.ctx = k;
     d.f = f_cb, d.jac = jac_cb, d.rate = rate_cb;
-    d.begin_step = NULL, d.end_step = NULL, d.n_border = 0;
+    d.begin_step = NULL, d.end_step = NULL, d.n_border = 0, d.border = NULL;
     return d;
 }
 
