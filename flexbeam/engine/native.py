@@ -236,11 +236,30 @@ class NativeEngine:
                                      ("FB_TRIM_THRUST", "thrust_N"), ("FB_TRIM_CONTROL", "control_rad"),
                                      ("FB_TRIM_GAMMA", "flight_path_angle_rad"), ("FB_TRIM_AIRSPEED", "airspeed_m_s"),
                                      ("FB_TRIM_DENSITY", "density_kg_m3"), ("FB_TRIM_RESIDUAL", "residual_norm"),
-                                     ("FB_TRIM_ITERATIONS", "iterations"), ("FB_TRIM_STEPS", "steps"))))
+                                     ("FB_TRIM_ITERATIONS", "iterations"), ("FB_TRIM_STEPS", "steps"),
+                                     ("FB_TRIM_BANK", "bank_angle_rad"), ("FB_TRIM_ROLL", "roll_angle_rad"),
+                                     ("FB_TRIM_SIDESLIP", "sideslip_rad"), ("FB_TRIM_LOAD_FACTOR", "load_factor"),
+                                     ("FB_TRIM_TURN_RATE", "turn_rate_rad_s"), ("FB_TRIM_P", "p_rad_s"),
+                                     ("FB_TRIM_Q", "q_rad_s"), ("FB_TRIM_R", "r_rad_s"),
+                                     ("FB_TRIM_ROLL_AXIS", "roll_axis"), ("FB_TRIM_YAW_AXIS", "yaw_axis"))))
 
-    def trim(self, airspeed_m_s: float, density_kg_m3: float, flight_path_angle_rad: float = 0.0) -> dict:
-        """Trim again at another flight condition from the build-time trim (fb_engine_trim); the
-        trim becomes the start (the engine is reset).
+    def trim(self, airspeed_m_s: float, density_kg_m3: float, flight_path_angle_rad: float = 0.0,
+             bank_angle_rad: float = 0.0, load_factor: float = 1.0, sideslip_rad: float = 0.0,
+             turn_at_sideslip: bool = False) -> dict:
+        """Trim again at another flight condition, in wings-level flight or a maneuver, from the
+        build-time trim (fb_engine_trim_maneuver); the trim becomes the start (the engine is reset).
+
+        Parameters
+        ----------
+        airspeed_m_s, density_kg_m3, flight_path_angle_rad : float
+        bank_angle_rad : float
+            A turn at this wind-axis bank angle (coordinated, or at ``sideslip_rad`` with
+            ``turn_at_sideslip``).
+        load_factor : float
+            With zero bank: the instant of a pull-up or push-over.
+        sideslip_rad : float
+            With zero bank: straight flight at this sideslip.
+        turn_at_sideslip : bool
 
         Returns
         -------
@@ -254,8 +273,10 @@ class NativeEngine:
             trim data.
         """
         rep = np.zeros(len(self.TRIM_REPORT))
-        self._check(self._lib.fb_engine_trim(self._e, float(airspeed_m_s), float(density_kg_m3),
-                                             float(flight_path_angle_rad), f64(rep)), "trim")
+        self._check(self._lib.fb_engine_trim_maneuver(self._e, float(airspeed_m_s), float(density_kg_m3),
+                                                      float(flight_path_angle_rad), float(bank_angle_rad),
+                                                      float(load_factor), float(sideslip_rad),
+                                                      float(bool(turn_at_sideslip)), f64(rep)), "trim")
         return dict(zip(self.TRIM_REPORT, map(float, rep)))
 
     def trim_report(self) -> dict:

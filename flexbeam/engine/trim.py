@@ -43,7 +43,7 @@ class NativeTrim:
         if not t:
             raise EngineError(binding.C["FB_ERR_DATA"], "the data have no trim arrays")
         self._t = t
-        self.n = model.n + 9
+        self.n = model.n + 9  # (wings level; a lateral maneuver has three more)
 
     def __del__(self):
         t, self._t = getattr(self, "_t", None), None
@@ -51,35 +51,51 @@ class NativeTrim:
             self._lib.fb_trim_free(t)
 
     def solve_from(self, u_base, airspeed_m_s: float, density_kg_m3: float, flight_path_angle_rad: float, z0,
-                   weight_march: bool, tol: float = 1e-9, max_iter: int = 30) -> tuple[np.ndarray, dict]:
+                   weight_march: bool, tol: float = 1e-9, max_iter: int = 30, maneuver=None,
+                   maneuver_march: bool = False) -> tuple[np.ndarray, dict]:
         """Newton's method from the trim unknowns ``z0`` (fb_trim_solve_from).
 
         Parameters
         ----------
         u_base : ndarray (nu,)
-            Inputs in which the density, thrust, control and weight fraction are set.
+            Inputs in which the density, thrust, controls and weight fraction are set.
         airspeed_m_s, density_kg_m3, flight_path_angle_rad : float
-        z0 : ndarray (n + 9,)
-            [x, the six multipliers, alpha, thrust (gamma in a glide), control].
+        z0 : ndarray
+            [x, the six multipliers, the border of the maneuver] (n + 9 in wings-level flight,
+            n + 12 in a lateral maneuver: flexbeam.analysis.trim._TrimProblem's unknowns).
         weight_march : bool
             March the weight fraction from 0 to 1 (a start from scratch) instead of one solve.
         tol, max_iter
             Newton's tolerance on the scaled residual and its iterations per solve.
+        maneuver : sequence of 4 float, optional
+            Bank angle rad, load factor, sideslip rad, turn at sideslip (0 or 1), as
+            fb_trim_solve_maneuver takes them; None: wings level.
+        maneuver_march : bool
+            March the maneuver from wings-level flight (z0 a wings-level trim at this condition).
 
         Returns
         -------
         (ndarray, dict)
-            z and ``iterations``, ``residual_norm``, ``steps``, ``weight_fraction``, ``converged``
-            and ``reason`` (why not).
+            z and ``iterations``, ``residual_norm``, ``steps``, ``weight_fraction`` (the fraction
+            of the march reached), ``converged`` and ``reason`` (why not).
         """
-        u, z = vec(u_base, self.model.nu, "u_base"), vec(z0, self.n, "z0").copy()
-        out, info = np.empty(self.n), np.zeros(4)
+        man = None if maneuver is None else vec(maneuver, 4, "maneuver")
+        n = self.model.n + 6 + (3 if man is None else (3 if _symmetric(man) else 6))
+        u, z = vec(u_base, self.model.nu, "u_base"), vec(z0, n, "z0").copy()
+        out, info = np.empty(n), np.zeros(4)
         msg = ct.create_string_buffer(binding.MSG_LEN)
+        kind = 2 if maneuver_march else int(bool(weight_march))
         rc = self._lib.fb_trim_solve_from(self._t, f64(u), float(airspeed_m_s), float(density_kg_m3),
-                                          float(flight_path_angle_rad), f64(z), int(bool(weight_march)), float(tol),
-                                          int(max_iter), f64(out), f64(info), msg)
+                                          float(flight_path_angle_rad), None if man is None else f64(man), f64(z),
+                                          kind, float(tol), int(max_iter), f64(out), f64(info), msg)
         if rc and rc != binding.C["FB_ERR_NEWTON"]:
             raise EngineError(rc, msg.value.decode(errors="replace"))
         return out, {"iterations": int(info[0]), "residual_norm": float(info[1]), "steps": int(info[2]),
                      "weight_fraction": float(info[3]), "converged": rc == 0,
                      "reason": msg.value.decode(errors="replace")}
+
+
+def _symmetric(man) -> bool:
+    """Whether a maneuver (bank, load factor, sideslip, turn at sideslip) keeps the wings-level
+    unknowns (a pull-up or push-over, or wings level): no lateral border."""
+    return man[0] == 0.0 and man[2] == 0.0

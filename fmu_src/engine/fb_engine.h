@@ -52,7 +52,7 @@ int fb_engine_output_index(const fb_engine *e, const char *name);
 #define FB_OPT_AUTO_RESTART_NAME "auto_restart"
 /* Versions of the "engine.*" and "trim.*" array sets of the model data. */
 #define FB_DATA_ENGINE_FORMAT 1
-#define FB_DATA_TRIM_FORMAT 1
+#define FB_DATA_TRIM_FORMAT 2
 int fb_engine_set_option(fb_engine *e, const char *name, double value);
 
 /* Back to the start state stored in the data (the trim), time 0, start inputs, no gust. */
@@ -185,9 +185,9 @@ void fb_engine_validity_pause(fb_engine *e, int paused);
  * for), from the build-time trim, as flexbeam.trim.trim(..., initial=) does.  On success the
  * trim is the new start: unknowns, attitude, input vector (density, thrust per engine, trim
  * control) and the named inputs' start values; then the engine is reset (time 0, no history,
- * start inputs, no gust).  report (FB_TRIM_REPORT_LEN = 10 doubles, may be NULL): angle of
+ * start inputs, no gust).  report (FB_TRIM_REPORT_LEN = 20 doubles, may be NULL): angle of
  * attack rad, pitch rad, total thrust N, trim control rad, flight-path angle rad, airspeed,
- * density, scaled residual, Newton iterations, continuation steps.  Errors: FB_ERR_STATE (no
+ * density, scaled residual, Newton iterations, continuation steps, then the maneuver's (trim.h).  Errors: FB_ERR_STATE (no
  * trim data), FB_ERR_INPUT (a condition out of range), FB_ERR_NEWTON (no convergence, the
  * control beyond its limits or |alpha| > 25 deg), the engine unchanged, the reason in the
  * message.  Model data of a clamped wing in a wind tunnel ("trim.*" of
@@ -195,7 +195,7 @@ void fb_engine_validity_pause(fb_engine *e, int paused);
  * airspeed_m_s is the tunnel speed (the start's tunnel flow scaled to it), the angle ignored,
  * the attitude kept, the report's trim entries 0.  fb_engine_start_reset goes back to the
  * build-time start (and resets). */
-#define FB_ENGINE_TRIM_REPORT 10
+#define FB_ENGINE_TRIM_REPORT 20
 #define FB_TRIM_ALPHA 0            /* angle of attack, rad */
 #define FB_TRIM_PITCH 1            /* pitch angle, rad */
 #define FB_TRIM_THRUST 2           /* total thrust, N */
@@ -206,6 +206,16 @@ void fb_engine_validity_pause(fb_engine *e, int paused);
 #define FB_TRIM_RESIDUAL 7         /* scaled residual norm */
 #define FB_TRIM_ITERATIONS 8       /* Newton iterations */
 #define FB_TRIM_STEPS 9            /* accepted continuation steps (1: the restart converged) */
+#define FB_TRIM_BANK 10            /* wind-axis bank angle, rad (given, or solved in straight sideslip) */
+#define FB_TRIM_ROLL 11            /* Euler roll angle, rad */
+#define FB_TRIM_SIDESLIP 12        /* rad, wind from the right positive (given or solved) */
+#define FB_TRIM_LOAD_FACTOR 13     /* specific force normal to the flight path in the plane of symmetry over g */
+#define FB_TRIM_TURN_RATE 14       /* heading rate of the flight path, rad/s */
+#define FB_TRIM_P 15               /* body rates (FRD), rad/s */
+#define FB_TRIM_Q 16
+#define FB_TRIM_R 17
+#define FB_TRIM_ROLL_AXIS 18       /* the roll trim axis's value, rad */
+#define FB_TRIM_YAW_AXIS 19        /* the yaw trim axis's value, rad (N m for differential thrust) */
 /* fb_engine_stats: counts[FB_STAT_LEN] since the reset */
 #define FB_STAT_LEN 5
 #define FB_STAT_STEPS 0            /* accepted internal steps */
@@ -216,6 +226,12 @@ void fb_engine_validity_pause(fb_engine *e, int paused);
 int fb_engine_can_trim(const fb_engine *e);
 int fb_engine_trim(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
                    double *report);
+/* fb_engine_trim in a maneuver (trim.h, fb_trim_solve_maneuver): bank angle rad, load factor,
+ * sideslip rad, turn_at_sideslip 0 or 1.  The report's entries 10-19: bank, Euler roll,
+ * sideslip, load factor, turn rate, p, q, r, roll and yaw axes. */
+int fb_engine_trim_maneuver(fb_engine *e, double airspeed_m_s, double density_kg_m3, double flight_path_angle_rad,
+                            double bank_angle_rad, double load_factor, double sideslip_rad, double turn_at_sideslip,
+                            double *report);
 /* The report of the trim the start is (the build-time one until fb_engine_trim succeeds). */
 int fb_engine_trim_report(const fb_engine *e, double *report);
 int fb_engine_start_reset(fb_engine *e);

@@ -19,13 +19,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 import flexbeam as fb
 from flexbeam.engine import datafile
 from flexbeam.engine.model_data import model_arrays
 from flexbeam.system.system import ReferenceSystem
 
-from test_model import TOL, _random_point, _rel, _rel_rows, needs_cc
+from test_model import TOL, _random_point, _rel, needs_cc
+from test_model import _rel_rows as _rel_rows_model
 from test_stall import _sanitizer_build, host_equals_python
 
 HERE = Path(__file__).resolve().parent
@@ -70,6 +72,18 @@ def _ll_point(s: ReferenceSystem, rng):
     return xdot, x, u
 
 
+def _rel_rows(a, b, ll_rows=None) -> float:
+    """test_model's row-relative difference; for a vector f, the lifting line's equations
+    (w - W Gamma, nu - N Gamma: sums over every strip that nearly cancel at a random state, each
+    summed in its own order) relative to the largest of them, the magnitude of their terms."""
+    if ll_rows is None or sp.issparse(a):
+        return _rel_rows_model(a, b)
+    a, b = np.asarray(a), np.asarray(b)
+    scale = np.maximum(np.abs(a), np.abs(b))
+    scale[ll_rows] = np.maximum(scale[ll_rows], np.abs(b[ll_rows]).max())
+    return float(np.max(np.abs(a - b) / np.where(scale > 0, scale, 1.0)))
+
+
 @needs_cc
 @pytest.mark.parametrize("case", list(CASES))
 def test_f_jacobian_rate_equal_python(case):
@@ -85,7 +99,7 @@ def test_f_jacobian_rate_equal_python(case):
         f_py, f_c = s.f(x, u), nm.f(x, u)
         rows = L.ll_eqs().ravel()
         assert np.abs(f_py[rows]).max() > 1.0  # the lifting-line equations are not trivially met
-        assert _rel(f_c, f_py) < TOL and _rel_rows(f_c, f_py) < TOL
+        assert _rel(f_c, f_py) < TOL and _rel_rows(f_c, f_py, rows) < TOL
         J_py, J_c = s.jacobian(xdot, x, u), nm.jacobian(x, u)
         assert _rel(J_c, J_py) < TOL and _rel_rows(J_c, J_py) < TOL
         E_py, E_c = s.rate_jacobian(u), nm.rate(u)

@@ -224,21 +224,41 @@ def test_lifting_line_jacobians_match_complex_step(kind, inflow, axes, gust, sta
     assert_jacobians(s, xd, x, u, 1e-11, skip)
 
 
-@pytest.mark.parametrize("glide", [False, True])
-def test_trim_jacobian_matches_finite_differences(glide, rng):
-    """The bordered trim system (pinned reference motion, multipliers, trim unknowns) has a
-    hand-assembled Jacobian: check it against central differences at a perturbed trim point."""
+@pytest.mark.parametrize("case", ["level", "glide", "turn", "zero-sideslip turn", "pull-up", "sideslip",
+                                  "turn held by its rate", "engine out"])
+def test_trim_jacobian_matches_finite_differences(case, rng):
+    """The bordered trim system (pinned reference motion, multipliers, trim unknowns; in a
+    maneuver the sideslip, bank or turn rate and the roll and yaw axes too) has a hand-assembled
+    Jacobian: check it against central differences at a perturbed trim point, part of the way
+    into the maneuver (the continuation's fraction 0.6)."""
+    import tomllib
     from pathlib import Path
 
     import flexbeam as fb
+    from flexbeam.analysis.maneuver import maneuver_for
     from flexbeam.analysis.trim import _TrimProblem
 
-    ac = fb.load_aircraft(Path(__file__).resolve().parents[2] / "examples" / "flying_wing.toml")
-    if glide:
-        ac = replace(ac, engines=())
+    ex = Path(__file__).resolve().parents[2] / "examples"
+    args = {"turn": {"bank_angle": 0.2}, "zero-sideslip turn": {"bank_angle": 0.2, "sideslip": 0.0},
+            "pull-up": {"load_factor": 1.5, "bank_angle": 0.0}, "sideslip": {"sideslip": 0.05},
+            "turn held by its rate": {"bank_angle": 0.2}, "engine out": {"engine_out": "right"}}.get(case, {})
+    if case in ("level", "glide"):
+        ac = fb.load_aircraft(ex / "flying_wing.toml")
+        if case == "glide":
+            ac = replace(ac, engines=())
+    else:
+        d = tomllib.loads((ex / "flying_wing_elevons.toml").read_text())
+        if case == "turn held by its rate":
+            del d["flight"]["trim_controls"]["roll"]
+        if case == "engine out":
+            d["engines"][1]["name"] = "right"
+            d["flight"]["trim_controls"]["yaw"] = {"elevon_left": 0.5, "elevon_right": 0.5}  # (drag: a test axis)
+        ac = fb.parse_aircraft(d)
     s = ReferenceSystem(ac)
-    prob = _TrimProblem(s, 20.0, 0.0889, 0.01, "flap")
+    prob = _TrimProblem(s, 20.0, 0.0889, 0.01, maneuver_for(**args))
+    prob.s_man = 0.6
     z = prob.initial(0.08, 10.0)
+    z[prob.i_lam + 6:] += 0.05  # the lateral unknowns away from zero
     z = z + 1e-3 * rng.normal(size=z.size) * np.maximum(1.0, np.abs(z))
     J = prob.jacobian(z, 0.7).toarray()
     h = 1e-6
