@@ -297,6 +297,21 @@ def test_trims_hold_in_simulate(conventional, args):
     assert o["beta_rad"][-1] == pytest.approx(tr.sideslip_rad, abs=1e-9)
 
 
+def test_flying_wing_turn_of_the_docs_holds_in_simulate():
+    """The flexible flying wing with elevons in the 30 deg zero-sideslip turn at 25 m/s of
+    docs/maneuvers.md (roll by the elevons, yaw by differential thrust; the tips 1.0 and 1.2 m
+    above the root) is held by 10 s of the nonlinear march like the conventional aircraft's trims
+    (1e-7 of every unknown's scale, measured 8e-14); the heading turns at the trim's rate (1e-9
+    relative)."""
+    ac = load_aircraft(EX / "flying_wing_elevons.toml")
+    tr = trim(ac, airspeed=25.0, bank_angle=np.radians(30.0), sideslip=0.0)
+    assert tr.thrust_per_engine_N[0] > tr.thrust_per_engine_N[1] > 0  # the outer (left) motor pulls harder
+    drift, h = _hold(ac, tr)
+    assert drift < 1e-7, drift
+    rate = np.polyfit(h.time_s, np.unwrap(h.outputs["yaw_rad"]), 1)[0]
+    assert rate == pytest.approx(tr.turn_rate_rad_s, rel=1e-9)
+
+
 def test_turn_by_load_factor_is_the_turn_at_its_bank(conventional):
     """trim(load_factor=n) is trim(bank_angle=arccos(1 / n)) (level flight): same unknowns to 1e-9."""
     n = 1.02
@@ -359,6 +374,50 @@ def test_pull_up_is_the_instant_at_the_bottom(conventional):
     assert abs(tip[-1] - tip[0]) < 1e-3 * abs(tip[0])
 
 
+# ----------------------------------------------------------------------------- trim axes given by the caller
+
+def test_trim_axes_from_the_caller(conventional):
+    """``trim(..., trim_controls=...)`` (``flexbeam.with_trim_controls``, the CLI's
+    --trim-controls) replaces the file's axes.  The file's own table gives the file's trim (1e-12
+    in every unknown).  A roll axis mixing the rudder in (0.2 rad per rad of the axis) reaches the
+    same physical trim, a coordinated 0.05 rad turn: the same aileron and rudder deflections
+    (1e-9 rad), the rudder the sum of its two axes' parts (1e-12).  With the roll axis alone the
+    rudder stays at zero and the turn is held by the aileron and the bank."""
+    mu = 0.05
+    ref = trim(conventional, bank_angle=mu)
+    same = trim(conventional, bank_angle=mu, trim_controls={"pitch": "elevator", "roll": "aileron", "yaw": "rudder"})
+    assert np.max(np.abs(same.x - ref.x)) < 1e-12 * np.max(np.abs(ref.x))
+    mixed = trim(conventional, bank_angle=mu,
+                 trim_controls={"pitch": "elevator", "roll": {"aileron": 1.0, "rudder": 0.2}, "yaw": "rudder"})
+    ax = mixed.trim_axes
+    assert mixed.controls_rad["aileron"] == pytest.approx(ax["roll"], abs=1e-12)
+    assert mixed.controls_rad["rudder"] == pytest.approx(0.2 * ax["roll"] + ax["yaw"], abs=1e-12)
+    for c in ("elevator", "aileron", "rudder"):
+        assert mixed.controls_rad[c] == pytest.approx(ref.controls_rad[c], abs=1e-9)
+    assert mixed.sideslip_rad == pytest.approx(ref.sideslip_rad, abs=1e-9)
+    assert abs(ax["yaw"] - ref.trim_axes["yaw"]) > 1e-3 * abs(ref.trim_axes["yaw"])  # the axes did change
+    one = trim(conventional, bank_angle=mu, trim_controls={"pitch": "elevator", "roll": "aileron"})
+    assert set(one.trim_axes) == {"pitch", "roll"} and one.controls_rad["rudder"] == 0.0
+    assert np.max(np.abs(one.lateral_residual)) < 1e-8
+    assert one.turn_rate_rad_s == pytest.approx(G * np.tan(mu) / U, rel=1e-9)
+
+
+def test_trim_axes_from_the_caller_are_checked(conventional):
+    """An unknown control or a malformed value is a ConfigError naming the key; trim_controls
+    with a System (whose data hold the file's axes) is refused with the way out."""
+    import flexbeam as fb
+
+    with pytest.raises(ConfigError) as err:
+        trim(conventional, trim_controls={"pitch": "elevator", "roll": "flaperon"})
+    assert "flaperon" in str(err.value) and err.value.key.startswith("flight.trim_controls")
+    with pytest.raises(ConfigError) as err:
+        fb.with_trim_controls(conventional, {"roll": "aileron"}, source="command line")
+    assert "pitch" in str(err.value) and err.value.source == "command line"
+    with pytest.raises(ConfigError) as err:
+        trim(fb.System.of(conventional), trim_controls=["elevator"])
+    assert "with_trim_controls" in str(err.value)
+
+
 # ----------------------------------------------------------------------------- what cannot be trimmed
 
 def test_flying_wing_without_lateral_controls_refuses_turns():
@@ -390,6 +449,21 @@ def test_maneuver_arguments_are_checked(conventional, args, key):
 
 # ----------------------------------------------------------------------------- linear models about maneuvers
 
+def _labelled_as_in_level(st, level, rel):
+    """The five flight-dynamic roots once each in ``st`` and ``level``, within ``rel`` of the level ones."""
+    for name in ("spiral", "Dutch roll", "phugoid", "short period", "roll"):
+        a, b = st.find(name), level.find(name)
+        assert len(a) == 1 and len(b) == 1, name
+        assert abs(a[0].eigenvalue - b[0].eigenvalue) < rel * abs(b[0].eigenvalue), name
+
+
+def _extra_poles(lm, eigenvalues):
+    """The linear model's poles below 19 rad/s that are not stability's ``eigenvalues`` (upper
+    half-plane) or their conjugates to 1e-7 relative."""
+    ref = np.concatenate([eigenvalues, np.conj(eigenvalues[np.abs(eigenvalues.imag) > 0])])
+    return [l for l in lm.poles[np.abs(lm.poles) < 19.0] if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+
+
 def test_stability_and_linear_model_about_a_turn(conventional):
     """About the coordinated 0.1 rad turn: stability labels the flight-dynamic roots as in level
     flight (spiral, Dutch roll, phugoid, short period, roll), each within 15 % of its level value
@@ -402,25 +476,37 @@ def test_stability_and_linear_model_about_a_turn(conventional):
 
     tr = trim(conventional, bank_angle=0.1)
     st = stability(conventional, tr, method="dense", max_frequency=20.0)
-    level = stability(conventional, trim(conventional))
-    for name in ("spiral", "Dutch roll", "phugoid", "short period", "roll"):
-        a, b = st.find(name), level.find(name)
-        assert len(a) == 1 and len(b) == 1, name
-        assert abs(a[0].eigenvalue - b[0].eigenvalue) < 0.15 * abs(b[0].eigenvalue), name
+    _labelled_as_in_level(st, stability(conventional, trim(conventional)), 0.15)
     for outputs in (None, ["roll_rad", "yaw_rad", "r_rad_s", "beta_rad", "load_factor"]):
         lm = linearize(conventional, tr, outputs=outputs)
         # (with the inertial axes the system also carries the gust-lag states: its own stability)
         ref = st.eigenvalues if lm.trim is tr else \
             stability(lm.trim.system, lm.trim, method="dense", max_frequency=20.0).eigenvalues
-        ref = np.concatenate([ref, np.conj(ref[np.abs(ref.imag) > 0])])
-        p = lm.poles[np.abs(lm.poles) < 19.0]
-        extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+        extra = _extra_poles(lm, ref)
         assert all(abs(l) < 1e-8 for l in extra) and len(extra) <= 2  # altitude, heading
         labels = [lab for _, lab in lm.describe_poles(1.0)]
         assert {"spiral", "Dutch roll", "phugoid"} <= set(labels)
         sys_ = lm.to_statespace()
         assert "aileron_rad" in sys_.input_labels and "rudder_rad" in sys_.input_labels
         assert sys_.output_labels[:2] == (outputs or list(lm.output_names))[:2]
+
+
+@pytest.mark.parametrize("args", [{"sideslip": 0.03}, {"bank_angle": 0.1, "sideslip": 0.0}],
+                         ids=["sideslip", "zero-sideslip turn"])
+def test_stability_and_linear_model_about_other_steady_trims(conventional, args):
+    """About a 0.03 rad sideslip and a zero-sideslip 0.1 rad turn (equilibria: the rates are
+    steady in the body axes): the five flight-dynamic roots are labelled once each and within
+    25 % of the level ones (measured: 0.24 % in the sideslip; in the turn 21 % for the slow spiral,
+    0.0230 against 0.0190 1/s, below 2 % for the others), and the linear model's poles are
+    stability's (1e-7 relative below 19 rad/s) but the altitude's zero root."""
+    from flexbeam.analysis.stability import stability
+    from flexbeam.linear.linearize import linearize
+
+    tr = trim(conventional, **args)
+    st = stability(conventional, tr, method="dense", max_frequency=20.0)
+    _labelled_as_in_level(st, stability(conventional, trim(conventional)), 0.25)
+    extra = _extra_poles(linearize(conventional, tr), st.eigenvalues)
+    assert len(extra) <= 1 and all(abs(l) < 1e-8 for l in extra)
 
 
 def test_linear_model_about_a_turn_matches_nonlinear_responses(conventional):
@@ -458,9 +544,5 @@ def test_linear_model_about_a_pull_up_is_the_instant():
     tr = trim(ac, load_factor=1.2, bank_angle=0.0)
     assert np.any(tr.rates() != 0)
     st = stability(ac, tr, method="dense", max_frequency=20.0)
-    ref = st.eigenvalues
-    ref = np.concatenate([ref, np.conj(ref[np.abs(ref.imag) > 0])])
-    lm = linearize(ac, tr)
-    p = lm.poles[np.abs(lm.poles) < 19.0]
-    extra = [l for l in p if np.min(np.abs(ref - l)) > 1e-7 * (1 + abs(l))]
+    extra = _extra_poles(linearize(ac, tr), st.eigenvalues)
     assert len(extra) <= 1 and all(abs(l) < 1e-8 for l in extra)
