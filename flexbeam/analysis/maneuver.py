@@ -93,19 +93,22 @@ class Maneuver:
         return {"bank_angle": self.bank_angle, "sideslip": self.sideslip, "engine_out": self.engines_out}
 
     def describe(self) -> str:
-        """One phrase for summaries and messages."""
-        deg = np.degrees
+        """One phrase for summaries and messages (angles in radians, degrees in parentheses)."""
+
+        def rad(a):  # an angle as the command line prints it
+            return f"{a:.4g} rad ({np.degrees(a):.3g} deg)"
+
         if self.kind == TURN:
-            how = (f"bank {deg(self.bank_angle):.3g} deg" if self.bank_angle is not None
+            how = (f"bank {rad(self.bank_angle)}" if self.bank_angle is not None
                    else f"load factor {self.load_factor:.4g}")
             if self.sideslip is not None:
-                return f"turn at sideslip {deg(self.sideslip):.3g} deg ({how})"
+                return f"turn at sideslip {rad(self.sideslip)}, {how}"
             return f"coordinated turn ({how})"
         if self.kind == PULLUP:
             return f"{'pull-up' if self.load_factor >= 1 else 'push-over'} at load factor {self.load_factor:.4g}"
         parts = ["straight flight"]
         if self.sideslip not in (None, 0.0):
-            parts.append(f"sideslip {deg(self.sideslip):.3g} deg")
+            parts.append(f"sideslip {rad(self.sideslip)}")
         if self.engines_out:
             parts.append(f"engine out: {', '.join(self.engines_out)}")
         return ", ".join(parts)

@@ -162,6 +162,7 @@ def write_outputs(spec, cases, res, plots: bool = True) -> None:
     summary["name"] = spec.name
     summary["computed_now"] = len(res.computed)
     summary["warnings"] = [{"case": c.id, "warning": w} for c, r in _results(cases, out) for w in r.get("warnings", [])]
+    res.warnings = list(summary["warnings"])
     summary["wall_time_s"] = res.wall_time_s
     results = _results(cases, out)
     val = validity_rows(results)
@@ -186,9 +187,10 @@ def write_outputs(spec, cases, res, plots: bool = True) -> None:
             return
         from .plots import plot_correlated, plot_envelope, plot_maneuvers
 
+        title = f"{spec.name} ({spec.description})" if spec.description else spec.name
         gusts = [(c, r) for c, r in results if r.get("kind") == "gust"]
         if any(r.get("status") == "ok" for _, r in gusts):
-            plot_envelope(gusts, out / "envelope.png")
-            plot_correlated(gusts, envelope(gusts), out / "correlated_loads.png")
+            plot_envelope(gusts, out / "envelope.png", title=title)
+            plot_correlated(gusts, envelope(gusts), out / "correlated_loads.png", title=title)
         if any(r.get("kind") in ("maneuver", "checked_pitch", "roll") and r.get("status") == "ok" for _, r in results):
-            plot_maneuvers(results, out / "maneuver_envelope.png")
+            plot_maneuvers(results, out / "maneuver_envelope.png", title=title)
