@@ -146,6 +146,8 @@ SIGNATURES: dict = {
     "fb_model_colptr": (I32, [_vp]), "fb_model_rowidx": (I32, [_vp]),
     "fb_model_message": (_s, [_vp]),
     "fb_model_dae": (_vp, [_vp]),
+    "fb_model_hold_ll": (_i, [_vp, F64, F64]), "fb_model_release_ll": (None, [_vp]),
+    "fb_model_n_border": (_i, [_vp]),
     # outputs and shape (outputs.c)
     "fb_outputs_sizeof": (_z, []),
     "fb_outputs_init": (_i, [_vp, _DATA, _s]),

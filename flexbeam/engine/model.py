@@ -145,6 +145,24 @@ class NativeModel:
             self._outputs = NativeOutputs(system)
         return self._outputs.shape(x)
 
+    def hold_lifting_line(self, x: np.ndarray, u: np.ndarray) -> None:
+        """Hold the lifting line's influence coefficients at those of the geometry of ``x``
+        rounded to the data's quantum (as the engine's march does over each step, and
+        :meth:`flexbeam.system.system.ReferenceSystem.hold_lifting_line`) until
+        :meth:`release_lifting_line`; nothing without the lifting line.
+
+        Parameters
+        ----------
+        x, u : ndarray
+            The state and inputs whose geometry sets them.
+        """
+        x, u = self._vec(x, self.n, "x"), self._vec(u, self.nu, "u")
+        self._check(self._lib.fb_model_hold_ll(self._handle, f64(x), f64(u)))
+
+    def release_lifting_line(self) -> None:
+        """End :meth:`hold_lifting_line`: the coefficients follow the state again."""
+        self._lib.fb_model_release_ll(self._handle)
+
     def dae_pointer(self) -> int:
         """Address of the model's ``fb_dae`` (fmu_src/engine/fb_dae.h), valid while this object
         lives: for bindings of the stepper."""

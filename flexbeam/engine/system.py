@@ -158,6 +158,22 @@ class System(SystemSetup):
         """
         return self._eval.reaction(x, u)
 
+    def hold_lifting_line(self, x: np.ndarray, u: np.ndarray) -> None:
+        """Hold the lifting line's influence coefficients at those of the geometry of ``x``
+        (rounded; the engine's march does so over each step) until :meth:`release_lifting_line`;
+        nothing without the lifting line (``induced_flow = "lifting-line"``).
+
+        Parameters
+        ----------
+        x, u : ndarray
+            The state and inputs whose geometry sets them.
+        """
+        self._eval.hold_lifting_line(x, u)
+
+    def release_lifting_line(self) -> None:
+        """End :meth:`hold_lifting_line`: the coefficients follow the state again."""
+        self._eval.release_lifting_line()
+
 
 #: Systems kept by :meth:`System.of` (the last used, by aircraft object, boundary and axes).
 KEPT = 8
@@ -190,3 +206,9 @@ class _Reference:
 
     def shape(self, system, x):
         return self.ref.shape_arrays(x)
+
+    def hold_lifting_line(self, x, u):
+        self.ref.hold_lifting_line(x, u)
+
+    def release_lifting_line(self):
+        self.ref.release_lifting_line()

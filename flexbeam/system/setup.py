@@ -5,8 +5,9 @@ what the compiled engine's data image is written from (:mod:`flexbeam.engine.mod
 the mesh (:mod:`flexbeam.structure.geometry`), the carried directions, the layout of x, R and
 u (:mod:`flexbeam.structure.state`), the strips and rigid surfaces (:mod:`flexbeam.aero.build`)
 with their Peters inflow and gust-lag constants, the applied loads and engines in node frames,
-the fixed sparsity pattern of E(u) and dR/dx, and the constant part E_0 of E(u) = E_0 + (the
-density- and wind-dependent apparent mass and inflow forcing).  Set-up only: no function here
+the fixed sparsity pattern of E(u) and dR/dx, the constant part E_0 of E(u) = E_0 + (the
+density- and wind-dependent apparent mass and inflow forcing), and the lifting line's
+horseshoes (:class:`flexbeam.aero.lifting_line.LiftingLine`, ``induced_flow = "lifting-line"``).  Set-up only: no function here
 evaluates the residual.  :class:`flexbeam.System` (the compiled engine, production) and
 :class:`flexbeam.system.system.ReferenceSystem` (numpy, the reference the tests hold the engine
 to) build on it.
@@ -23,6 +24,7 @@ from ..aero.build import AeroMesh, build_aero
 from ..aero.data import Aerodynamics
 from ..aero.gust import KUESSNER, GustLag
 from ..aero.inflow import PetersInflow, peters_matrices
+from ..aero.lifting_line import LiftingLine
 from ..aero.stall_model import N_STATES as STALL_STATES
 from ..errors import ConfigError
 from ..model.aircraft import Aircraft, Boundary
@@ -78,6 +80,17 @@ class AeroSetup:
         bl = am.strips.bl
         #: strips of the surfaces with dynamic stall (the rows of the layout's stall states)
         self.stall_strips = np.nonzero(bl)[0] if bl is not None else np.zeros(0, dtype=int)
+        #: the lifting line's set-up (:class:`flexbeam.aero.lifting_line.LiftingLine`), or None
+        self.lifting_line = None
+
+    def inflow_ll_rate_rows(self):
+        """Rate part of the inflow equations on the strip's lifting-line unknowns' rates
+        [w', nu']: (n, N, 4), constant.  The induced flow changes the three-quarter-chord
+        normalwash by a3 . w + nu, whose rate forces Peters' shed wake as the strip's own
+        motion does: -c (a3 . w' + nu')."""
+        a3 = self.am.strips.R[:, :, 2]
+        rows = np.concatenate([a3, np.ones((len(a3), 1))], axis=1)  # (n, 4)
+        return -self.inflow.c[None, :, None] * rows[:, None, :]
 
     def station_offsets(self) -> dict[str, int]:
         """First station index of each kind: strips, fuselage elements, rigid surfaces."""
@@ -118,10 +131,13 @@ class SystemSetup:
                              n_stations=0 if am is None else am.strips.n + len(am.fus_elems) + am.rigid.n,
                              n_gust=0 if gust is None else gust.n_states,
                              n_stall=STALL_STATES if n_in and am.strips.bl is not None else 0,
-                             n_stall_strips=int(np.sum(am.strips.bl)) if n_in and am.strips.bl is not None else 0)
+                             n_stall_strips=int(np.sum(am.strips.bl)) if n_in and am.strips.bl is not None else 0,
+                             n_ll=am.strips.n if am is not None and aircraft.aero.lifting_line else 0)
         self.aero = None if am is None else self._aero_type(self.layout, am, peters_matrices(n_in) if n_in else None,
                                                             m.n_elements, gust)
         self.root = m.node(self.boundary.at)
+        if self.layout.n_ll:
+            self.aero.lifting_line = LiftingLine(self, wall=aircraft.aero.root_wall)
         self._d0 = self.directions.at_nodes(m.node_frame)
         # Free flight with gravity: the unit-length condition |g| = 1 replaces one component of
         # g' + Omega~ g = 0 at the reference node (seed Eqs. 13, 15); we replace the component
@@ -188,6 +204,23 @@ class SystemSetup:
             blocks.append(_block(eq_e[eb, 0:6], s_v))
             own = [lam_v[bl]] + ([L.gust_vars()[bl]] if L.n_gust else []) + [s_v]
             blocks.append(_block(s_e, np.concatenate([nv[a[eb]], nv[b[eb]], *own], axis=1)))
+        if L.n_ll:  # lifting line: its unknowns in the strips' equations, its own equations
+            e = self.aero.am.strip_elems
+            ll_v, ll_e = L.ll_vars(), L.ll_eqs()
+            wnu = ll_v[:, 1:]
+            blocks.append(_block(eq_e[e, 0:6], wnu))                            # loads <- w, nu
+            if L.n_strips:
+                blocks.append(_block(L.inflow_eqs(), wnu))                      # inflow <- w, nu
+            if L.n_gust:
+                blocks.append(_block(L.gust_eqs(), wnu))                        # gust lag <- w, nu
+            if L.n_stall:
+                blocks.append(_block(L.stall_eqs(), wnu[self.aero.stall_strips]))  # stall <- w, nu
+            own = ([L.inflow_vars()] if L.n_strips else []) + ([L.gust_vars()] if L.n_gust else [])
+            blocks.append(_block(ll_e[:, 0:1], np.concatenate([nv[a[e]], nv[b[e]], *own, ll_v], axis=1)))  # Gamma
+            if L.n_stall:
+                blocks.append(_block(ll_e[self.aero.stall_strips, 0:1], L.stall_vars()))  # Gamma <- s
+            blocks.append(_block(ll_e[:, 1:], np.tile(ll_v[:, 0], (L.n_ll, 1))))  # w, nu <- every Gamma
+            blocks.append(_block(ll_e[:, 1:], wnu))                             # w, nu <- own w, nu
         rows = np.concatenate([r for r, _ in blocks])
         cols = np.concatenate([c for _, c in blocks])
         self._pattern = _Pattern(rows, cols, (L.n_eq, L.n_x))
@@ -198,8 +231,9 @@ class SystemSetup:
         self._sum_ends = sp.csr_matrix((sign, (self._end_node, np.arange(2 * ne))), shape=(nn, 2 * ne))
 
     def _values(self, elem, end=None, nself=None, root=None, lam_load=None, lam_eq=None, g_load=None,
-                lam_g=None, g_eq=None, s_load=None, s_eq=None):
-        """Concatenate block values in pattern order (missing blocks are zeros)."""
+                lam_g=None, g_eq=None, s_load=None, s_eq=None, ll=None):
+        """Concatenate block values in pattern order (missing blocks are zeros); ``ll``: a dict of
+        the lifting line's blocks (:meth:`_ll_shapes` names them)."""
         L = self.layout
         parts = [elem.ravel(),
                  (np.zeros(2 * L.n_elements * 36) if end is None else end.ravel()),
@@ -218,7 +252,35 @@ class SystemSetup:
             ns, nst = L.n_stall_strips, L.n_stall
             parts.append(np.zeros(ns * 6 * nst) if s_load is None else s_load.ravel())
             parts.append(np.zeros(ns * nst * self._stall_width()) if s_eq is None else s_eq.ravel())
+        if L.n_ll:
+            ll = ll or {}
+            for name, shape in self._ll_shapes().items():
+                parts.append(np.zeros(int(np.prod(shape))) if name not in ll else ll[name].ravel())
         return np.concatenate(parts)
+
+    def _ll_shapes(self) -> dict:
+        """Names and shapes of the lifting-line blocks of the pattern, in its order."""
+        L = self.layout
+        n = L.n_ll
+        out = {"load": (n, 6, 4)}
+        if L.n_strips:
+            out["inflow"] = (n, L.n_inflow, 4)
+        if L.n_gust:
+            out["gust"] = (n, L.n_gust, 4)
+        if L.n_stall:
+            out["stall"] = (L.n_stall_strips, L.n_stall, 4)
+        out["circ"] = (n, 1, self._circ_width())
+        if L.n_stall:
+            out["circ_stall"] = (L.n_stall_strips, 1, L.n_stall)
+        out["influence"] = (n, 4, n)
+        out["own"] = (n, 4, 4)
+        return out
+
+    def _circ_width(self) -> int:
+        """Columns of a strip's circulation equation: its two nodes, inflow, gust lag, its 5
+        lifting-line unknowns."""
+        L = self.layout
+        return 2 * L.node_width + (L.n_inflow if L.n_strips else 0) + L.n_gust + 5
 
     def _stall_width(self) -> int:
         """Columns of a strip's dynamic-stall equations: its two nodes, inflow, gust lag, own."""
@@ -253,8 +315,11 @@ class SystemSetup:
         if L.n_stall:  # s' + k (s - target) = 0
             s_eq = np.zeros((L.n_stall_strips, L.n_stall, self._stall_width()))
             s_eq[:, :, -L.n_stall:] = np.eye(L.n_stall)
+        ll = None
+        if L.n_ll and L.n_strips:  # the induced normalwash's rate forces Peters' inflow
+            ll = {"inflow": self.aero.inflow_ll_rate_rows()}
         E0 = self._pattern.assemble(self._values(elem, nself=nself, root=root, lam_eq=lam_eq, g_eq=g_eq,
-                                                 s_eq=s_eq))
+                                                 s_eq=s_eq, ll=ll))
         return E0, bool(L.n_strips)
 
     def _chain(self, G, with_difference=True):
@@ -410,6 +475,10 @@ class SystemSetup:
             r_scale[L.gust_eqs().ravel()] = speed ** 2 / float(np.mean(self.aero.am.strips.b))
         if L.n_stall:
             r_scale[L.stall_eqs().ravel()] = speed / float(np.mean(self.aero.am.strips.b))
+        if L.n_ll:  # circulation ~ speed x chord, induced velocities ~ speed
+            chord = 2.0 * float(np.mean(self.aero.am.strips.b))
+            x_scale[L.ll_vars()[:, 0]] = r_scale[L.ll_eqs()[:, 0]] = speed * chord
+            x_scale[L.ll_vars()[:, 1:].ravel()] = r_scale[L.ll_eqs()[:, 1:].ravel()] = speed
         return x_scale, r_scale
 
     def energy(self, x: np.ndarray) -> tuple[float, float]:

@@ -41,6 +41,8 @@ class ReferenceSystem(SystemSetup):
     """
 
     _aero_type = AeroCoupling
+    _ll_held = False  # the lifting line's influence coefficients held (a time step)
+    _ll_cache = None  # (rounded geometry, its influence coefficients)
 
     def _aero_rate(self, u):
         """The density- and wind-dependent part of dR/dxdot: apparent mass and inflow forcing."""
@@ -67,6 +69,81 @@ class ReferenceSystem(SystemSetup):
         """The dynamic-stall states (n_stall_strips, 2), or None without dynamic stall."""
         L = self.layout
         return L.stall(x) if L.n_stall else None
+
+    def _llv(self, x):
+        """The lifting line's (Gamma, w, nu) of ``x``, or None without it."""
+        return self.layout.lifting_line(x) if self.layout.n_ll else None
+
+    def influence(self, x: np.ndarray, u: np.ndarray):
+        """The lifting line's influence coefficients on the deformed geometry of the real part of
+        ``x`` (:class:`flexbeam.aero.lifting_line.Influence`), or None without the lifting line;
+        while :meth:`hold_lifting_line` holds them, the held ones.
+
+        Parameters
+        ----------
+        x, u : ndarray
+            State and inputs (the wind sets the trailing legs' direction).
+        """
+        if not self.layout.n_ll:
+            return None
+        if self._ll_held:
+            return self._ll_cache[1]
+        return self.aero.lifting_line.influence(self.lifting_line_geometry(x, u))
+
+    def lifting_line_geometry(self, x: np.ndarray, u: np.ndarray):
+        """The lifting line's vortex geometry (:class:`flexbeam.aero.lifting_line.Geometry`,
+        common frame, m) on the deformed shape of the real part of ``x`` with inputs ``u``.
+
+        Parameters
+        ----------
+        x, u : ndarray
+            State and inputs (the wind sets the trailing legs' direction).
+        """
+        x = np.real(x)
+        pos, frame, start, _ = self.shape_arrays(x)
+        return self.aero.lifting_line.geometry(self, x, np.real(u), pos, frame, start, self._strains(x))
+
+    def hold_lifting_line(self, x: np.ndarray, u: np.ndarray) -> bool:
+        """Hold the lifting line's influence coefficients at those of the geometry of ``x``
+        rounded to :data:`flexbeam.aero.lifting_line.GEOMETRY_QUANTUM` until
+        :meth:`release_lifting_line` (a time step: the integrators hold them at the step's start
+        state); they are recomputed only when that rounded geometry differs from the last one.
+
+        Parameters
+        ----------
+        x, u : ndarray
+            The state and inputs whose geometry sets them.
+
+        Returns
+        -------
+        bool
+            True if they were recomputed.
+        """
+        if not self.layout.n_ll:
+            return False
+        ll = self.aero.lifting_line
+        key = ll.quantize(self.lifting_line_geometry(x, u))
+        old = self._ll_cache
+        same = old is not None and all(np.array_equal(getattr(key, f), getattr(old[0], f))
+                                       for f in ("quarter", "three_quarter", "edges", "trailing", "legs", "frames"))
+        if not same:
+            self._ll_cache = (key, ll.influence(key))
+        self._ll_held = True
+        return not same
+
+    def release_lifting_line(self) -> None:
+        """End :meth:`hold_lifting_line`: the influence coefficients follow the state again."""
+        self._ll_held = False
+
+    def _ll_residual(self, z, u, lam, g, st, llv, x):
+        """The lifting-line equations (n_ll, 5) (:mod:`flexbeam.aero.lifting_line`)."""
+        gam, w, nu = llv
+        inf = self.influence(x, u)
+        r = np.empty((len(gam), 5), dtype=np.result_type(z, u, gam, w, nu))
+        r[:, 0] = self.aero.circulation_f(z, u, lam, g, st, llv)
+        r[:, 1:4] = w - np.einsum("jak,k->ja", inf.w, gam)
+        r[:, 4] = nu - inf.nu @ gam
+        return r
 
     def _node_loads(self, x, u):
         """Applied nodal loads, thrust and rigid-surface loads in node frames (N, 6)."""
@@ -139,8 +216,9 @@ class ReferenceSystem(SystemSetup):
         L, m = self.layout, self.mesh
         ya, yb = self._element_z(x)
         z = 0.5 * (ya + yb)
-        lam, g, st = self._lam(x), self._gst(x), self._stl(x)
-        ext = None if self.aero is None else self.aero.element_loads(z, u, lam, g=g, s=st)
+        lam, g, st, llv = self._lam(x), self._gst(x), self._stl(x), self._llv(x)
+        wnu = None if llv is None else llv[1:]
+        ext = None if self.aero is None else self.aero.element_loads(z, u, lam, g=g, s=st, ll=wnu)
         phi = element_phi_fast(z, m.k, m.compliance, m.mass, self._gravity_components(u), ext=ext)
         r_elem = (yb - ya) + m.dl[:, None] * phi
         bal = self._node_balance(x, u)
@@ -149,11 +227,13 @@ class ReferenceSystem(SystemSetup):
             bal[self.root] = np.concatenate([V[self.root], W[self.root]])
         parts = [r_elem.ravel(), bal.ravel(), self._root_residual(x)]
         if L.n_strips:
-            parts.append(self.aero.inflow_f(z, u, lam, g=g).ravel())
+            parts.append(self.aero.inflow_f(z, u, lam, g=g, ll=wnu).ravel())
         if L.n_gust:
-            parts.append(self.aero.gust_f(z, u, g).ravel())
+            parts.append(self.aero.gust_f(z, u, g, ll=wnu).ravel())
         if L.n_stall:
-            parts.append(self.aero.stall_f(z, u, lam, g, st).ravel())
+            parts.append(self.aero.stall_f(z, u, lam, g, st, ll=wnu).ravel())
+        if L.n_ll:
+            parts.append(self._ll_residual(z, u, lam, g, st, llv, x).ravel())
         return np.concatenate(parts)
 
     def rate_jacobian(self, u: np.ndarray | None = None) -> sp.csc_matrix:
@@ -178,10 +258,11 @@ class ReferenceSystem(SystemSetup):
         L, m = self.layout, self.mesh
         ya, yb = self._element_z(x)
         z = 0.5 * (ya + yb)
-        lam, g, st = self._lam(x), self._gst(x), self._stl(x)
+        lam, g, st, llv = self._lam(x), self._gst(x), self._stl(x), self._llv(x)
+        wnu = None if llv is None else llv[1:]
         ext = dext = ajac = None
         if self.aero is not None:
-            ext, ajac = self.aero.element_loads(z, u, lam, True, g=g, s=st)
+            ext, ajac = self.aero.element_loads(z, u, lam, True, g=g, s=st, ll=wnu)
             dext = ajac["dz"]
         _, dphi = element_phi(z, m.k, m.compliance, m.mass, self._gravity_components(u), True, ext, dext)
         elem = self._chain(0.5 * m.dl[:, None, None] * dphi)
@@ -209,28 +290,64 @@ class ReferenceSystem(SystemSetup):
         if L.n_strips:
             e = self.aero.am.strip_elems
             lam_load = m.dl[e, None, None] * ajac["dlam"]
-            _, ij = self.aero.inflow_f(z, u, lam, True, g=g)
+            _, ij = self.aero.inflow_f(z, u, lam, True, g=g, ll=wnu)
             lam_eq = self._inflow_node_blocks(0.5 * ij["dz"][:, :, 6:])
             lam_eq[:, :, 2 * L.node_width:] = ij["dlam"]
         g_load = lam_g = g_eq = None
         if L.n_gust:
             g_load = m.dl[e, None, None] * ajac["dgust"]
             lam_g = ij["dgust"]
-            _, gj = self.aero.gust_f(z, u, g, True)
+            _, gj = self.aero.gust_f(z, u, g, True, ll=wnu)
             g_eq = self._inflow_node_blocks(0.5 * gj["dz"][:, :, 6:], L.n_gust)
             g_eq[:, :, 2 * L.node_width:] = gj["dg"]
         s_load = s_eq = None
         if L.n_stall:
             bl = self.aero.stall_strips
             s_load = m.dl[e[bl], None, None] * ajac["dstall"]
-            _, sj = self.aero.stall_f(z, u, lam, g, st, True)
+            _, sj = self.aero.stall_f(z, u, lam, g, st, True, ll=wnu)
             s_eq = self._inflow_node_blocks(0.5 * sj["dz"][:, :, 6:], self._stall_width() - 2 * L.node_width, bl)
             c = 2 * L.node_width
             s_eq[:, :, c:c + L.n_inflow] = sj["dlam"]
             s_eq[:, :, c + L.n_inflow:c + L.n_inflow + L.n_gust] = sj["dgust"]
             s_eq[:, :, -L.n_stall:] = sj["ds"]
+        ll = None
+        if L.n_ll:
+            ll = self._ll_blocks(x, u, z, lam, g, st, llv, ajac, ij if L.n_strips else None,
+                                 gj if L.n_gust else None, sj if L.n_stall else None)
         return self._pattern.assemble(self._values(elem, end, nself, root, lam_load, lam_eq, g_load, lam_g, g_eq,
-                                                   s_load, s_eq))
+                                                   s_load, s_eq, ll))
+
+    def _ll_blocks(self, x, u, z, lam, g, st, llv, ajac, ij, gj, sj):
+        """The lifting line's Jacobian blocks (:meth:`_ll_shapes`), influence coefficients on the
+        geometry of ``x`` held fixed (:mod:`flexbeam.aero.lifting_line`)."""
+        L, m = self.layout, self.mesh
+        e = self.aero.am.strip_elems
+        n, nw = L.n_ll, L.node_width
+        out = {"load": m.dl[e, None, None] * ajac["dll"]}
+        if ij is not None:
+            out["inflow"] = ij["dll"]
+        if gj is not None:
+            out["gust"] = gj["dll"]
+        if sj is not None:
+            out["stall"] = sj["dll"]
+        _, cj = self.aero.circulation_f(z, u, lam, g, st, llv, True)
+        width = self._circ_width()
+        circ = self._inflow_node_blocks(0.5 * cj["dz"][:, None, 6:], width - 2 * nw)
+        c = 2 * nw
+        if L.n_strips:
+            circ[:, 0, c:c + L.n_inflow] = cj["dlam"]
+            c += L.n_inflow
+        if L.n_gust:
+            circ[:, 0, c:c + L.n_gust] = cj["dgust"]
+            c += L.n_gust
+        circ[:, 0, c:] = cj["dll"]
+        out["circ"] = circ
+        if L.n_stall:
+            out["circ_stall"] = cj["dstall"][self.aero.stall_strips][:, None, :]
+        inf = self.influence(x, u)
+        out["influence"] = -np.concatenate([inf.w, inf.nu[:, None, :]], axis=1)
+        out["own"] = np.broadcast_to(np.eye(4), (n, 4, 4))
+        return out
 
     def input_jacobian(self, xdot: np.ndarray, x: np.ndarray, u: np.ndarray) -> sp.csc_matrix:
         """dR/du (sparse CSC)."""
@@ -257,8 +374,9 @@ class ReferenceSystem(SystemSetup):
         for k, n in enumerate(self._engine_node):
             J[eqn[n, 0:3], L.u_thrust.start + k] += self._engine_dir[k]
         if self.aero is not None:
-            lam, g, st = self._lam(x), self._gst(x), self._stl(x)
-            _, aj = self.aero.element_loads(z, u, lam, True, g=g, s=st)
+            lam, g, st, llv = self._lam(x), self._gst(x), self._stl(x), self._llv(x)
+            wnu = None if llv is None else llv[1:]
+            _, aj = self.aero.element_loads(z, u, lam, True, g=g, s=st, ll=wnu)
             rows = eqe[:, 0:6]
             J[rows.ravel(), L.u_density] += (m.dl[:, None] * aj["drho"]).ravel()
             wcols = np.arange(L.u_wind.start, L.u_wind.stop)
@@ -282,21 +400,28 @@ class ReferenceSystem(SystemSetup):
                     J[np.ix_(eqn[n], scols[off["rigid"] + j])] += d["dwind"][j]
                     J[np.ix_(eqn[n], cc)] += d["dctrl"][j]
             if L.n_strips:
-                _, ij = self.aero.inflow_f(z, u, lam, True, g=g)
+                _, ij = self.aero.inflow_f(z, u, lam, True, g=g, ll=wnu)
                 lrows = L.inflow_eqs()
                 for i in range(L.n_inflow):
                     J[np.ix_(lrows[:, i], wcols)] += ij["dwind"][:, i, :]
                 for j in range(L.n_strips):
                     J[np.ix_(lrows[j], scols[off["strips"] + j])] += ij.get("dstation", ij["dwind"])[j]
             if L.n_gust:
-                _, gj = self.aero.gust_f(z, u, g, True)
+                _, gj = self.aero.gust_f(z, u, g, True, ll=wnu)
                 grows = L.gust_eqs()
                 for i in range(L.n_gust):
                     J[np.ix_(grows[:, i], wcols)] += gj["dwind"][:, i, :]
                 for j in range(L.n_strips):
                     J[np.ix_(grows[j], scols[off["strips"] + j])] += gj["dstation"][j]
+            if L.n_ll:
+                _, cj = self.aero.circulation_f(z, u, lam, g, st, llv, True)
+                crows = L.ll_eqs()[:, 0]
+                J[np.ix_(crows, wcols)] += cj["dwind"]
+                J[np.ix_(crows, cc)] += cj["dctrl"]
+                for j in range(L.n_ll):
+                    J[crows[j], scols[off["strips"] + j]] += cj["dstation"][j]
             if L.n_stall:
-                _, sj = self.aero.stall_f(z, u, lam, g, st, True)
+                _, sj = self.aero.stall_f(z, u, lam, g, st, True, ll=wnu)
                 srows = L.stall_eqs()
                 for i in range(L.n_stall):
                     J[np.ix_(srows[:, i], wcols)] += sj["dwind"][:, i, :]
@@ -325,14 +450,20 @@ class ReferenceSystem(SystemSetup):
         """
         return -self._node_balance(x, u)[self.root]
 
+    def _strains(self, x):
+        """Element force strains gamma (E, 3) and elastic curvatures kappa (E, 3) of the real part
+        of ``x``."""
+        L, m = self.layout, self.mesh
+        Fa, Ma, Fb, Mb, *_ = L.split(np.real(x))
+        s = np.einsum("eij,ej->ei", m.compliance, 0.5 * np.concatenate([Fa + Fb, Ma + Mb], axis=1))
+        return s[:, 0:3], s[:, 3:6]
+
     def shape_arrays(self, x: np.ndarray):
         """Deformed shape of state ``x``, integrating the strains from the boundary node over the
         tree of elements (:mod:`flexbeam.analysis.shape`): node positions (N, 3), node frames
         (N, 3, 3), element start and end frames (E, 3, 3), file frame."""
-        L, m = self.layout, self.mesh
-        Fa, Ma, Fb, Mb, *_ = L.split(np.real(x))
-        s = np.einsum("eij,ej->ei", m.compliance, 0.5 * np.concatenate([Fa + Fb, Ma + Mb], axis=1))
-        gam, kap = s[:, 0:3], s[:, 3:6]
+        m = self.mesh
+        gam, kap = self._strains(x)
         K = m.k + kap
         rot = np.ascontiguousarray(rotvec_exp(K, m.dl))
         step = np.ascontiguousarray(np.einsum("eij,ej->ei", rotvec_exp_integral(K, m.dl), np.array([1.0, 0.0, 0.0]) + gam))

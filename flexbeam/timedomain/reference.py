@@ -160,7 +160,15 @@ class ReferenceStepper:
         return self._step(st, u, dt, restart, 0)
 
     def _step(self, st, u, dt, restart, depth):
-        x_new, iters, res = self._solve(st, u, dt, restart)
+        # the lifting line's influence coefficients are held at the step's start geometry
+        hold = getattr(self.s, "hold_lifting_line", None)  # (a ReferenceSystem's)
+        if hold is not None:
+            hold(st.x, u)
+        try:
+            x_new, iters, res = self._solve(st, u, dt, restart)
+        finally:
+            if hold is not None:
+                self.s.release_lifting_line()
         if x_new is None:
             self.stats.rejected += 1
             self._factors = []

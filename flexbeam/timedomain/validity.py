@@ -222,7 +222,8 @@ class AlphaMonitor:
             return np.zeros(0), np.zeros(0)
         ya, yb = s._element_z(x)
         z = 0.5 * (ya + yb)
-        a_strip = s.aero.strip_angles(z, u, s._lam(x), s._gst(x))
+        llv = s._llv(x)  # the lifting line's induced flow (w, nu) enters the angles
+        a_strip = s.aero.strip_angles(z, u, s._lam(x), s._gst(x), None if llv is None else llv[1:])
         *_, V, W, D = s.layout.split(x)
         a_rigid = s.aero.rigid_angles(V, W, D, u)
         return np.real(a_strip), np.real(a_rigid)

@@ -31,6 +31,16 @@ typedef struct fb_dae {
     int (*jac)(void *ctx, const double *x, const double *u, double *vals);
     /* E(u), values in pattern order -> vals[nnz] */
     int (*rate)(void *ctx, const double *u, double *vals);
+    /* (optional, NULL: none) called by the stepper before each attempt of a step with the step's
+     * start state and its inputs, and after the attempt: the model may hold data over the step
+     * (the lifting line's influence coefficients, model.c) */
+    int (*begin_step)(void *ctx, const double *x, const double *u);
+    void (*end_step)(void *ctx);
+    /* (optional, 0: none) n_border unknowns, each with the equation of the same index, couple
+     * densely to many others (the lifting line's circulations): the stepper's solver splits them
+     * off as a border (border.h); their indices border[n_border] */
+    int n_border;
+    const int *border;
 } fb_dae;
 
 #endif

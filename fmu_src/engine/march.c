@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "lu.h"
+#include "border.h"
 
 #define HEADER 7               /* magic, version, n, nu, t, dt_prev, has_prev */
 #define FAILED (-1)            /* internal: this attempt did not converge (halve the step) */
@@ -27,7 +27,7 @@ typedef struct state {
  * (a = 1 / dt) and the BDF2 steps that follow (a = 3 / (2 dt)) each find their own factor
  * again, instead of refactorising twice per restart (Stepper._factors). */
 typedef struct factor {
-    fb_lu *lu;
+    fb_blu *lu;
     int valid;
     double a;
     double *x_jac, *u_jac, *uE_fac;
@@ -44,6 +44,8 @@ struct fb_march {
     fb_kinematics kin;
     double *Ev, *Jv, *Sv;          /* E values, Jacobian / Newton matrix values, scratch (nnz) */
     int E_valid;                   /* Ev holds E(u_E) */
+    int *ecol, *enz, n_enz;        /* column of each pattern entry; the entries of Ev not zero (E is
+                                    * sparse in the shared pattern: the residual's product skips the rest) */
     double *u_E;                   /* nu */
     factor fac[N_FACTORS];         /* fac[cur] in use, the other the one used before it */
     int cur;
@@ -171,6 +173,14 @@ static void free_state(state *s)
     free(s->u);
 }
 
+/* The Newton matrix's solver: the DAE's border unknowns and equations split off (border.h). */
+static int border_lu(const fb_march *m, fb_blu **out, char *msg)
+{
+    const int n = m->n, nb = m->dae.n_border;
+    if (nb <= 0 || nb >= n || !m->dae.border) return fb_blu_create(n, m->colptr, m->rowidx, 0, NULL, NULL, out, msg);
+    return fb_blu_create(n, m->colptr, m->rowidx, nb, m->dae.border, m->dae.border, out, msg);
+}
+
 int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **out, char *msg)
 {
     fb_march *m;
@@ -200,6 +210,9 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     ok = m->colptr && m->rowidx && m->keys;
     m->x_scale = alloc_doubles((size_t)n, &ok);
     m->Ev = alloc_doubles((size_t)nnz, &ok);
+    m->ecol = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
+    m->enz = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
+    ok = ok && m->ecol && m->enz;
     m->Jv = alloc_doubles((size_t)nnz, &ok);
     m->Sv = alloc_doubles((size_t)nnz, &ok);
     m->u_E = alloc_doubles((size_t)nu, &ok);
@@ -226,8 +239,10 @@ int fb_march_create(const fb_dae *dae, const fb_march_options *opt, fb_march **o
     memcpy(m->x_scale, opt->x_scale, sizeof(double) * (size_t)n);
     m->dae.colptr = m->colptr;
     m->dae.rowidx = m->rowidx;
+    for (int j = 0; j < n; j++)
+        for (int k = m->colptr[j]; k < m->colptr[j + 1]; k++) m->ecol[k] = j;
     for (int k = 0; k < N_FACTORS; k++) {
-        rc = fb_lu_create(n, m->colptr, m->rowidx, &m->fac[k].lu, msg);
+        rc = border_lu(m, &m->fac[k].lu, msg);
         if (rc) {
             fb_march_free(m);
             return rc;
@@ -255,7 +270,7 @@ void fb_march_free(fb_march *m)
         return;
     }
     for (int k = 0; k < N_FACTORS; k++) {
-        fb_lu_free(m->fac[k].lu);
+        fb_blu_free(m->fac[k].lu);
         free(m->fac[k].x_jac);
         free(m->fac[k].u_jac);
         free(m->fac[k].uE_fac);
@@ -265,6 +280,8 @@ void fb_march_free(fb_march *m)
     free(m->keys);
     free(m->x_scale);
     free(m->Ev);
+    free(m->ecol);
+    free(m->enz);
     free(m->Jv);
     free(m->Sv);
     free(m->u_E);
@@ -336,6 +353,14 @@ static double coefficients(fb_march *m, double dt, int first)
     return a;
 }
 
+/* The entries of Ev not zero, in pattern order (after every evaluation of E). */
+static void index_E(fb_march *m)
+{
+    m->n_enz = 0;
+    for (int k = 0; k < m->nnz; k++)
+        if (m->Ev[k] != 0.0) m->enz[m->n_enz++] = k;
+}
+
 /* E(u), re-evaluated when an input it depends on changed (Stepper._rate_matrix). */
 static int rate_matrix(fb_march *m, const double *u)
 {
@@ -354,14 +379,16 @@ static int rate_matrix(fb_march *m, const double *u)
         return rc;
     }
     memcpy(m->u_E, u, sizeof(double) * (size_t)m->nu);
+    index_E(m);
     m->E_valid = 1;
     return FB_OK;
 }
 
-/* r = E xd + f(x, u), the product in CSC column order (as scipy's). */
+/* r = E xd + f(x, u), the product in CSC column order (as scipy's; the entries of E that are zero
+ * only add zeros to sums that start at +0, so skipping them changes no bit). */
 static int residual(fb_march *m, const double *x, const double *xd, const double *u)
 {
-    int j, k, rc;
+    int j, rc;
     rc = callback_code(m->dae.f(m->dae.ctx, x, u, m->fx));
     if (rc) {
         snprintf(m->msg, FB_MSG_LEN, "march: the model's residual callback failed (code %d) at t = %g s", rc,
@@ -369,10 +396,9 @@ static int residual(fb_march *m, const double *x, const double *xd, const double
         return rc;
     }
     memset(m->r, 0, sizeof(double) * (size_t)m->n);
-    for (j = 0; j < m->n; j++) {
-        for (k = m->colptr[j]; k < m->colptr[j + 1]; k++) {
-            m->r[m->rowidx[k]] += m->Ev[k] * xd[j];
-        }
+    for (int q = 0; q < m->n_enz; q++) {
+        const int k = m->enz[q];
+        m->r[m->rowidx[k]] += m->Ev[k] * xd[m->ecol[k]];
     }
     for (j = 0; j < m->n; j++) {
         m->r[j] = m->r[j] + m->fx[j];
@@ -422,7 +448,7 @@ static int factorize(fb_march *m, double a, const double *Ev, const double *x, c
         m->Jv[k] = a * Ev[k] + m->Jv[k];
     }
     f->valid = 0;
-    if (fb_lu_factor(f->lu, m->Jv)) {
+    if (fb_blu_factor(f->lu, m->Jv)) {
         return FAILED;
     }
     m->stats.factorizations++;
@@ -488,7 +514,7 @@ static int solve_step(fb_march *m, const double *u, double dt, int first, double
         for (i = 0; i < n; i++) {
             m->r[i] = -m->r[i];
         }
-        if ((rc = fb_lu_solve(m->fac[m->cur].lu, m->r))) {
+        if ((rc = fb_blu_solve(m->fac[m->cur].lu, m->r))) {
             *res = INFINITY;
             return rc;
         }
@@ -522,7 +548,15 @@ static int attempt(fb_march *m, const double *u, double dt, int restart, double 
 {
     state *s = &m->s;
     double a = coefficients(m, dt, restart), q[4], pos[3], *tmp;
-    int i, rc = solve_step(m, u, dt, restart, a, res);
+    int i, rc = m->dae.begin_step ? m->dae.begin_step(m->dae.ctx, s->x, u) : FB_OK;
+    *res = INFINITY;
+    if (rc) {
+        return rc;
+    }
+    rc = solve_step(m, u, dt, restart, a, res);
+    if (m->dae.end_step) {
+        m->dae.end_step(m->dae.ctx);
+    }
     if (rc) {
         return rc;
     }
@@ -822,6 +856,7 @@ int fb_march_restore(fb_march *m, const double *buf, size_t len)
             return rc;
         }
         memcpy(m->u_E, uE, sizeof(double) * (size_t)nu);
+        index_E(m);
         m->E_valid = 1;
     } else if (!has_E) {
         m->E_valid = 0;
@@ -871,8 +906,8 @@ void fb_march_reset_stats(fb_march *m)
 
 void fb_march_solver_info(const fb_march *m, int *kl, int *ku, size_t *bytes)
 {
-    fb_lu_bandwidth(m->fac[0].lu, kl, ku);
+    fb_blu_bandwidth(m->fac[0].lu, kl, ku);
     if (bytes) {
-        *bytes = N_FACTORS * fb_lu_memory(m->fac[0].lu);
+        *bytes = N_FACTORS * fb_blu_memory(m->fac[0].lu);
     }
 }

@@ -13,6 +13,7 @@
 #include "model.h"
 
 #include "aero.h"
+#include "induced.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -77,6 +78,18 @@ struct fb_model {
     double *du_bw, *du_bs;                    /* nbl * nsl * 3: dynamic-stall equations */
     double *du_e0, *du_e1, *du_u;             /* nnz, nnz, nu: E(u) at moved inputs (rate terms) */
     double *bal;                              /* nn * 6: node balances (fb_model_reaction) */
+    double *du_cw, *du_cs, *du_cc;            /* nll * 3, nll * 3, nll * nc: circulation equations */
+    /* the lifting line (flexbeam.aero.lifting_line, induced.c): nll strips with [Gamma, w, nu]
+     * after the stall states; off_ll the first of its pattern blocks (SystemSetup._ll_shapes) */
+    int nll, ll_ready, off_ll;
+    int ll_held, ll_keyed;   /* coefficients held over a time step; a rounded geometry stored */
+    double ll_quantum, *ll_key; /* GEOMETRY_QUANTUM, the rounded geometry of hW, hN */
+    double *hW, *hN;         /* the held coefficients (llW, llN: those of exact evaluations) */
+    fb_ll ll;
+    double *llW, *llN;   /* nll * 3 * nll, nll * nll: influence coefficients */
+    double *ll_load, *ll_inf, *ll_gust, *ll_stall; /* d/d[w, nu] of loads (ans*6*4), inflow, gust, stall eqs */
+    double *c_r, *c_dz, *c_dlam, *c_dg, *c_ds, *c_dll; /* circulation equations and their blocks */
+    int *border;             /* nll: the circulations' unknowns = equations, the solvers' dense border */
     fb_dae dae;
     char msg[FB_MSG_LEN];
     void *allocs[MAX_ALLOCS];
@@ -214,6 +227,43 @@ static int aero_setup(fb_model *m, const fb_data *d, char *msg)
     return FB_OK;
 }
 
+/* Read the "ll.*" arrays (induced.c) and size the lifting line's scratch. */
+static int ll_setup(fb_model *m, const fb_data *d, char *msg)
+{
+    m->ll_ready = 1;
+    int rc = fb_ll_init(&m->ll, d, m->ne, m->nn, m->nd, m->aero.u_wind, msg);
+    if (rc) return rc;
+    if (!m->ll.present || m->ll.n != m->nll || m->nll != m->ans || (m->ns && m->ns != m->nll)) {
+        snprintf(msg, FB_MSG_LEN, "lifting-line data do not fit the model: %d strips in 'll.*', 'sys.n_ll' = %d, %d "
+                 "aerodynamic strips", m->ll.present ? m->ll.n : 0, m->nll, m->ans);
+        return FB_ERR_DATA;
+    }
+    const size_t n = (size_t)m->nll;
+    if (fb_data_scalar(d, "ll.quantum", &m->ll_quantum, msg) || !(m->ll_quantum > 0.0)) {
+        if (!msg[0]) snprintf(msg, FB_MSG_LEN, "model data 'll.quantum' must be positive");
+        return FB_ERR_DATA;
+    }
+    if (!(m->ll_key = grab(m, (size_t)fb_ll_key_len(&m->ll), sizeof(double)))
+        || !(m->hW = grab(m, n * 3 * n, sizeof(double))) || !(m->hN = grab(m, n * n, sizeof(double)))
+        || !(m->llW = grab(m, n * 3 * n, sizeof(double))) || !(m->llN = grab(m, n * n, sizeof(double)))
+        || !(m->ll_load = grab(m, n * 24, sizeof(double))) || !(m->ll_inf = grab(m, n * (size_t)m->nin * 4, sizeof(double)))
+        || !(m->ll_gust = grab(m, n * (size_t)m->ng * 4, sizeof(double)))
+        || !(m->ll_stall = grab(m, (size_t)m->nbl * 2 * 4, sizeof(double)))
+        || !(m->c_r = grab(m, n, sizeof(double))) || !(m->c_dz = grab(m, n * (size_t)m->nz, sizeof(double)))
+        || !(m->c_dlam = grab(m, n * (size_t)m->nin, sizeof(double)))
+        || !(m->c_dg = grab(m, n * (size_t)m->ng, sizeof(double))) || !(m->c_ds = grab(m, n * 2, sizeof(double)))
+        || !(m->c_dll = grab(m, n * FB_LL_UNKNOWNS, sizeof(double))) || !(m->border = grab(m, n, sizeof(int)))
+        || !(m->du_cw = grab(m, n * 3, sizeof(double))) || !(m->du_cs = grab(m, n * 3, sizeof(double)))
+        || !(m->du_cc = grab(m, n * (size_t)(m->nc ? m->nc : 1), sizeof(double)))) {
+        snprintf(msg, FB_MSG_LEN, "out of memory creating the lifting line's scratch");
+        return FB_ERR_MEMORY;
+    }
+    /* the border: only the circulations couple to every strip (the induced velocities' rows are
+     * dense in them; everything else is local to a strip), so a border of nll keeps S small */
+    for (int j = 0; j < m->nll; j++) m->border[j] = m->nx - FB_LL_UNKNOWNS * (m->nll - j);
+    return FB_OK;
+}
+
 /* Split the node unknowns [V, Omega, d_k] (stride nw) into V, W, D arrays for aero.c. */
 static void split_nodes(fb_model *m, const double *x)
 {
@@ -294,11 +344,19 @@ int fb_model_create(const fb_data *d, fb_model **out, char *msg)
             goto fail;
         }
     }
+    m->nll = 0;
+    if (fb_data_get(d, "sys.n_ll")) /* the lifting line's strips (flexbeam.aero.lifting_line) */
+        TRY(read_int(d, "sys.n_ll", 0, BIG, &m->nll, msg));
+    if (m->nll && !m->has_aero) {
+        snprintf(msg, FB_MSG_LEN, "model data has %d lifting-line strips but no aerodynamics", m->nll);
+        rc = FB_ERR_DATA;
+        goto fail;
+    }
     m->nz = 12 + 3 * m->nd;
     m->nw = 6 + 3 * m->nd;
     m->ncol = 12 + 2 * m->nw;
     long long nx = 12LL * m->ne + (long long)m->nw * m->nn + (long long)m->ns * (m->nin + m->ng)
-                   + (long long)m->nbl * m->nsl;
+                   + (long long)m->nbl * m->nsl + (long long)FB_LL_UNKNOWNS * m->nll;
     long long nu = 1LL + 6LL * m->nl + 4 + m->nc + m->neng + 3LL * m->nst;
     if (nx != m->nx || nu != m->nu || (long long)m->nz * m->ne + 6LL * m->nn + 3LL * m->nd != 12LL * m->ne +
         (long long)m->nw * m->nn) {
@@ -377,6 +435,13 @@ int fb_model_create(const fb_data *d, fb_model **out, char *msg)
     off += (long long)m->nbl * 6 * m->nsl;
     m->off_seq = (int)off;
     off += (long long)m->nbl * m->nsl * (2LL * m->nw + m->nin + m->ng + m->nsl);
+    m->off_ll = (int)off;
+    if (m->nll) { /* SystemSetup._ll_shapes: load, inflow, gust, stall, circ, circ_stall, influence, own */
+        const long long n = m->nll;
+        off += n * 6 * 4 + (m->ns ? n * m->nin * 4 : 0) + (m->ng ? n * m->ng * 4 : 0) + (long long)m->nbl * m->nsl * 4;
+        off += n * (2LL * m->nw + (m->ns ? m->nin : 0) + m->ng + FB_LL_UNKNOWNS) + (long long)m->nbl * m->nsl;
+        off += n * 4 * n + n * 16;
+    }
     if (off >= 2147483647LL) {
         snprintf(msg, FB_MSG_LEN, "model too large for the engine: %lld Jacobian block values", off);
         rc = FB_ERR_DATA;
@@ -398,6 +463,7 @@ int fb_model_create(const fb_data *d, fb_model **out, char *msg)
     NEED(m->du_u = grab(m, (size_t)m->nu, sizeof(double)));
     NEED(m->bal = grab(m, (size_t)nn * 6, sizeof(double)));
     if (m->has_aero) TRY(aero_setup(m, d, msg));
+    if (m->nll) TRY(ll_setup(m, d, msg));
 
     m->dae.n = m->nx;
     m->dae.nu = m->nu;
@@ -424,6 +490,7 @@ void fb_model_free(fb_model *m)
 {
     if (!m) return;
     if (m->aero_ready) fb_aero_free(&m->aero);
+    if (m->ll_ready) fb_ll_free(&m->ll);
     for (int i = 0; i < m->nallocs; i++) free(m->allocs[i]);
     free(m);
 }
@@ -708,8 +775,10 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
     const double *lam = m->ns ? x + 12 * ne + (size_t)nw * m->nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
     const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
+    const double *ll = m->nll ? x + m->nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
     if (m->has_aero) {
-        rc = fb_aero_element_loads_s(&m->aero, m->z, u, lam, gl, sl, m->ext, NULL, NULL, NULL, m->msg);
+        rc = fb_aero_element_loads_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->ext, NULL, NULL, NULL, NULL,
+                                      ll ? m->c_r : NULL, m->msg);
         if (rc) return rc;
     } else {
         memset(m->ext, 0, (size_t)ne * 6 * sizeof(double));
@@ -743,20 +812,43 @@ int fb_model_f(fb_model *m, const double *x, const double *u, double *out)
     }
     if (m->ns) {
         /* inflow equations: the non-rate part (V_T / b) lambda */
-        rc = fb_aero_inflow_f_g(&m->aero, m->z, u, lam, gl, ro + 3 * nd, NULL, NULL, NULL, NULL, NULL, m->msg);
+        rc = fb_aero_inflow_f_ll(&m->aero, m->z, u, lam, gl, ll, ro + 3 * nd, NULL, NULL, NULL, NULL, NULL, NULL,
+                                 m->msg);
         if (rc) return rc;
     }
     if (m->ng) {
         /* gust-lag equations: the non-rate part beta_i (V_T / b) (g_i - w_g) */
-        rc = fb_aero_gust_f(&m->aero, m->z, u, gl, ro + 3 * nd + (size_t)m->ns * m->nin, NULL, NULL, NULL, NULL,
-                            m->msg);
+        rc = fb_aero_gust_f_ll(&m->aero, m->z, u, gl, ll, ro + 3 * nd + (size_t)m->ns * m->nin, NULL, NULL, NULL, NULL,
+                               NULL, m->msg);
         if (rc) return rc;
     }
     if (m->nbl) {
         /* dynamic-stall equations of the strips with the model: their non-rate part */
-        rc = fb_aero_stall_f(&m->aero, m->z, u, lam, gl, sl, ro + 3 * nd + (size_t)m->ns * (m->nin + m->ng), NULL,
-                             NULL, NULL, NULL, NULL, NULL, m->msg);
+        rc = fb_aero_stall_f_ll(&m->aero, m->z, u, lam, gl, sl, ll, ro + 3 * nd + (size_t)m->ns * (m->nin + m->ng),
+                                NULL, NULL, NULL, NULL, NULL, NULL, NULL, m->msg);
         if (rc) return rc;
+    }
+    if (m->nll) {
+        /* the lifting line: Gamma - Gamma_KJ, w - W Gamma, nu - N Gamma (induced.c, frozen geometry) */
+        const int n = m->nll;
+        double *lo = out + m->nx - (size_t)FB_LL_UNKNOWNS * n; /* (c_r: Gamma_KJ from the element loads) */
+        if (!m->ll_held && (rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN))) return rc;
+        const double *Wi = m->ll_held ? m->hW : m->llW, *Ni = m->ll_held ? m->hN : m->llN;
+        for (int j = 0; j < n; j++) {
+            double *o = lo + (size_t)FB_LL_UNKNOWNS * j;
+            const double *lj = ll + (size_t)FB_LL_UNKNOWNS * j;
+            o[0] = lj[0] - m->c_r[j];
+            for (int c = 0; c < 3; c++) {
+                const double *Wr = Wi + ((size_t)j * 3 + c) * n;
+                double acc = 0.0;
+                for (int k = 0; k < n; k++) acc += Wr[k] * ll[(size_t)FB_LL_UNKNOWNS * k];
+                o[1 + c] = lj[1 + c] - acc;
+            }
+            const double *Nr = Ni + (size_t)j * n;
+            double acc = 0.0;
+            for (int k = 0; k < n; k++) acc += Nr[k] * ll[(size_t)FB_LL_UNKNOWNS * k];
+            o[4] = lj[4] - acc;
+        }
     }
     return check_out(m, out, m->nx, "f");
 }
@@ -802,6 +894,64 @@ static void inflow_node_blocks(const fb_model *m, double *vals, const double *sr
     own_node_blocks(m, vals, src, width, first, m->nin, m->off_lameq);
 }
 
+/* The lifting line's blocks of dR/dx in SystemSetup._ll_shapes order (ReferenceSystem._ll_blocks): the strips'
+ * equations on their own [w, nu], the circulation equations, the influence coefficients (frozen
+ * geometry) and the identity on the own [w, nu]. */
+static int ll_jac(fb_model *m, const double *x, const double *u, const double *lam, const double *gl,
+                  const double *sl, const double *ll, double *vals)
+{
+    const int n = m->nll, nw = m->nw, nin = m->ns ? m->nin : 0, ng = m->ng, nsl = m->nsl, nz = m->nz;
+    const int *slot = m->slot;
+    int pos = m->off_ll;
+    for (int i = 0; i < n; i++) { /* element loads <- w, nu: dl[e] d ext / d [w, nu] */
+        const double dle = m->dl[m->aero.strip_elems[i]];
+        for (int k = 0; k < 24; k++) ADD(pos + 24 * i + k, dle * m->ll_load[24 * i + k]);
+    }
+    pos += 24 * n;
+    if (nin) { /* inflow equations <- w, nu */
+        for (int k = 0; k < n * nin * 4; k++) ADD(pos + k, m->ll_inf[k]);
+        pos += n * nin * 4;
+    }
+    if (ng) { /* gust-lag equations <- w, nu */
+        for (int k = 0; k < n * ng * 4; k++) ADD(pos + k, m->ll_gust[k]);
+        pos += n * ng * 4;
+    }
+    if (m->nbl) { /* stall equations <- w, nu */
+        for (int k = 0; k < m->nbl * nsl * 4; k++) ADD(pos + k, m->ll_stall[k]);
+        pos += m->nbl * nsl * 4;
+    }
+    /* circulation equations: both end nodes (0.5 d/dz rotated by T), inflow, gust lag, own five */
+    int rc = fb_aero_circulation_f(&m->aero, m->z, u, lam, gl, sl, ll, m->c_r, m->c_dz, nin ? m->c_dlam : NULL,
+                                   ng ? m->c_dg : NULL, m->c_ds, m->c_dll, NULL, NULL, NULL, m->msg);
+    if (rc) return rc;
+    const int cw = 2 * nw + nin + ng + FB_LL_UNKNOWNS;
+    node_blocks(m, vals, m->c_dz, nz, 6, 1, cw, pos, NULL, n);
+    for (int i = 0; i < n; i++) {
+        const int row = pos + i * cw + 2 * nw;
+        for (int k = 0; k < nin; k++) ADD(row + k, m->c_dlam[(size_t)i * nin + k]);
+        for (int k = 0; k < ng; k++) ADD(row + nin + k, m->c_dg[(size_t)i * ng + k]);
+        for (int k = 0; k < FB_LL_UNKNOWNS; k++) ADD(row + nin + ng + k, m->c_dll[(size_t)i * FB_LL_UNKNOWNS + k]);
+    }
+    pos += n * cw;
+    if (m->nbl) { /* circulation equations of the stall strips <- their stall states */
+        for (int j = 0; j < m->nbl; j++)
+            for (int k = 0; k < nsl; k++) ADD(pos + j * nsl + k, m->c_ds[2 * (size_t)m->aero.stall_strips[j] + k]);
+        pos += m->nbl * nsl;
+    }
+    /* w, nu <- every Gamma: minus the influence coefficients */
+    if (!m->ll_held && (rc = fb_ll_influence(&m->ll, x, m->z, u, m->llW, m->llN))) return rc;
+    const double *Wi = m->ll_held ? m->hW : m->llW, *Ni = m->ll_held ? m->hN : m->llN;
+    for (int j = 0; j < n; j++) {
+        for (int c = 0; c < 3; c++)
+            for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + c) * n + k, -Wi[((size_t)j * 3 + c) * n + k]);
+        for (int k = 0; k < n; k++) ADD(pos + ((size_t)j * 4 + 3) * n + k, -Ni[(size_t)j * n + k]);
+    }
+    pos += 4 * n * n;
+    for (int j = 0; j < n; j++) /* w, nu <- own w, nu: I */
+        for (int c = 0; c < 4; c++) ADD(pos + 16 * j + 5 * c, 1.0);
+    return FB_OK;
+}
+
 int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
 {
     if (!m || !x || !u || !vals) return FB_ERR_INPUT;
@@ -816,13 +966,14 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
     const double *lam = m->ns ? x + 12 * ne + (size_t)nw * nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
     const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
+    const double *ll = m->nll ? x + m->nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
     if (m->has_aero) {
         fb_aero_loads_jac aj;
         memset(&aj, 0, sizeof aj);
         aj.dz = m->dext;
         aj.dlam = m->ns ? m->ext_dlam : NULL;
-        rc = fb_aero_element_loads_s(&m->aero, m->z, u, lam, gl, sl, m->ext, &aj, m->ng ? m->ext_dg : NULL,
-                                     m->nbl ? m->ext_ds : NULL, m->msg);
+        rc = fb_aero_element_loads_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->ext, &aj, m->ng ? m->ext_dg : NULL,
+                                      m->nbl ? m->ext_ds : NULL, ll ? m->ll_load : NULL, NULL, m->msg);
         if (rc) return rc;
     }
     double J[27 * 27];
@@ -953,8 +1104,8 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
             for (int k = 0; k < 6 * nin; k++) ADD(m->off_lamload + i * 6 * nin + k, dle * m->ext_dlam[i * 6 * nin + k]);
         }
         /* inflow equations: 0.5 d/dz on both end nodes (columns rotated by T), d/dlambda */
-        rc = fb_aero_inflow_f_g(&m->aero, m->z, u, lam, gl, m->inf_r, m->inf_dz, m->inf_dlam, NULL, NULL,
-                                m->ng ? m->inf_dg : NULL, m->msg);
+        rc = fb_aero_inflow_f_ll(&m->aero, m->z, u, lam, gl, ll, m->inf_r, m->inf_dz, m->inf_dlam, NULL, NULL,
+                                 m->ng ? m->inf_dg : NULL, ll ? m->ll_inf : NULL, m->msg);
         if (rc) return rc;
         inflow_node_blocks(m, vals, m->inf_dz, nz, 6);
         for (int i = 0; i < m->ns; i++)
@@ -972,7 +1123,8 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
             for (int k = 0; k < nin * ng; k++) ADD(m->off_lamg + i * nin * ng + k, m->inf_dg[i * nin * ng + k]);
         }
         /* gust-lag equations: 0.5 d/dz on both end nodes, d/dg */
-        rc = fb_aero_gust_f(&m->aero, m->z, u, gl, m->g_r, m->g_dz, m->g_dg, NULL, NULL, m->msg);
+        rc = fb_aero_gust_f_ll(&m->aero, m->z, u, gl, ll, m->g_r, m->g_dz, m->g_dg, NULL, NULL, ll ? m->ll_gust : NULL,
+                               m->msg);
         if (rc) return rc;
         own_node_blocks(m, vals, m->g_dz, nz, 6, ng, m->off_geq);
         for (int i = 0; i < m->ns; i++)
@@ -989,8 +1141,8 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
             for (int k = 0; k < 6 * nsl; k++) ADD(m->off_sload + j * 6 * nsl + k, dle * m->ext_ds[j * 6 * nsl + k]);
         }
         /* stall equations: 0.5 d/dz on both end nodes, then d/dlambda, d/dg, d/ds */
-        rc = fb_aero_stall_f(&m->aero, m->z, u, lam, gl, sl, m->s_r, m->s_dz, m->s_dlam, ng ? m->s_dg : NULL, m->s_ds,
-                             NULL, NULL, m->msg);
+        rc = fb_aero_stall_f_ll(&m->aero, m->z, u, lam, gl, sl, ll, m->s_r, m->s_dz, m->s_dlam, ng ? m->s_dg : NULL,
+                                m->s_ds, NULL, NULL, ll ? m->ll_stall : NULL, m->msg);
         if (rc) return rc;
         node_blocks(m, vals, m->s_dz, nz, 6, nsl, sw, m->off_seq, bl, m->nbl);
         for (int j = 0; j < m->nbl; j++)
@@ -1000,6 +1152,10 @@ int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals)
                 for (int k = 0; k < ng; k++) ADD(row + nin + k, m->s_dg[(j * nsl + q) * ng + k]);
                 for (int k = 0; k < nsl; k++) ADD(row + nin + ng + k, m->s_ds[(j * nsl + q) * nsl + k]);
             }
+    }
+    if (m->nll) {
+        rc = ll_jac(m, x, u, lam, gl, sl, ll, vals);
+        if (rc) return rc;
     }
     return check_out(m, vals, m->nnz, "dR/dx");
 }
@@ -1118,6 +1274,7 @@ int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const d
         const double *lam = m->ns ? x + 12 * ne + (size_t)nw * nn : NULL;
         const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
         const double *sl = m->nbl ? lam + (size_t)m->ns * (m->nin + m->ng) : NULL;
+        const double *ll = m->nll ? x + nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
         fb_aero_loads_jac aj;
         memset(&aj, 0, sizeof aj);
         aj.drho = m->du_rho;
@@ -1125,7 +1282,8 @@ int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const d
         aj.dctrl = m->du_ctrl;
         aj.strip_dwind = m->du_swind;
         aj.fus_dwind = m->du_fwind;
-        if ((rc = fb_aero_element_loads_s(a, m->z, u, lam, gl, sl, m->ext, &aj, NULL, NULL, m->msg))) return rc;
+        if ((rc = fb_aero_element_loads_ll(a, m->z, u, lam, gl, sl, ll, m->ext, &aj, NULL, NULL, NULL, NULL, m->msg)))
+            return rc;
         for (int e = 0; e < ne; e++)
             for (int i = 0; i < 6; i++) {
                 const int row = e * nz + i;
@@ -1168,7 +1326,8 @@ int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const d
         const int eq0 = node0 + 6 * nn + 3 * nd; /* first inflow equation */
         const int nin = m->nin, ng = m->ng, nsl = m->nsl;
         if (m->ns) {
-            if ((rc = fb_aero_inflow_f_g(a, m->z, u, lam, gl, m->inf_r, NULL, NULL, m->du_iw, m->du_is, NULL, m->msg)))
+            if ((rc = fb_aero_inflow_f_ll(a, m->z, u, lam, gl, ll, m->inf_r, NULL, NULL, m->du_iw, m->du_is, NULL, NULL,
+                                          m->msg)))
                 return rc;
             for (int i = 0; i < m->ns; i++)
                 for (int q = 0; q < nin; q++)
@@ -1179,7 +1338,8 @@ int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const d
                     }
         }
         if (ng) {
-            if ((rc = fb_aero_gust_f(a, m->z, u, gl, m->g_r, NULL, NULL, m->du_gw, m->du_gs, m->msg))) return rc;
+            if ((rc = fb_aero_gust_f_ll(a, m->z, u, gl, ll, m->g_r, NULL, NULL, m->du_gw, m->du_gs, NULL, m->msg)))
+                return rc;
             for (int i = 0; i < m->ns; i++)
                 for (int q = 0; q < ng; q++)
                     for (int k = 0; k < 3; k++) {
@@ -1189,8 +1349,8 @@ int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const d
                     }
         }
         if (m->nbl) {
-            if ((rc = fb_aero_stall_f(a, m->z, u, lam, gl, sl, m->s_r, NULL, NULL, NULL, NULL, m->du_bw, m->du_bs,
-                                      m->msg)))
+            if ((rc = fb_aero_stall_f_ll(a, m->z, u, lam, gl, sl, ll, m->s_r, NULL, NULL, NULL, NULL, m->du_bw, m->du_bs,
+                                         NULL, m->msg)))
                 return rc;
             for (int j = 0; j < m->nbl; j++)
                 for (int q = 0; q < nsl; q++)
@@ -1199,6 +1359,20 @@ int fb_model_input_jac(fb_model *m, const double *xdot, const double *x, const d
                         COL(u_wind + k)[row] += m->du_bw[(j * nsl + q) * 3 + k];
                         COL(ust + 3 * (sst + a->stall_strips[j]) + k)[row] += m->du_bs[(j * nsl + q) * 3 + k];
                     }
+        }
+        if (m->nll) { /* the circulation equations: Gamma_KJ by the winds and the controls */
+            if ((rc = fb_aero_circulation_f(a, m->z, u, lam, gl, sl, ll, m->c_r, NULL, NULL, NULL, NULL, NULL, m->du_cw,
+                                            m->du_cs, nc ? m->du_cc : NULL, m->msg)))
+                return rc;
+            const int row0 = nx - FB_LL_UNKNOWNS * m->nll;
+            for (int j = 0; j < m->nll; j++) {
+                const int row = row0 + FB_LL_UNKNOWNS * j;
+                for (int k = 0; k < 3; k++) {
+                    COL(u_wind + k)[row] += m->du_cw[3 * j + k];
+                    COL(ust + 3 * (sst + j) + k)[row] += m->du_cs[3 * j + k];
+                }
+                for (int c = 0; c < nc; c++) COL(u_ctrl + c)[row] += m->du_cc[(size_t)j * nc + c];
+            }
         }
         int moving = 0;
         for (int i = 0; i < nx && !moving; i++) moving = xdot[i] != 0.0;
@@ -1230,6 +1404,31 @@ int fb_model_reaction(fb_model *m, const double *x, const double *u, double *rea
     return check_out(m, reaction, 6, "the reaction");
 }
 
+/* ------------------------------------------------------------------ the lifting line's step hold */
+int fb_model_hold_ll(fb_model *m, const double *x, const double *u)
+{
+    if (!m || !x || !u) return FB_ERR_INPUT;
+    if (!m->nll) return FB_OK;
+    int rc = check_u(m, u);
+    if (rc) return rc;
+    element_ends(m, x, u);
+    fb_ll_geometry(&m->ll, x, m->z, u);
+    fb_ll_quantize(&m->ll, m->ll_quantum);
+    if (!m->ll_keyed || !fb_ll_key_equal(&m->ll, m->ll_key)) {
+        if ((rc = fb_ll_influence_of_geometry(&m->ll, m->hW, m->hN))) return rc;
+        fb_ll_key_store(&m->ll, m->ll_key);
+        m->ll_keyed = 1;
+    }
+    m->ll_held = 1;
+    return FB_OK;
+}
+
+void fb_model_release_ll(fb_model *m)
+{
+    if (!m) return;
+    m->ll_held = 0;
+}
+
 /* ------------------------------------------------------------------ the DAE */
 static int dae_f(void *ctx, const double *x, const double *u, double *out)
 {
@@ -1246,16 +1445,32 @@ static int dae_rate(void *ctx, const double *u, double *vals)
     return fb_model_rate((fb_model *)ctx, u, vals);
 }
 
+static int dae_begin(void *ctx, const double *x, const double *u)
+{
+    return fb_model_hold_ll((fb_model *)ctx, x, u);
+}
+
+static void dae_end(void *ctx)
+{
+    fb_model_release_ll((fb_model *)ctx);
+}
+
 fb_dae *fb_model_dae(fb_model *m)
 {
     if (!m) return NULL;
     m->dae.f = dae_f;
     m->dae.jac = dae_jac;
     m->dae.rate = dae_rate;
+    m->dae.n_border = m->nll;
+    m->dae.border = m->nll ? m->border : NULL;
+    m->dae.begin_step = m->nll ? dae_begin : NULL;
+    m->dae.end_step = m->nll ? dae_end : NULL;
     return &m->dae;
 }
 
 int fb_model_n(const fb_model *m) { return m ? m->nx : 0; }
+int fb_model_n_border(const fb_model *m) { return m ? m->nll : 0; }
+const int *fb_model_border(const fb_model *m) { return m && m->nll ? m->border : NULL; }
 int fb_model_nu(const fb_model *m) { return m ? m->nu : 0; }
 int fb_model_nnz(const fb_model *m) { return m ? m->nnz : 0; }
 const int *fb_model_colptr(const fb_model *m) { return m ? m->colptr : NULL; }
@@ -1276,7 +1491,8 @@ int fb_model_angles(fb_model *m, const double *x, const double *u, double *alpha
     element_ends(m, x, u);
     const double *lam = m->ns ? x + 12 * m->ne + (size_t)m->nw * m->nn : NULL;
     const double *gl = m->ng ? lam + (size_t)m->ns * m->nin : NULL;
-    if (m->ans && alpha_strips && (rc = fb_aero_strip_angles(&m->aero, m->z, u, lam, gl, alpha_strips, m->msg)))
+    const double *ll = m->nll ? x + m->nx - (size_t)FB_LL_UNKNOWNS * m->nll : NULL;
+    if (m->ans && alpha_strips && (rc = fb_aero_strip_angles_ll(&m->aero, m->z, u, lam, gl, ll, alpha_strips, m->msg)))
         return rc;
     if (m->nr && alpha_rigid) {
         split_nodes(m, x);

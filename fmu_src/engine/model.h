@@ -35,6 +35,17 @@ FB_NODISCARD int fb_model_f(fb_model *m, const double *x, const double *u, doubl
 FB_NODISCARD int fb_model_jac(fb_model *m, const double *x, const double *u, double *vals);
 /* E(u) = dR/dxdot -> vals[nnz] in the CSC pattern. */
 FB_NODISCARD int fb_model_rate(fb_model *m, const double *u, double *vals);
+/* The lifting line (as ReferenceSystem.hold_lifting_line / release_lifting_line): hold its influence
+ * coefficients at those of the geometry of x (rounded to 'll.quantum'; recomputed only when the
+ * rounded geometry changes) until the release; f and dR/dx use them meanwhile.  The stepper calls
+ * both around each attempt of a step through fb_dae's begin_step / end_step.  Nothing without the
+ * lifting line. */
+FB_NODISCARD int fb_model_hold_ll(fb_model *m, const double *x, const double *u);
+/* The lifting line's circulations: their count (0 without) and their indices (unknowns and the
+ * equations of the same index; NULL without), the dense border of the solvers (border.h). */
+int fb_model_n_border(const fb_model *m);
+const int *fb_model_border(const fb_model *m);
+void fb_model_release_ll(fb_model *m);
 
 /* dR/du at (xdot, x, u) -> J[n * nu], column-major (column k: the derivative by u[k]), as
  * flexbeam.System.input_jacobian: the gravity factor, the applied loads, thrust, and with
