@@ -1,0 +1,60 @@
+"""Sphinx configuration of flexbeam's documentation site.
+
+Built by ``.ci/run`` (its third command) with warnings as errors::
+
+    python -m sphinx -W --keep-going -b html docs out/site
+
+Sphinx rather than MkDocs because the API reference comes from the numpydoc docstrings that
+tests/test_docstrings.py enforces (autodoc + numpydoc), the pages stay Markdown (myst-parser,
+through myst-nb) and the notebooks are rendered from their stored outputs by myst-nb without a
+kernel or a pandoc binary.  Nothing is executed: the build takes seconds.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))          # cosim and flexbeam from this checkout
+
+import flexbeam  # noqa: E402
+
+project = "flexbeam"
+author = "the flexbeam developers"
+copyright = "the flexbeam developers, MIT licence"
+version = release = flexbeam.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+    "numpydoc",
+    "myst_nb",
+]
+source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
+root_doc = "index"
+# the figure generators, their data and the scripts are not pages
+exclude_patterns = ["_build", "scripts", "notebooks/README.md", "figures/*.json", "**/.ipynb_checkpoints"]
+
+# Notebooks: their stored outputs, never executed (the test suite executes them)
+nb_execution_mode = "off"
+nb_merge_streams = True
+myst_enable_extensions = ["dollarmath", "colon_fence"]
+myst_heading_anchors = 3
+
+# API reference: the docstrings as written (numpydoc), members listed by the pages
+autodoc_member_order = "bysource"
+autodoc_typehints = "none"          # the numpydoc Parameters sections state types and units
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+
+html_theme = "furo"
+html_title = f"flexbeam {release}"
+html_static_path: list[str] = []
+
+# docstrings write |lambda| and |beta| for magnitudes: literal text, not substitutions
+rst_prolog = """
+.. |lambda| replace:: \\|lambda\\|
+.. |beta| replace:: \\|beta\\|
+"""
