@@ -34,7 +34,7 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
 root_doc = "index"
 # the figure generators, their data and the scripts are not pages
-exclude_patterns = ["_build", "scripts", "notebooks/README.md", "figures/*.json", "**/.ipynb_checkpoints"]
+exclude_patterns = ["_build", "_generated", "scripts", "notebooks/README.md", "figures/*.json", "**/.ipynb_checkpoints"]
 
 # Notebooks: their stored outputs, never executed (the test suite executes them)
 nb_execution_mode = "off"
@@ -58,3 +58,46 @@ rst_prolog = """
 .. |lambda| replace:: \\|lambda\\|
 .. |beta| replace:: \\|beta\\|
 """
+
+
+def _command_help(main, argv: list[str]) -> str:
+    """What ``main(argv)`` prints for ``--help`` (argparse exits after printing)."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+        try:
+            main(argv)
+        except SystemExit:
+            pass
+    return buf.getvalue().rstrip()
+
+
+def _write_command_help(app) -> None:
+    """docs/_generated/commands.md: every command's ``--help`` from the installed parsers, so the
+    Commands page cannot drift from the command line (generated at each build, not committed)."""
+    import os
+    import re
+
+    from cosim.__main__ import main as cosim_main
+    from flexbeam.cli import main as flexbeam_main
+
+    os.environ["COLUMNS"] = "100"          # argparse's wrapping width, the same on every machine
+    top = _command_help(flexbeam_main, ["--help"])
+    commands = re.search(r"\{([a-z_,-]+)\}", top).group(1).split(",")
+    parts = ["## flexbeam", "", "```text", top, "```", ""]
+    for cmd in commands:
+        argv = [cmd, "build"] if cmd == "fmu" else [cmd]
+        parts += [f"## flexbeam {' '.join(argv)}", "", "```text", _command_help(flexbeam_main, argv + ["--help"]),
+                  "```", ""]
+    parts += ["## cosim run", "", "```text", _command_help(cosim_main, ["run", "--help"]), "```", ""]
+    out = Path(app.srcdir) / "_generated" / "commands.md"
+    out.parent.mkdir(exist_ok=True)
+    text = "\n".join(parts)
+    if not out.exists() or out.read_text() != text:   # unchanged: no rebuild of the page
+        out.write_text(text)
+
+
+def setup(app):
+    app.connect("builder-inited", _write_command_help)
