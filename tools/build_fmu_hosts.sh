@@ -5,7 +5,7 @@
 #   * OMSimulator (OpenModelica/OMSimulator with its 3rdParty submodule): FMI 2.0 and 3.0 CS;
 #   * fmusim 0.0.39 (modelica/Reference-FMUs): FMI 2.0 and 3.0;  * PyFMI 2.5 (PYFMI=1).
 # Not run by CI (here, on 2 cores: FMI Library ~1 min, OMSimulator ~5 min).
-# Results are recorded in fmu_src/README.md,
+# Results are recorded in docs/fmu.md (Checked with),
 # section "Checked with".
 #
 # Usage:  tools/build_fmu_hosts.sh [HOSTS_DIR]        (default /work/hosts)
@@ -25,7 +25,7 @@ SRC_CHECKER=${SRC_CHECKER:-https://github.com/modelica-tools/FMUComplianceChecke
 SRC_FMIL=${SRC_FMIL:-https://github.com/modelon-community/fmi-library.git}
 SRC_OMS=${SRC_OMS:-https://github.com/OpenModelica/OMSimulator.git}
 SRC_OMS3RD=${SRC_OMS3RD:-https://github.com/OpenModelica/OMSimulator-3rdParty.git}
-# The versions recorded in fmu_src/README.md.
+# The versions recorded in docs/fmu.md (Checked with).
 CHECKER_COMMIT=c704b98           # master, 2023 (development discontinued upstream)
 FMIL_TAG=2.0.3
 OMS_COMMIT=b3cd4589              # v3.0.0-111, "Update 3rdParty (#1532)", 2025-11-03

@@ -1,6 +1,6 @@
 """Aerodynamic, propulsion, control and flight tables of the aircraft file.
 
-Schema (SI units, angles in rad; see README for the full description)::
+Schema (SI units, angles in rad; see docs/aircraft_file.md for the full description)::
 
     [airfoils.NAME]     Cl_alpha_1_rad?, Cl0?, Cd0?, Cm0?, Cm_alpha_1_rad?, alpha_stall_rad?
                         or a table: data = "BUILTIN" | alpha_rad, Cl, Cd, Cm? (arrays)

@@ -7,7 +7,7 @@ both check the description strictly and return a validated
 offending key (``key``, e.g. ``members[1].points_m`` or ``sections.wing.GJ_Nm2``) and what
 to do about it (``hint``).  Unknown keys are errors, with the closest allowed key suggested.
 
-Schema in brief (SI units; the README gives the full schema)::
+Schema in brief (SI units; docs/aircraft_file.md gives the full schema)::
 
     [aircraft]          name, description?, gravity_m_s2? = [gx, gy, gz], mass_lumping? (0..1)
     [sections.NAME]     GJ_Nm2, EI2_Nm2, EI3_Nm2, mass_per_length_kg_m, EA_N?, GA2_N?, GA3_N?,
@@ -388,8 +388,8 @@ def parse_aircraft(data: dict, source: str = PYTHON_SOURCE) -> Aircraft:
     Parameters
     ----------
     data : dict
-        The document, as returned by :func:`tomllib.load` (see the module docstring and the
-        README for the schema).
+        The document, as returned by :func:`tomllib.load` (see the module docstring and
+        docs/aircraft_file.md for the schema).
     source : str, optional
         Where the document came from; used as the ``source`` of errors and of the result.
 
@@ -418,7 +418,7 @@ def load_aircraft(path: str | os.PathLike) -> Aircraft:
     Parameters
     ----------
     path : str or path-like
-        The TOML file (UTF-8).  See the module docstring and the README for the schema.
+        The TOML file (UTF-8).  See the module docstring and docs/aircraft_file.md for the schema.
 
     Returns
     -------

@@ -222,7 +222,7 @@ def test_steps_equal_simulate_on_the_native_engine(built, version, reference, tm
 
 @pytest.mark.parametrize("version", VERSIONS)
 def test_fmpy_simulate_from_another_folder_saves_a_result(built, version, tmp_path):
-    """The README's command line: `fmpy simulate` prints or saves a result."""
+    """The FMU page's command line (docs/fmu.md): `fmpy simulate` prints or saves a result."""
     out = tmp_path / "result.csv"
     cmd = [sys.executable, "-m", "fmpy", "simulate", str(built.fmu("flying_wing", version)),
            "--stop-time", "0.5", "--output-interval", "0.1", "--output-file", str(out)]

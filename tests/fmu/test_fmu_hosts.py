@@ -1,4 +1,4 @@
-"""Regressions for what independent FMI hosts found in the native FMUs (fmu_src/README.md,
+"""Regressions for what independent FMI hosts found in the native FMUs (docs/fmu.md,
 "Checked with": the FMU Compliance Checker, OMSimulator, fmusim and PyFMI, built by
 tools/build_fmu_hosts.sh).  Those hosts are not needed here: each test replays the host's
 calls through fmpy (fmusim's state-file sequence also runs in the C host, test_c_host.py).

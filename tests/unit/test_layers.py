@@ -1,9 +1,9 @@
 """flexbeam's imports run down its layers: no module imports a layer above its own.
 
-The layers, bottom up (README, Layout): errors, io, model, structure, aero, system (the set-up
+The layers, bottom up (docs/development.md, Layout): errors, io, model, structure, aero, system (the set-up
 and the numpy reference), engine (the one binding to the compiled engine), analysis,
 timedomain, fmu, linear, then the executors campaign, sweep and cli.  Every ``import`` of every
-module counts, deferred ones inside functions too.  The exceptions are the ones the README
+module counts, deferred ones inside functions too.  The exceptions are the ones docs/development.md
 names: the aircraft dataclasses hold their aerodynamic description (model/aircraft.py imports
 aero/data.py, model/config.py the aerodynamics reader), the aircraft file's node places by
 fraction or position and the root angle use the mesh's own node placement
