@@ -85,7 +85,12 @@ def _write_command_help(app) -> None:
 
     os.environ["COLUMNS"] = "100"          # argparse's wrapping width, the same on every machine
     top = _command_help(flexbeam_main, ["--help"])
-    commands = re.search(r"\{([a-z_,-]+)\}", top).group(1).split(",")
+    # the sub-commands: listed as {a,b,...} or, under a COMMAND metavar, one per indented line
+    braces = re.search(r"\{([a-z_,-]+)\}", top)
+    positional = top.split("positional arguments:", 1)[1].split("\n\n", 1)[0]
+    commands = braces.group(1).split(",") if braces else re.findall(r"^ {4}([a-z][a-z_-]*)\s", positional, flags=re.M)
+    if not commands:
+        raise RuntimeError(f"no sub-command found in `flexbeam --help`:\n{top}")
     parts = ["## flexbeam", "", "```text", top, "```", ""]
     for cmd in commands:
         argv = [cmd, "build"] if cmd == "fmu" else [cmd]
