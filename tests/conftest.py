@@ -2,6 +2,7 @@
 the FMU and co-simulation tests share (built once per session)."""
 from __future__ import annotations
 
+import subprocess
 import zipfile
 from pathlib import Path
 
@@ -102,3 +103,102 @@ def cosim_fmu(tmp_path_factory):
     from cosim.master import fmu_for
 
     return fmu_for(_EXAMPLES / "flying_wing.toml", cache_dir=tmp_path_factory.mktemp("cosim_fmu"))
+
+
+# ----------------------------------------------------------------------------- sanitized FMUs
+# The C hosts' FMUs: a built FMU copied (into a folder whose path has spaces) with its binary
+# compiled again from its own sources/ with AddressSanitizer, UBSan and float-cast-overflow (an
+# instrumented host needs instrumented libraries to check them).  FMUs of one FMI version carry
+# the same C sources but for include/fb_prefix.h (the model identifier, which in a shared library
+# names only hidden symbols): one instrumented build per version serves them all.
+SANITIZE = ["-fsanitize=address,undefined,float-cast-overflow", "-fno-omit-frame-pointer",
+            "-fno-sanitize-recover=all", "-g", "-O1"]
+
+
+class Sanitized:
+    """``copy(name, version)`` -> (folder, model identifier, token) of a sanitized copy."""
+
+    def __init__(self, built: Built, root: Path):
+        self.built, self.root = built, root
+        self._copies, self._binaries, self._objects = {}, {}, {}
+        (root / "objects").mkdir()
+
+    def _compile(self, sources: Path, version: int, out: Path) -> None:
+        """The binary from the sources' objects, each compiled once per session (the engine's and
+        fmi_common's serve both FMI versions), two compilers at a time."""
+        import hashlib
+
+        from flexbeam.fmu.build import source_files
+
+        from flexbeam.engine.build import compiler
+
+        cc = compiler().split()
+        inc = sources / "include" / f"fmi{version}"
+        jobs, objects = [], []
+        for rel in source_files(version):
+            src = sources / rel
+            key = hashlib.sha256(src.read_bytes() + rel.encode()).hexdigest()[:16]
+            obj = self.root / "objects" / f"{Path(rel).stem}-{key}.o"
+            objects.append(obj)
+            if key not in self._objects:
+                self._objects[key] = obj
+                jobs.append([*cc, "-c", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror",
+                             f"-DFMI{version}_OVERRIDE_FUNCTION_PREFIX", *SANITIZE, f"-I{inc}", str(src), "-o",
+                             str(obj)])
+        for k in range(0, len(jobs), 2):
+            procs = [subprocess.Popen(j, stderr=subprocess.PIPE, text=True) for j in jobs[k:k + 2]]
+            for j, proc in zip(jobs[k:k + 2], procs):
+                err = proc.communicate()[1]
+                assert proc.returncode == 0, f"{' '.join(j)}: {err}"
+        subprocess.run([*cc, "-shared", *SANITIZE, *map(str, objects), "-o", str(out), "-lm"], check=True)
+
+    def copy(self, name: str, version: int):
+        import re
+        import shutil
+
+        key = (name, version)
+        if key not in self._copies:
+            dest = self.root / f"{name} v{version}"
+            shutil.copytree(self.built.unzipped(name, version), dest)
+            md = (dest / "modelDescription.xml").read_text()
+            ident = re.search(r'<CoSimulation[^>]*modelIdentifier="([^"]+)"', md).group(1)
+            token = re.search(r'(?:guid|instantiationToken)="([^"]+)"', md).group(1)
+            binary = next(p for p in (dest / "binaries").rglob("*.so"))
+            sources = tuple((p.relative_to(dest).as_posix(), p.read_bytes())
+                            for p in sorted((dest / "sources").rglob("*.[ch]")) if p.name != "fb_prefix.h")
+            if sources in self._binaries:
+                shutil.copyfile(self._binaries[sources], binary)
+            else:
+                self._compile(dest / "sources", version, binary)
+                self._binaries[sources] = binary
+            self._copies[key] = (dest, ident, token)
+        return self._copies[key]
+
+    def builds(self) -> int:
+        """How many instrumented binaries were compiled."""
+        return len(self._binaries)
+
+    flags = tuple(SANITIZE)  #: the flags of the binaries (an instrumented host uses them too)
+
+    @staticmethod
+    def env(**extra) -> dict:
+        """The environment of an instrumented host: leaks detected, UBSan stops at the first report."""
+        import os
+
+        env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
+        env["ASAN_OPTIONS"] = "detect_leaks=1:abort_on_error=0:exitcode=23"
+        env["UBSAN_OPTIONS"] = "print_stacktrace=1:halt_on_error=1"
+        env.update(extra)
+        return env
+
+
+@pytest.fixture(scope="session")
+def sanitized(built, tmp_path_factory):
+    import shutil
+    import sys
+
+    if not sys.platform.startswith("linux") or shutil.which("gcc") is None:
+        pytest.skip("needs Linux and gcc with the sanitizers")
+    root = tmp_path_factory.mktemp("sanitized") / "host dir"
+    root.mkdir()
+    return Sanitized(built, root)

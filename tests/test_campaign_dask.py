@@ -12,7 +12,7 @@ distributed = pytest.importorskip("distributed")
 
 from flexbeam.campaign import run_campaign  # noqa: E402
 
-from test_campaign import ROOT, read_cases, small_campaign  # noqa: E402  (tests/ is on sys.path)
+from test_campaign import ROOT, SMALL, read_cases, small_campaign  # noqa: E402  (tests/ is on sys.path)
 
 TIMEOUT_S = 240.0  # whole-campaign limit: the tests fail instead of hanging
 
@@ -134,3 +134,95 @@ def test_maneuver_campaign_on_the_cluster_equals_serial(client, tmp_path):
     assert not a.failed and not b.failed and len(b.computed) == 8
     assert read_cases(tmp_path / "dask") == read_cases(tmp_path / "serial")
     assert (tmp_path / "dask" / "envelope.csv").read_bytes() == (tmp_path / "serial" / "envelope.csv").read_bytes()
+
+
+# ----------------------------------------------------------------------------- TLS
+# the tests' small campaign cut to one speed and one gust length: 2 cases
+TINY = SMALL.replace("airspeed_m_s = [18.0, 22.0]", "airspeed_m_s = [20.0]").replace(
+    "gradient_lengths_m = [9.0, 15.0, 25.0]", "gradient_lengths_m = [15.0]")
+
+
+def _certificates(d):
+    """A CA and a certificate it signed (for localhost), made with openssl; the security file."""
+    import shutil
+    import subprocess
+
+    if shutil.which("openssl") is None:
+        pytest.skip("needs openssl to make the certificates")
+
+    def ssl(*args):
+        subprocess.run(["openssl", *args], cwd=d, check=True, capture_output=True)
+
+    ssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", "ca-key.pem", "-out", "ca.pem", "-days", "2",
+        "-subj", "/CN=flexbeam test CA")
+    ssl("req", "-newkey", "rsa:2048", "-nodes", "-keyout", "key.pem", "-out", "req.pem", "-subj", "/CN=localhost")
+    (d / "ext.cnf").write_text("subjectAltName = DNS:localhost, IP:127.0.0.1\n")
+    ssl("x509", "-req", "-in", "req.pem", "-CA", "ca.pem", "-CAkey", "ca-key.pem", "-CAcreateserial", "-out",
+        "cert.pem", "-days", "2", "-extfile", "ext.cnf")
+    (d / "tls.toml").write_text('[tls]\nca_file = "ca.pem"\ncert = "cert.pem"\nkey = "key.pem"\n')
+    return d / "tls.toml"
+
+
+@pytest.mark.slow  # a TLS cluster of its own: ~15 s on 2 idle cores
+def test_campaign_over_tls_with_self_signed_certificates(tmp_path):
+    """Issue 26 Build 7: `flexbeam campaign ... --scheduler tls://... --security FILE` on a
+    LocalCluster that speaks TLS only, with certificates signed by a throw-away CA: the results
+    equal the serial run's; a client with a certificate of another CA, or over tcp://, is refused."""
+    from flexbeam.campaign.cli import main
+    from flexbeam.campaign.executor import security
+
+    toml = _certificates(tmp_path)
+    sec = security(toml)
+    assert "= [20.0]" in TINY and "= [15.0]" in TINY  # (both lines were replaced)
+    path = small_campaign(tmp_path, TINY, "tiny.toml")
+    serial = run_campaign(path, tmp_path / "serial", progress=False, plots=False)
+    assert len(serial.computed) == 2 and not serial.failed
+    env = {"PYTHONPATH": os.pathsep.join([str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
+                                                         if p]),
+           "OPENBLAS_NUM_THREADS": "1"}
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       protocol="tls://", security=sec, env=env, death_timeout=60)
+    try:
+        address = cluster.scheduler_address
+        assert address.startswith("tls://")
+        with distributed.Client(address, security=sec, timeout=60) as c:
+            c.wait_for_workers(1, timeout=120)
+            c.register_plugin(_ThisCheckout(str(ROOT)))
+        rc = main([str(path), "--out", str(tmp_path / "tls"), "--scheduler", address, "--security", str(toml),
+                   "--no-plots", "--quiet"])
+        assert rc == 0
+        assert read_cases(tmp_path / "tls") == read_cases(tmp_path / "serial")
+        other = tmp_path / "other CA"
+        other.mkdir()
+        stranger = security(_certificates(other))  # a certificate the cluster's CA did not sign
+        for addr, s in ((address, stranger), (address.replace("tls://", "tcp://"), None)):
+            with pytest.raises((OSError, TimeoutError)):
+                distributed.Client(addr, security=s, timeout=3)
+        assert main([str(path), "--out", str(tmp_path / "x"), "--scheduler", address.replace("tls://", "tcp://"),
+                     "--security", str(toml), "--quiet"]) == 2  # TLS settings with a tcp:// address: bad input
+    finally:
+        cluster.close(timeout=30)
+
+
+def test_security_settings_are_checked(tmp_path):
+    """Refused with the file and key: a missing [tls] table or file, an unknown key; TLS settings
+    with a tcp:// address; a tls:// address with neither a file nor Dask's TLS configuration."""
+    import dask
+
+    from flexbeam.campaign.executor import dask_client, security
+    from flexbeam.errors import ConfigError
+
+    f = tmp_path / "tls.toml"
+    for text, match in (("", "needs a \\[tls\\] table"), ('[tls]\nca_file = "ca.pem"\ncert = "c.pem"\n', "no such file"),
+                        ('[tls]\nca_file = "a"\ncert = "b"\nverify = false\n', "unknown keys")):
+        f.write_text(text)
+        with pytest.raises(ConfigError, match=match) as err:
+            security(f)
+        assert "tls.toml" in str(err.value)
+    with pytest.raises(ConfigError, match="for a tls:// scheduler"):
+        with dask_client(scheduler="tcp://127.0.0.1:1", security_file=f):
+            pass
+    with dask.config.set({"distributed.comm.tls.ca-file": None}):
+        with pytest.raises(ConfigError, match="needs certificates"):
+            with dask_client(scheduler="tls://127.0.0.1:1"):
+                pass

@@ -133,7 +133,7 @@ SIGNATURES: dict = {
     "fb_data_free": (None, [_DATA]),
     "fb_fnv1a": (ct.c_uint64, [_s, _z]),
     # the residual (model.c)
-    "fb_model_open": (_i, [_DATA, ct.POINTER(_vp), _s]),
+    "fb_model_create": (_i, [_DATA, ct.POINTER(_vp), _s]),
     "fb_model_free": (None, [_vp]),
     "fb_model_f": (_i, [_vp, F64, F64, F64]),
     "fb_model_jac": (_i, [_vp, F64, F64, F64]),
@@ -163,7 +163,7 @@ SIGNATURES: dict = {
     "fb_trim_solve_from": (_i, [_vp, F64, _d, _d, _d, F64, F64, _i, _d, _i, F64, F64, _s]),
     "fb_trim_n_unknowns": (_i, [_vp]),
     # the engine (engine.c)
-    "fb_engine_create": (_vp, [_s, _z, _s]),
+    "fb_engine_create": (_i, [_s, _z, ct.POINTER(_vp), _s]),
     "fb_engine_free": (None, [_vp]),
     "fb_engine_message": (_s, [_vp]),
     "fb_engine_n_inputs": (_i, [_vp]), "fb_engine_n_outputs": (_i, [_vp]),
@@ -174,7 +174,7 @@ SIGNATURES: dict = {
     "fb_engine_set_input": (_i, [_vp, _i, _d]), "fb_engine_get_input": (_d, [_vp, _i]),
     "fb_engine_set_gust": (_i, [_vp, _d, _d, _d, F64]),
     "fb_engine_set_gust_field": (_i, [_vp, _d, _d, _d, F64]),
-    "fb_engine_clear_gust": (None, [_vp]),
+    "fb_engine_clear_gust": (_i, [_vp]),
     "fb_engine_step": (_i, [_vp, _d, _i]), "fb_engine_time": (_d, [_vp]),
     "fb_engine_outputs": (_i, [_vp, F64]),
     "fb_engine_n_unknowns": (_i, [_vp]), "fb_engine_x": (F64, [_vp]), "fb_engine_xdot": (F64, [_vp]),

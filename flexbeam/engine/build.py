@@ -22,9 +22,11 @@ from pathlib import Path
 import fmu_src
 
 #: The C sources: the directory of the installed ``fmu_src`` package (engine in ``engine/``,
-#: FMI wrappers in ``fmi/``).
+#: FMI wrappers in ``fmi/``, the public contract and the FMI headers in ``include/``).
 SOURCE_DIR = Path(fmu_src.__file__).resolve().parent
 ENGINE_DIR = SOURCE_DIR / "engine"
+#: The public contract header and the namespace header the sources include (fmu_src/include).
+INCLUDE_DIR = SOURCE_DIR / "include"
 #: Where a wheel carries the engine library compiled when it was built (absent in the sources).
 BUNDLED_DIR = Path(__file__).resolve().parent / "lib"
 #: Flags of the cached library (optimised, warnings on; tests add -Werror and sanitizers).
@@ -98,7 +100,7 @@ def compile_library(out: Path, flags=DEFAULT_FLAGS, extra: tuple[str, ...] = ())
 
 def _hash(extra: tuple[str, ...], cc: str) -> str:
     h = hashlib.sha256()
-    for src in sources() + sorted(ENGINE_DIR.glob("*.h")):
+    for src in sources() + sorted(ENGINE_DIR.glob("*.h")) + sorted(INCLUDE_DIR.glob("*.h")):
         h.update(src.name.encode())
         h.update(src.read_bytes())
     h.update(" ".join((*DEFAULT_FLAGS, *extra, cc)).encode())

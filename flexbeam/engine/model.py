@@ -51,11 +51,11 @@ class NativeModel:
         msg = ctypes.create_string_buffer(binding.MSG_LEN)
         if data is None:  # this process's arrays, as a table (the model copies what it reads)
             table = binding.Table(model_arrays(system))
-            rc = L.fb_model_open(ctypes.byref(table.data), ctypes.byref(handle), msg)
+            rc = L.fb_model_create(ctypes.byref(table.data), ctypes.byref(handle), msg)
         else:
             d = binding.parse(bytes(data))
             try:
-                rc = L.fb_model_open(ctypes.byref(d), ctypes.byref(handle), msg)
+                rc = L.fb_model_create(ctypes.byref(d), ctypes.byref(handle), msg)
             finally:
                 L.fb_data_free(ctypes.byref(d))
         binding.check(rc, lambda: msg.value.decode(errors="replace"))

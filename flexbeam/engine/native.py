@@ -1,4 +1,4 @@
-"""The compiled engine (``fmu_src/engine/fb_engine.h``): one aircraft, its march, named signals.
+"""The compiled engine (``fmu_src/include/fb_engine.h``): one aircraft, its march, named signals.
 
 :class:`NativeEngine` owns one ``fb_engine`` built from the model data image of
 :func:`flexbeam.engine.data.engine_image` (a System and its start state), through the one binding
@@ -68,9 +68,11 @@ class NativeEngine:
             extra = trim_arrays(system, trim) if hasattr(trim, "airspeed_m_s") else static_arrays(system, trim)
             self.image = datafile.to_bytes({**engine_arrays(system, x0, u0, **kwargs), **extra})
         msg = ct.create_string_buffer(MSG_LEN)
-        self._e = self._lib.fb_engine_create(self.image, len(self.image), msg)
-        if not self._e:
-            raise EngineError(2, f"the engine could not be created: {msg.value.decode()}")
+        e = ct.c_void_p()
+        rc = self._lib.fb_engine_create(self.image, len(self.image), ct.byref(e), msg)
+        if rc:
+            raise EngineError(rc, f"the engine could not be created: {msg.value.decode()}")
+        self._e = e.value
         L = self._lib
         self.input_names = [L.fb_engine_input_name(self._e, k).decode() for k in range(L.fb_engine_n_inputs(self._e))]
         self.output_names = [L.fb_engine_output_name(self._e, k).decode()
@@ -123,7 +125,7 @@ class NativeEngine:
 
     def clear_gust(self):
         """No gust."""
-        self._lib.fb_engine_clear_gust(self._e)
+        self._check(self._lib.fb_engine_clear_gust(self._e), "clear_gust")
 
     def step(self, dt: float, restart: bool = False):
         """Advance by ``dt`` (fb_engine_step)."""

@@ -12,9 +12,13 @@ on Windows KERNEL32 and msvcrt).  Its parts:
   (:func:`flexbeam.engine.data.engine_arrays` at the build-time trim) plus the wrapper's
   ``fmu.*`` variable table (names, kinds, limits, start values, the GUID); the aircraft file
   goes next to it as ``aircraft.toml`` for reference.
-* ``sources/``: the C sources of the binary (``engine/``, ``fmi/``), listed in the model
+* ``sources/``: the C sources of the binary (``engine/``, ``fmi/``, ``include/`` with the
+  contract header and the standard FMI headers of the version), listed in the model
   description's ``SourceFiles`` (FMI 2.0) or ``sources/buildDescription.xml`` (FMI 3.0), so an
-  importer on another platform can compile the FMU with the standard FMI headers.
+  importer on another platform can compile the FMU.  ``include/fb_prefix.h`` defines the model
+  identifier as the prefix of every external name (the FMI functions' too), so the sources of
+  several FMUs link into one program; a shared library is built with
+  ``FMI2_OVERRIDE_FUNCTION_PREFIX`` / ``FMI3_OVERRIDE_FUNCTION_PREFIX`` (the standard names).
 * ``binaries/<platform>/``: the binaries built: this machine's by default, and Windows x86-64's
   (``win64`` / ``x86_64-windows``) cross-compiled with MinGW-w64 when asked
   (:mod:`flexbeam.fmu.platforms`).
@@ -49,26 +53,38 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
+from ..engine.binding import C
 from ..engine.build import ENGINE_DIR, SOURCE_DIR
 from .platforms import Target, resolve, targets
 
 FMI_DIR = SOURCE_DIR / "fmi"
-DATA_FILE = "flexbeam_model.fbd"
+INCLUDE_DIR = SOURCE_DIR / "include"
+# the contract's constants (fmu_src/include/fb_engine.h, parsed by flexbeam.engine.binding)
+DATA_FILE = C["FB_FMU_DATA_FILE"]
 AIRCRAFT_FILE = "aircraft.toml"
-FMU_FORMAT = 1  # FB_FMU_FORMAT of fmi_common.h
-
-# variable kinds and parameter ids of fmi_common.h
-KIND = {"parameter": 0, "input": 1, "output": 2, "constant": 3, "calculatedParameter": 4}
+FMU_FORMAT = C["FB_FMU_FORMAT"]
+# variable kinds (FB_VAR_*) and parameter ids (FB_PAR_*) of the wrapper's table
+KIND = {"parameter": C["FB_VAR_PARAMETER"], "input": C["FB_VAR_INPUT"], "output": C["FB_VAR_OUTPUT"],
+        "constant": C["FB_VAR_CONSTANT"], "calculatedParameter": C["FB_VAR_TRIM"]}
+PARAM_IDS = {"internal_step_s": C["FB_PAR_INTERNAL_STEP"], "initial_altitude_m": C["FB_PAR_INITIAL_ALTITUDE"],
+             "trim_airspeed_m_s": C["FB_PAR_TRIM_AIRSPEED"], "trim_density_kg_m3": C["FB_PAR_TRIM_DENSITY"],
+             "trim_flight_path_angle_rad": C["FB_PAR_TRIM_GAMMA"], "trim_bank_angle_rad": C["FB_PAR_TRIM_BANK"],
+             "trim_load_factor": C["FB_PAR_TRIM_LOAD_FACTOR"], "trim_sideslip_rad": C["FB_PAR_TRIM_SIDESLIP"],
+             "trim_turn_at_sideslip": C["FB_PAR_TRIM_TURN_AT_SIDESLIP"]}
 # entries of the engine's trim report (fb_engine_trim) the calculated parameters read
-TRIM_REPORT = {"alpha": 0, "pitch": 1, "thrust": 2, "control": 3, "flight_path_angle": 4, "bank": 10, "roll": 11,
-               "beta": 12, "load_factor": 13, "turn_rate": 14, "p": 15, "q": 16, "r": 17, "roll_axis": 18,
-               "yaw_axis": 19}
-PARAM_IDS = {"internal_step_s": 0, "initial_altitude_m": 1, "trim_airspeed_m_s": 2, "trim_density_kg_m3": 3,
-             "trim_flight_path_angle_rad": 4, "trim_bank_angle_rad": 5, "trim_load_factor": 6, "trim_sideslip_rad": 7,
-             "trim_turn_at_sideslip": 8}
+TRIM_REPORT = {"alpha": C["FB_TRIM_ALPHA"], "pitch": C["FB_TRIM_PITCH"], "thrust": C["FB_TRIM_THRUST"],
+               "control": C["FB_TRIM_CONTROL"], "flight_path_angle": C["FB_TRIM_GAMMA"], "bank": C["FB_TRIM_BANK"],
+               "roll": C["FB_TRIM_ROLL"], "beta": C["FB_TRIM_SIDESLIP"], "load_factor": C["FB_TRIM_LOAD_FACTOR"],
+               "turn_rate": C["FB_TRIM_TURN_RATE"], "p": C["FB_TRIM_P"], "q": C["FB_TRIM_Q"], "r": C["FB_TRIM_R"],
+               "roll_axis": C["FB_TRIM_ROLL_AXIS"], "yaw_axis": C["FB_TRIM_YAW_AXIS"]}
+# the limits the model description declares
+LIMITS = {"internal_step_min": C["FB_INTERNAL_STEP_MIN"], "internal_step_max": C["FB_INTERNAL_STEP_MAX"],
+          "max_internal_steps": C["FB_MAX_INTERNAL_STEPS"], "trim_airspeed_min": C["FB_TRIM_AIRSPEED_MIN"],
+          "trim_density_min": C["FB_TRIM_DENSITY_MIN"]}
 
-# SI base-unit exponents of the units used (BaseUnit attributes, FMI 2.0 and 3.0)
+# SI base-unit exponents of the units used (BaseUnit attributes, FMI 2.0 and 3.0); "1": dimensionless
 UNITS = {
+    "1": {},
     "m": {"m": 1},
     "s": {"s": 1},
     "m/s": {"m": 1, "s": -1},
@@ -82,11 +98,10 @@ LOG_CATEGORIES = (("logStatusWarning", "Warnings"), ("logStatusError", "Errors (
                   ("logAll", "Everything else, with logging on"))
 
 
-def fmi_headers() -> Path:
-    """FMPy's folder of the standard FMI 2.0 / 3.0 headers (fmi2Functions.h, fmi3Functions.h)."""
-    import fmpy
-
-    return Path(fmpy.__file__).resolve().parent / "c-code"
+def fmi_headers(fmi_version: int) -> Path:
+    """The folder of the standard FMI headers of ``fmi_version`` (2 or 3), vendored unchanged
+    from modelica/fmi-standard with their license (``fmu_src/include/fmi2``, ``fmi3``)."""
+    return INCLUDE_DIR / f"fmi{fmi_version}"
 
 
 def platform_folder(fmi_version: int) -> tuple[str, str]:
@@ -107,12 +122,24 @@ def source_files(fmi_version: int) -> list[str]:
     return engine + ["fmi/fmi_common.c", f"fmi/fmi{fmi_version}Functions.c"]
 
 
-def _stage_sources(dest: Path) -> None:
-    for sub, src in (("engine", ENGINE_DIR), ("fmi", FMI_DIR)):
+def _stage_sources(dest: Path, fmi_version: int, model_identifier: str) -> None:
+    """The C tree of the binary into ``dest`` (an FMU's ``sources``): engine/, fmi/, include/
+    with the FMI headers of this version, and ``include/fb_prefix.h`` naming the prefix."""
+    folders = (("engine", ENGINE_DIR), ("fmi", FMI_DIR), ("include", INCLUDE_DIR),
+               (f"include/fmi{fmi_version}", fmi_headers(fmi_version)))
+    for sub, src in folders:
         (dest / sub).mkdir(parents=True, exist_ok=True)
         for f in sorted(src.iterdir()):
-            if f.suffix in (".c", ".h"):
+            if f.is_file() and (f.suffix in (".c", ".h") or f.name == "LICENSE.txt"):
                 shutil.copy2(f, dest / sub / f.name)
+    prefix = f"{model_identifier}_"
+    (dest / "include" / "fb_prefix.h").write_text(
+        "/* fb_prefix.h of this source FMU (written by the FMU builder; see fmu_src/include/fb_prefix.h):\n"
+        " * every external name gets the model identifier as its prefix. */\n"
+        "#ifndef FB_PREFIX_H\n#define FB_PREFIX_H\n"
+        f"#define FB_PREFIX {prefix}\n"
+        f"#if !defined(FMI{fmi_version}_FUNCTION_PREFIX)\n#define FMI{fmi_version}_FUNCTION_PREFIX {prefix}\n#endif\n"
+        "#endif\n")
 
 
 def variables(system, tr, internal_step_s: float) -> list[dict]:
@@ -139,20 +166,22 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
 
     ac = system.aircraft
     inf = float("inf")
-    step = dict(name="internal_step_s", causality="parameter", unit="s", start=float(internal_step_s), min=1e-9,
-                max=inf, description="Largest internal time step; a communication step is split evenly into such steps")
+    step = dict(name="internal_step_s", causality="parameter", unit="s", start=float(internal_step_s),
+                min=LIMITS["internal_step_min"], max=LIMITS["internal_step_max"],
+                description="Largest internal time step; a communication step is split evenly into such steps "
+                            f"(at most {LIMITS['max_internal_steps']} per doStep: a longer doStep is discarded)")
     if isinstance(tr, StaticResult):
         return _tunnel_variables(system, tr, step)
     v = [
         step,
         dict(name="initial_altitude_m", causality="parameter", unit="m", start=0.0, min=-inf, max=inf,
              description="Altitude at the start (offsets the altitude_m output only)"),
-        dict(name="trim_airspeed_m_s", causality="parameter", unit="m/s", start=float(tr.airspeed_m_s), min=0.0,
-             max=inf, description="Airspeed of the trim the run starts from: at initialisation the FMU trims at "
+        dict(name="trim_airspeed_m_s", causality="parameter", unit="m/s", start=float(tr.airspeed_m_s),
+             min=LIMITS["trim_airspeed_min"], max=inf, description="Airspeed of the trim the run starts from: at initialisation the FMU trims at "
                                   "this airspeed, trim_density_kg_m3 and trim_flight_path_angle_rad, starting from "
                                   "the trim computed at build time (the default); a trim that fails is an error"),
-        dict(name="trim_density_kg_m3", causality="parameter", unit="kg/m3", start=float(tr.density_kg_m3), min=0.0,
-             max=inf, description="Air density of the trim the run starts from (trimmed at initialisation); the "
+        dict(name="trim_density_kg_m3", causality="parameter", unit="kg/m3", start=float(tr.density_kg_m3),
+             min=LIMITS["trim_density_min"], max=inf, description="Air density of the trim the run starts from (trimmed at initialisation); the "
                                   "density_kg_m3 input starts at it unless set"),
     ]
     glide = system.layout.n_engines == 0
@@ -173,7 +202,7 @@ def variables(system, tr, internal_step_s: float) -> list[dict]:
         v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
                       description=s["description"]))
     for o in output_signals(system) + validity_signals(system):
-        v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
+        v.append(dict(name=o["name"], causality="output", unit=o["unit"] or "1", description=o["description"],
                       start=0.0, min=-inf, max=inf))
     # the trim's values: calculated parameters (the trim at initialisation), other controls 0
     axis_of = _single_control_axes(ac)
@@ -216,7 +245,7 @@ def _maneuver_parameters(ac) -> list[dict]:
     switch with both."""
     axes = ac.flight.axes()
     n_lat = sum(a in axes for a in ("roll", "yaw"))
-    out = [dict(name="trim_load_factor", causality="parameter", unit="", start=1.0, min=-3.0, max=10.0,
+    out = [dict(name="trim_load_factor", causality="parameter", unit="1", start=1.0, min=-3.0, max=10.0,
                 description="Load factor of the trim the run starts from: with trim_bank_angle_rad = 0, the instant "
                             "at the bottom of a pull-up (> 1) or push-over (< 1) (trimmed at initialisation)")]
     if n_lat:
@@ -231,7 +260,7 @@ def _maneuver_parameters(ac) -> list[dict]:
                      max=np.radians(80), description="Sideslip (wind from the right positive) of the trim the run "
                      "starts from: at zero bank straight flight in sideslip (its bank solved); with "
                      "trim_turn_at_sideslip = 1 the sideslip of a turn (its rate solved)"),
-                dict(name="trim_turn_at_sideslip", causality="parameter", unit="", start=0.0, min=0.0, max=1.0,
+                dict(name="trim_turn_at_sideslip", causality="parameter", unit="1", start=0.0, min=0.0, max=1.0,
                      description="0: a turn at trim_bank_angle_rad is coordinated; 1: it holds trim_sideslip_rad "
                                  "(0: a zero-sideslip turn) and its rate is solved")]
     return out
@@ -262,7 +291,8 @@ def _tunnel_variables(system, st, step: dict) -> list[dict]:
     inf = float("inf")
     airspeed = float(np.linalg.norm(st.u[system.layout.u_wind]))
     v = [step,
-         dict(name="tunnel_airspeed_m_s", causality="parameter", unit="m/s", start=airspeed, min=0.0, max=inf,
+         dict(name="tunnel_airspeed_m_s", causality="parameter", unit="m/s", start=airspeed,
+              min=LIMITS["trim_airspeed_min"], max=inf,
               description="Tunnel flow speed (along -x of the file frame) of the static aeroelastic equilibrium "
                           "the run starts from: at initialisation the FMU re-solves it at this speed, starting "
                           "from the one computed at build time (the default); a solve that fails is an error",
@@ -272,7 +302,7 @@ def _tunnel_variables(system, st, step: dict) -> list[dict]:
         v.append(dict(name=s["name"], causality="input", unit=s["unit"], start=float(s["start"]), min=lo, max=hi,
                       description=s["description"]))
     for o in output_signals(system) + validity_signals(system):  # (a clamped root's pose stays constant)
-        v.append(dict(name=o["name"], causality="output", unit=o["unit"], description=o["description"],
+        v.append(dict(name=o["name"], causality="output", unit=o["unit"] or "1", description=o["description"],
                       start=0.0, min=-inf, max=inf))
     return v
 
@@ -326,7 +356,7 @@ def model_description(fmi_version: int, table: list[dict], *, model_identifier: 
                            maxOutputDerivativeOrder="0", canRunAsynchronuously="false",
                            canBeInstantiatedOnlyOncePerProcess="false", canNotUseMemoryManagementFunctions="true",
                            canGetAndSetFMUstate="true", canSerializeFMUstate="true",
-                           providesDirectionalDerivative="true")
+                           providesDirectionalDerivative="false")
         files = ET.SubElement(cs, "SourceFiles")
         for f in source_files(2):
             ET.SubElement(files, "File", name=f)
@@ -336,7 +366,7 @@ def model_description(fmi_version: int, table: list[dict], *, model_identifier: 
                           version=version, variableNamingConvention="flat")
         ET.SubElement(root, "CoSimulation", modelIdentifier=model_identifier, needsExecutionTool="false",
                       canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="true",
-                      canSerializeFMUState="true", providesDirectionalDerivatives="true",
+                      canSerializeFMUState="true", providesDirectionalDerivatives="false",
                       providesAdjointDerivatives="false", canHandleVariableCommunicationStepSize="true",
                       hasEventMode="false", providesIntermediateUpdate="false",
                       canReturnEarlyAfterIntermediateUpdate="false", maxOutputDerivativeOrder="0")
@@ -423,6 +453,11 @@ def build_description(model_identifier: str) -> bytes:
     sfs = ET.SubElement(bc, "SourceFileSet", language="C99")
     for f in source_files(3):
         ET.SubElement(sfs, "SourceFile", name=f)
+    ET.SubElement(sfs, "PreprocessorDefinition", name="FMI3_OVERRIDE_FUNCTION_PREFIX", optional="true",
+                  description="Define to build a shared library exporting the standard names; without it every "
+                              f"external name has the prefix {model_identifier}_ (sources/include/fb_prefix.h), so "
+                              "several FMUs link into one program")
+    ET.SubElement(sfs, "IncludeDirectory", name="include/fmi3")
     ET.SubElement(bc, "Library", name="m", description="the C maths library (not needed on Windows)")
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
@@ -455,7 +490,8 @@ def compile_binary(sources_dir: Path, fmi_version: int, out: Path, extra=(), tar
     """
     target = target or targets()[0]
     files = [str(sources_dir / f) for f in source_files(fmi_version)]
-    cmd = [*target.compiler().split(), *target.flags(), *extra, f"-I{fmi_headers()}", *files, "-o", str(out), "-lm"]
+    cmd = [*target.compiler().split(), *target.flags(), f"-DFMI{fmi_version}_OVERRIDE_FUNCTION_PREFIX", *extra,
+           f"-I{sources_dir / 'include' / f'fmi{fmi_version}'}", *files, "-o", str(out), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"compiling the FMU binary for {target.fmi2} failed ({' '.join(cmd)}):\n{proc.stderr}")
@@ -580,7 +616,7 @@ def _build(aircraft_path, out_path, fmi_version, model_identifier, internal_step
     with tempfile.TemporaryDirectory(prefix="flexbeam_fmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "sources"
-        _stage_sources(src)
+        _stage_sources(src, fmi_version, ident)
         binaries = {}
         for t in builds:
             folder = t.folder(fmi_version)
