@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from ..analysis.trim import TrimResult
 from ..errors import FlexbeamError, require
@@ -542,7 +543,10 @@ class _Linearizer:
         y0 = self.outputs(table, x0, np.zeros(n), u0, 0.0)
         T, z_names, z_units, W = self.coordinates(with_alt)
         z_scale = np.abs(T.T) @ np.append(x_scale, max(tr.airspeed_m_s, 1.0)) if with_alt else np.abs(T.T) @ x_scale
-        ss = _explicit(W @ E @ T, W @ A @ T, W @ B, C @ T, D, F @ T, z_names, z_units, z_scale)
+        # W and T are nearly selections: sparse products (the same sums, without the zeros)
+        Ws, Ts = sp.csr_matrix(W), sp.csc_matrix(T)
+        Ez, Az = ((Ws @ sp.csr_matrix(M) @ Ts).toarray() for M in (E, A))
+        ss = _explicit(Ez, Az, W @ B, C @ T, D, F @ T, z_names, z_units, z_scale)
         op = {"inputs": {k: float(v) for k, v in zip(inputs, Bu.T @ u0 / np.maximum(np.sum(Bu ** 2, axis=0), 1e-300))},
               "outputs": dict(zip(outputs, map(float, y0))), "airspeed_m_s": tr.airspeed_m_s,
               "density_kg_m3": tr.density_kg_m3, "flight_path_angle_rad": tr.flight_path_angle_rad,
@@ -558,7 +562,7 @@ class _Linearizer:
                             ss_state_units=ss[5], input_names=list(inputs), input_units=in_units,
                             output_names=list(outputs), output_units=[d["unit"] or "1" for d in table],
                             operating_point=op, trim=tr)
-        return replace(model, mode_labels=self.labels(model, max_frequency))
+        return replace(model, mode_labels=self.labels(model, max_frequency, T[:n] @ ss[6][1], ss[6][0]))
 
     def output_jacobians(self, table, Bu, x_scale, with_alt):
         """dy/dx, dy/du, dy/dxdot by central differences (outputs involve the shape recovery)."""
@@ -642,15 +646,36 @@ class _Linearizer:
         W = np.vstack([W[:pos], Wr, W[pos:]])
         return T, names, units, W
 
-    def labels(self, model: LinearModel, max_frequency: float):
-        from ..analysis.stability import stability
+    def labels(self, model: LinearModel, max_frequency: float, lift, Av):
+        """Labels of the model's poles: stability's classification of the same roots.
 
-        st = stability(self.s, self.tr, max_frequency=max_frequency, n=160)
-        ref = st.eigenvalues
-        labs = [m.label for m in st.modes]
-        lam = model.poles
+        The kept subspace holds the pencil's slow roots exactly, so its eigenvectors (``Av``'s,
+        lifted to flexbeam's unknowns by ``lift``) are the stability eigenvectors of those
+        roots; they are labelled as :func:`flexbeam.stability` labels its own (the roots below
+        ``max_frequency``, upper half-plane, without the zero roots of the altitude and the
+        heading), without a second eigenvalue analysis of the full pencil."""
+        from ..analysis.stability import SPURIOUS, _labels, _participations
+
+        lam, c = np.linalg.eig(Av)
+        keep = (np.abs(lam) < max_frequency) & (lam.imag >= -1e-9 * np.maximum(np.abs(lam), 1.0)) \
+            & (np.abs(lam) > SPURIOUS)
+        lam, vec = lam[keep], lift @ c[:, keep]
+        order = np.argsort(np.abs(lam))
+        ref, vec = lam[order], vec[:, order]
+        gap = np.abs(ref[:, None] - ref[None, :])
+        np.fill_diagonal(gap, np.inf)
+        if len(ref) and gap.min() <= 1e-10 * (1.0 + np.abs(ref).max()):
+            # a repeated root (the gust-lag states of a wind input: one time constant at every
+            # strip) has no eigenvector of its own, so its label depends on the basis chosen:
+            # stability's run then labels, as it always has
+            from ..analysis.stability import stability
+
+            st = stability(self.s, self.tr, max_frequency=max_frequency, n=160)
+            ref, labs = st.eigenvalues, [m.label for m in st.modes]
+        else:
+            labs = _labels(self.s, ref, vec, _participations(self.s, self.tr, vec))
         out = []
-        for l in lam:
+        for l in model.poles:
             lc = complex(l.real, abs(l.imag))
             if len(ref):
                 i = int(np.argmin(np.abs(ref - lc)))
@@ -722,17 +747,27 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     1 / (lambda - sigma): the infinite roots of the pencil (its algebraic part) and the roots
     faster than ``fast`` (rad/s: the axial and shear roots of short elements, ~1e6 rad/s,
     which would make an explicit form ill-conditioned) sit next to zero, the flight-dynamic
-    and elastic roots away from it.  An ordered real Schur form of K separates the two groups,
-    a Sylvester equation decouples them, and the group next to zero enters with its static
-    gain (exact for the algebraic part; a residualisation with a relative error of order
-    omega / fast for the fast roots).  Why not a row/column compression of E: the
-    central-difference scheme has alternating ("checkerboard") angular velocity patterns that
-    carry no rate and are fixed only through the rates of others (index 2), a singular
-    algebraic block for a compression; and an ordered QZ of the stiff pencil fails to reorder.
+    and elastic roots away from it.  The two groups are separated and the group next to zero
+    enters with its static gain (exact for the algebraic part; a residualisation with a
+    relative error of order omega / fast for the fast roots).  Why not a row/column
+    compression of E: the central-difference scheme has alternating ("checkerboard") angular
+    velocity patterns that carry no rate and are fixed only through the rates of others
+    (index 2), a singular algebraic block for a compression; and an ordered QZ of the stiff
+    pencil fails to reorder.
+
+    The split works on the rows of E that are not zero (the equations that carry a rate):
+    with E = P^T E_r, K = X E_r where X = (A - sigma E)^-1 P^T, and every non-zero eigenvalue
+    of K is one of the m x m matrix G = E_r X (m the number of such rows, two thirds of the
+    unknowns): G w = mu w gives K (X w) = mu (X w).  An ordered real Schur form of G and a
+    Sylvester equation for its two groups give the kept invariant subspace of K (X times G's)
+    and the spectral projection onto it (left subspace [I, Y] U^T E_r); the rest of the space
+    (the null space of E_r and X times G's fast subspace) gets the static gain through
+    G's fast block alone.  The same subspaces as a Schur form of the n x n K, at a third of
+    its cost.
 
     The states are then chosen among the coordinates ``z`` themselves: the kept invariant
-    subspace is parametrised by the values of r of them (pivoted QR, in units of
-    ``z_scale``), so every state is one of flexbeam's own unknowns.
+    subspace is parametrised by the values of r of them (pivoted QR of an orthonormal basis,
+    in units of ``z_scale``), so every state is one of flexbeam's own unknowns.
     """
     dr, dc = _equilibrate(np.abs(E) + np.abs(A))
     Es, As_ = dr[:, None] * E * dc, dr[:, None] * A * dc
@@ -747,19 +782,33 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
             break
     else:  # pragma: no cover - every trial shift is (nearly) a root
         raise LinearizationError("no shift for the linear model's eigenvalue split was found")
-    K = sla.lu_solve(lu, Es)
-    KK, U, k = sla.schur(K, output="real", sort=lambda re, im: (re * re + im * im) * fast * fast > 1.0)
-    K11, K12, K22 = KK[:k, :k], KK[:k, k:], KK[k:, k:]
-    X = sla.solve_sylvester(K11, -K22, -K12) if 0 < k < n else np.zeros((k, n - k))
-    Vs, Vf = U[:, :k], U[:, :k] @ X + U[:, k:]
-    # rows: (A - sigma E) [Vs Vf] block-diagonalises the pencil (K [Vs Vf] = [Vs Vf] diag(K11, K22))
-    bb = np.linalg.solve((As_ - sigma * Es) @ np.hstack([Vs, Vf]), Bs_)
-    K11inv = np.linalg.inv(K11)
-    Av = K11inv + sigma * np.eye(k)
-    Bv = K11inv @ bb[:k]
-    static = -np.linalg.solve(np.eye(n - k) + sigma * K22, bb[k:])
+    rows = np.nonzero(np.any(Es != 0.0, axis=1))[0]
+    Er = Es[rows]
+    Pt = np.zeros((n, len(rows)))
+    Pt[rows, np.arange(len(rows))] = 1.0
+    X = sla.lu_solve(lu, Pt)  # (A - sigma E)^-1 P^T
+    G = Er @ X
+    m = G.shape[0]
+    T, U, k = sla.schur(G, output="real", sort=lambda re, im: (re * re + im * im) * fast * fast > 1.0)
+    T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
+    # G [U1, U1 Xf + U2] = [U1, U1 Xf + U2] diag(T11, T22)
+    Xf = sla.solve_sylvester(T11, -T22, -T12) if 0 < k < m else np.zeros((k, m - k))
+    Vr = X @ U[:, :k]  # K Vr = Vr T11
+    Vs, R = np.linalg.qr(Vr)  # an orthonormal basis of it: K Vs = Vs (R T11 R^-1)
+    # coefficients of (A - sigma E)^-1 B: on Vr through the left subspace [I, -Xf] U^T E_r
+    bt = sla.lu_solve(lu, Bs_)
+    g = U.T @ (Er @ bt)
+    cs = np.linalg.solve(T11, g[:k] - Xf @ g[k:])
+    # its rest w solves (I + sigma K) w = b_f; E_r w lies in G's fast subspace U [Xf; I]
+    eta = np.linalg.solve(np.eye(m - k) + sigma * T22, g[k:])
+    static = -(bt - Vr @ cs - sigma * (X @ (U[:, :k] @ (Xf @ eta) + U[:, k:] @ eta)))
+    # in the orthonormal basis: K11 = R T11 R^-1, coefficients R cs
+    T11inv = np.linalg.inv(T11)
+    Rinv = sla.solve_triangular(R, np.eye(k))
+    Av = R @ T11inv @ Rinv + sigma * np.eye(k)
+    Bv = R @ (T11inv @ cs)
     Cv = Cz @ Vs + Fz @ Vs @ Av
-    Dv = D + Cz @ Vf @ static + Fz @ Vs @ Bv
+    Dv = D + Cz @ static + Fz @ Vs @ Bv
     # states: k of the coordinates themselves
     Zp = dc[:, None] * Vs  # unscaled coordinates of the kept subspace
     _, _, piv = sla.qr((Zp / z_scale[:, None]).T, mode="economic", pivoting=True)
@@ -769,17 +818,26 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     As = Mp @ sla.lu_solve(lu, Av.T, trans=1).T
     Bs = Mp @ Bv
     Cs = sla.lu_solve(lu, Cv.T, trans=1).T
-    return As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P]
+    return As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P], (Av, Zp)
 
 
 def _equilibrate(M, sweeps: int = 6):
     """Row and column scalings (powers of two) that bring the largest entry of every row and
-    column of ``M`` near one."""
+    column of ``M`` near one (over its non-zero entries only: the same scalings as over the
+    dense matrix, since the products with powers of two are exact, at a fraction of the cost)."""
     M = np.asarray(M, float)
+    i, j = np.nonzero(M)
+    v = M[i, j]
     dr, dc = np.ones(M.shape[0]), np.ones(M.shape[1])
+
+    def largest(idx, vals, size):
+        out = np.zeros(size)
+        np.maximum.at(out, idx, vals)
+        return out
+
     for _ in range(sweeps):
-        rm = (M * dr[:, None] * dc[None, :]).max(axis=1)
+        rm = largest(i, v * dr[i] * dc[j], M.shape[0])
         dr /= np.where(rm > 0, np.exp2(np.round(np.log2(np.where(rm > 0, rm, 1.0)) / 2)), 1.0)
-        cm = (M * dr[:, None] * dc[None, :]).max(axis=0)
+        cm = largest(j, v * dr[i] * dc[j], M.shape[1])
         dc /= np.where(cm > 0, np.exp2(np.round(np.log2(np.where(cm > 0, cm, 1.0)) / 2)), 1.0)
     return dr, dc
