@@ -57,6 +57,12 @@ class NativeOutputs:
         self._n_x, self._n_u, self._N, self._E = lay.n_x, lay.n_u, m.n_nodes, m.n_elements
         self._n_q = int(arrays["out.n_quantities"])
         self._y = np.empty(self.n_out)
+        # the arguments of fb_outputs_eval live in buffers of their own with their pointers made
+        # once: a pointer per call cost more than the C evaluation (linearize calls it ~600 times)
+        self._args = {k: np.empty(n) for k, n in (("x", self._n_x), ("xdot", self._n_x), ("position", 3),
+                                                    ("quaternion", 4), ("u", self._n_u), ("gust_wind", 3))}
+        self._ptr = {k: f64(a) for k, a in self._args.items()}
+        self._ptr_y = f64(self._y)
 
     def __del__(self):
         if getattr(self, "_live", False):
@@ -96,11 +102,15 @@ class NativeOutputs:
         EngineError
             FB_ERR_NONFINITE: an output is not finite.
         """
-        x, xd = vec(x, self._n_x, "x"), vec(xdot, self._n_x, "xdot")
-        pos, q, uu = vec(position, 3, "position"), vec(quaternion, 4, "quaternion"), vec(u, self._n_u, "u")
-        gw = None if gust_wind is None else vec(gust_wind, 3, "gust_wind")
-        rc = self._lib.fb_outputs_eval(self._o, f64(x), f64(xd), f64(pos), f64(q), f64(uu),
-                                       None if gw is None else f64(gw), f64(self._y))
+        ptr = self._ptr
+        given = (("x", x), ("xdot", xdot), ("position", position), ("quaternion", quaternion), ("u", u))
+        for name, a in given + ((("gust_wind", gust_wind),) if gust_wind is not None else ()):
+            buf, a = self._args[name], np.ravel(np.asarray(a, dtype=float))
+            if a.size != buf.size:
+                raise ValueError(f"{name} has {a.size} values; expected {buf.size}")
+            buf[:] = a
+        rc = self._lib.fb_outputs_eval(self._o, ptr["x"], ptr["xdot"], ptr["position"], ptr["quaternion"], ptr["u"],
+                                       None if gust_wind is None else ptr["gust_wind"], self._ptr_y)
         if rc:
             raise EngineError(rc, "an output is not finite (fb_outputs_eval)")
         return self._y.copy()
