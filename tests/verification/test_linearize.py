@@ -264,3 +264,37 @@ def test_reduced_models_of_the_aircraft(wing):
     for j, name in enumerate(lm.output_names):
         if name in ("pitch_rad", "alpha_rad", "tip_dz_wing_m"):
             assert np.abs(g_red[j] - g_full[j]).max() <= 1e-5 * np.abs(g_full[j]).max(), name
+
+
+def _labels_by_stability(lm, tr, max_frequency=60.0):
+    """The labels as flexbeam.stability gives them to the same roots (its 160 roots nearest the
+    origin; the nearest within 1e-4 relative), how linearize labelled its poles before it
+    labelled them from its own eigenvectors."""
+    st = stability(tr.system, tr, max_frequency=max_frequency, n=160)
+    ref, labs = st.eigenvalues, [m.label for m in st.modes]
+    out = []
+    for l in lm.poles:
+        lc = complex(l.real, abs(l.imag))
+        i = int(np.argmin(np.abs(ref - lc)))
+        out.append(labs[i] if abs(ref[i] - lc) <= 1e-4 * (1 + abs(lc)) else
+                   "zero root" if abs(l) < 1e-7 else ("fast" if abs(l) > max_frequency else "unlabelled"))
+    return out
+
+
+@pytest.mark.parametrize("case", ["flying_wing", "conventional"])
+def test_pole_labels_equal_stability_labels(case):
+    """The poles' labels come from the kept subspace's own eigenvectors (stability's
+    classification applied to them); they must be exactly the labels that flexbeam.stability
+    gives the same roots (the same eigenvectors up to scale: the classification is scale-free)."""
+    ac = load_aircraft(EX / f"{case}.toml")
+    tr = trim(ac)
+    lm = linearize(ac, tr)
+    assert lm.mode_labels == _labels_by_stability(lm, tr)
+    assert "phugoid" in lm.mode_labels and "short period" in lm.mode_labels
+
+
+def test_pole_labels_with_gust_lag_states_equal_stability_labels(wing):
+    """With a wind input the gust-lag roots repeat (one time constant at every strip), so their
+    eigenvectors are not unique: those labels come from stability's run itself, unchanged."""
+    ac, tr, lm = wing
+    assert lm.mode_labels == _labels_by_stability(lm, tr)
