@@ -28,6 +28,10 @@ def sparse_eig(J, M, k: int, shift: float | complex | None = None):
     sigma = -1e-2 if shift is None else shift
     dtype = complex if np.iscomplexobj(sigma) and np.imag(sigma) != 0 else float
     lu = spla.splu((J - sigma * M).tocsc().astype(dtype))
+    # M is stored on J's pattern; without its stored zeros each product does a fifth of the work
+    # (the same sums: the dropped terms are exact zeros)
+    M = M.tocsc(copy=True)
+    M.eliminate_zeros()
     op = spla.LinearOperator((size, size), matvec=lambda v: lu.solve(np.asarray(M @ v, dtype=dtype)),
                              dtype=dtype)
     k = min(k, size - 2)

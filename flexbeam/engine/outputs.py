@@ -105,10 +105,10 @@ class NativeOutputs:
         ptr = self._ptr
         given = (("x", x), ("xdot", xdot), ("position", position), ("quaternion", quaternion), ("u", u))
         for name, a in given + ((("gust_wind", gust_wind),) if gust_wind is not None else ()):
-            buf, a = self._args[name], np.ravel(np.asarray(a, dtype=float))
+            buf, a = self._args[name], np.asarray(a)
             if a.size != buf.size:
                 raise ValueError(f"{name} has {a.size} values; expected {buf.size}")
-            buf[:] = a
+            buf[:] = a if a.ndim == 1 else a.ravel()
         rc = self._lib.fb_outputs_eval(self._o, ptr["x"], ptr["xdot"], ptr["position"], ptr["quaternion"], ptr["u"],
                                        None if gust_wind is None else ptr["gust_wind"], self._ptr_y)
         if rc:

@@ -783,7 +783,7 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     else:  # pragma: no cover - every trial shift is (nearly) a root
         raise LinearizationError("no shift for the linear model's eigenvalue split was found")
     rows = np.nonzero(np.any(Es != 0.0, axis=1))[0]
-    Er = Es[rows]
+    Er = sp.csr_matrix(Es[rows])  # sparse: E_r X costs its few non-zeros, not m n^2
     Pt = np.zeros((n, len(rows)))
     Pt[rows, np.arange(len(rows))] = 1.0
     X = sla.lu_solve(lu, Pt)  # (A - sigma E)^-1 P^T
@@ -792,7 +792,8 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     T, U, k = sla.schur(G, output="real", sort=lambda re, im: (re * re + im * im) * fast * fast > 1.0)
     T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
     # G [U1, U1 Xf + U2] = [U1, U1 Xf + U2] diag(T11, T22)
-    Xf = sla.solve_sylvester(T11, -T22, -T12) if 0 < k < m else np.zeros((k, m - k))
+    # T11 and T22 are already in Schur form: the triangular Sylvester solver alone
+    Xf = _sylvester_schur(T11, T22, -T12) if 0 < k < m else np.zeros((k, m - k))
     Vr = X @ U[:, :k]  # K Vr = Vr T11
     Vs, R = np.linalg.qr(Vr)  # an orthonormal basis of it: K Vs = Vs (R T11 R^-1)
     # coefficients of (A - sigma E)^-1 B: on Vr through the left subspace [I, -Xf] U^T E_r
@@ -819,6 +820,15 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     Bs = Mp @ Bv
     Cs = sla.lu_solve(lu, Cv.T, trans=1).T
     return As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P], (Av, Zp)
+
+
+def _sylvester_schur(T1, T2, C):
+    """X with T1 X - X T2 = C for T1, T2 in real Schur form (LAPACK's trsyl: the step of
+    scipy's solve_sylvester after its two Schur forms, which these matrices already are)."""
+    x, scale, info = sla.lapack.dtrsyl(T1, T2, C, isgn=-1)
+    if info < 0:  # pragma: no cover - an argument error
+        raise LinearizationError(f"trsyl failed (info {info})")
+    return x / scale
 
 
 def _equilibrate(M, sweeps: int = 6):
