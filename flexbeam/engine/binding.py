@@ -160,7 +160,8 @@ SIGNATURES: dict = {
     # the trim solver (trim.c)
     "fb_trim_create": (_i, [_DATA, _vp, ct.POINTER(_vp), _s]),
     "fb_trim_free": (None, [_vp]),
-    "fb_trim_solve_from": (_i, [_vp, F64, _d, _d, _d, F64, _i, _d, _i, F64, F64, _s]),
+    "fb_trim_solve_from": (_i, [_vp, F64, _d, _d, _d, F64, F64, _i, _d, _i, F64, F64, _s]),
+    "fb_trim_n_unknowns": (_i, [_vp]),
     # the engine (engine.c)
     "fb_engine_create": (_vp, [_s, _z, _s]),
     "fb_engine_free": (None, [_vp]),
@@ -191,6 +192,7 @@ SIGNATURES: dict = {
     "fb_engine_validity_pause": (None, [_vp, _i]),
     "fb_engine_can_trim": (_i, [_vp]),
     "fb_engine_trim": (_i, [_vp, _d, _d, _d, F64]),
+    "fb_engine_trim_maneuver": (_i, [_vp, _d, _d, _d, _d, _d, _d, _d, F64]),
     "fb_engine_trim_report": (_i, [_vp, F64]),
     "fb_engine_start_reset": (_i, [_vp]),
 }

@@ -281,15 +281,18 @@ def _labels_by_stability(lm, tr, max_frequency=60.0):
     return out
 
 
-@pytest.mark.parametrize("case", ["flying_wing", "conventional"])
-def test_pole_labels_equal_stability_labels(case):
+@pytest.mark.parametrize("case, bank, outputs", [
+    ("flying_wing", 0.0, None), ("conventional", 0.0, None),
+    # a 0.1 rad turn with the heading (three carried axes, their turning roots dropped)
+    ("conventional", 0.1, ["roll_rad", "yaw_rad", "r_rad_s", "beta_rad", "load_factor"])])
+def test_pole_labels_equal_stability_labels(case, bank, outputs):
     """The poles' labels come from the kept subspace's own eigenvectors (stability's
     classification applied to them); they must be exactly the labels that flexbeam.stability
     gives the same roots (the same eigenvectors up to scale: the classification is scale-free)."""
     ac = load_aircraft(EX / f"{case}.toml")
-    tr = trim(ac)
-    lm = linearize(ac, tr)
-    assert lm.mode_labels == _labels_by_stability(lm, tr)
+    tr = trim(ac, bank_angle=bank) if bank else trim(ac)
+    lm = linearize(ac, tr, outputs=outputs)
+    assert lm.mode_labels == _labels_by_stability(lm, lm.trim)
     assert "phugoid" in lm.mode_labels and "short period" in lm.mode_labels
 
 
