@@ -549,7 +549,7 @@ class _Linearizer:
         # selections: sparse products (the same sums, without the zeros)
         Ws, Ts, Es_, Td = sp.csr_matrix(W), sp.csc_matrix(T), sp.csr_matrix(E), sp.csc_matrix(self.coordinates_rate(T))
         Ez = (Ws @ Es_ @ Ts).toarray()
-        Az = (Ws @ (sp.csr_matrix(A) @ Ts - Es_ @ Td)).toarray()
+        Az = (Ws @ sp.csr_matrix(A) @ Ts - Ws @ Es_ @ Td).toarray()
         ss = _explicit(Ez, Az, W @ B, C @ T, D, F @ T, z_names, z_units, z_scale)
         op = {"inputs": {k: float(v) for k, v in zip(inputs, Bu.T @ u0 / np.maximum(np.sum(Bu ** 2, axis=0), 1e-300))},
               "outputs": dict(zip(outputs, map(float, y0))), "airspeed_m_s": tr.airspeed_m_s,
@@ -566,7 +566,8 @@ class _Linearizer:
                             ss_state_units=ss[5], input_names=list(inputs), input_units=in_units,
                             output_names=list(outputs), output_units=[d["unit"] or "1" for d in table],
                             operating_point=op, trim=tr)
-        return replace(model, mode_labels=self.labels(model, max_frequency, T[:n] @ ss[6][1], ss[6][0]))
+        T11, Zr, sigma = ss[6]
+        return replace(model, mode_labels=self.labels(model, max_frequency, T[:n] @ Zr, T11, sigma))
 
     def output_jacobians(self, table, Bu, x_scale, with_alt):
         """dy/dx, dy/du, dy/dxdot by central differences (outputs involve the shape recovery)."""
@@ -663,18 +664,19 @@ class _Linearizer:
         W = np.vstack([W[:pos], Wr, W[pos:]])
         return T, names, units, W
 
-    def labels(self, model: LinearModel, max_frequency: float, lift, Av):
+    def labels(self, model: LinearModel, max_frequency: float, lift, T11, sigma: float):
         """Labels of the model's poles: stability's classification of the same roots.
 
-        The kept subspace holds the pencil's slow roots exactly, so its eigenvectors (``Av``'s,
-        lifted to flexbeam's unknowns by ``lift``) are the stability eigenvectors of those
+        The kept subspace holds the pencil's slow roots exactly, so its eigenvectors (``T11``'s,
+        the roots sigma + 1 / mu of its eigenvalues mu, lifted to flexbeam's unknowns by
+        ``lift``) are the stability eigenvectors of those
         roots; they are labelled as :func:`flexbeam.stability` labels its own (the roots below
         ``max_frequency``, upper half-plane, without the zero roots of the altitude and the
         heading), without a second eigenvalue analysis of the full pencil."""
         from ..analysis.stability import SPURIOUS, _labels, _participations
 
-        lam, c = np.linalg.eig(Av)
-        vec = lift @ c
+        mu, c = np.linalg.eig(T11)
+        lam, vec = sigma + 1.0 / mu, lift @ c
         keep = (np.abs(lam) < max_frequency) & (lam.imag >= -1e-9 * np.maximum(np.abs(lam), 1.0)) \
             & (np.abs(lam) > SPURIOUS)
         if self.L.n_dir == 3:
@@ -819,7 +821,7 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     # T11 and T22 are already in Schur form: the triangular Sylvester solver alone
     Xf = _sylvester_schur(T11, T22, -T12) if 0 < k < m else np.zeros((k, m - k))
     Vr = X @ U[:, :k]  # K Vr = Vr T11
-    Vs, R = np.linalg.qr(Vr)  # an orthonormal basis of it: K Vs = Vs (R T11 R^-1)
+    Vs = np.linalg.qr(Vr)[0]  # an orthonormal basis of it
     # coefficients of (A - sigma E)^-1 B: on Vr through the left subspace [I, -Xf] U^T E_r
     bt = sla.lu_solve(lu, Bs_)
     g = U.T @ (Er @ bt)
@@ -827,11 +829,11 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     # its rest w solves (I + sigma K) w = b_f; E_r w lies in G's fast subspace U [Xf; I]
     eta = np.linalg.solve(np.eye(m - k) + sigma * T22, g[k:])
     static = -(bt - Vr @ cs - sigma * (X @ (U[:, :k] @ (Xf @ eta) + U[:, k:] @ eta)))
-    # in the orthonormal basis: K11 = R T11 R^-1, coefficients R cs
-    T11inv = np.linalg.inv(T11)
-    Rinv = sla.solve_triangular(R, np.eye(k))
-    Av = R @ T11inv @ Rinv + sigma * np.eye(k)
-    Bv = R @ (T11inv @ cs)
+    # in the orthonormal basis: K11 = Vs^T K Vs = (Vs^T X)(E_r Vs) (K Vs = Vs K11: an invariant
+    # subspace), formed directly rather than as R T11 R^-1 (R carries X's conditioning)
+    K11inv = np.linalg.inv((Vs.T @ X) @ (Er @ Vs))
+    Av = K11inv + sigma * np.eye(k)
+    Bv = K11inv @ (Vs.T @ (Vr @ cs))
     Cv = Cz @ Vs + Fz @ Vs @ Av
     Dv = D + Cz @ static + Fz @ Vs @ Bv
     # states: k of the coordinates themselves
@@ -843,7 +845,9 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     As = Mp @ sla.lu_solve(lu, Av.T, trans=1).T
     Bs = Mp @ Bv
     Cs = sla.lu_solve(lu, Cv.T, trans=1).T
-    return As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P], (Av, Zp)
+    # the kept roots' eigenvectors come from T11 (K Vr = Vr T11 holds to round-off there; the
+    # projection K11 above is what the state space needs, not an eigenvector basis)
+    return As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P], (T11, dc[:, None] * Vr, sigma)
 
 
 def _sylvester_schur(T1, T2, C):
