@@ -474,7 +474,7 @@ def _version() -> str:
 def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_identifier: str | None = None,
               internal_step_s: float = 0.01, validate: bool = True, airspeed_m_s: float | None = None,
               density_kg_m3: float | None = None, flight_path_angle_rad: float | None = None,
-              platforms=None) -> Path:
+              platforms=None, progress: bool = False) -> Path:
     """Build the co-simulation FMU of an aircraft file.
 
     Parameters
@@ -501,6 +501,9 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
         Platforms to compile the binary for (:func:`flexbeam.fmu.platforms.targets`): this
         machine's (default) and/or ``win64``, cross-compiled with MinGW-w64, e.g.
         ``"linux64,win64"``.
+    progress : bool
+        Say each stage (trim, each platform's compilation, packing, validation) on stderr
+        (:class:`flexbeam.io.progress.Progress`: a bar on a terminal, a line each in a log).
 
     Returns
     -------
@@ -520,6 +523,19 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     RuntimeError
         If the binary does not compile or the FMU fails validation.
     """
+    from ..io.progress import Progress
+
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    builds = resolve(platforms)  # fails before the trim when a compiler is missing
+    with Progress(3 + len(builds) + bool(validate), "flexbeam fmu build", unit="stage", enabled=progress) as bar:
+        return _build(aircraft_path, out_path, fmi_version, model_identifier, internal_step_s, validate,
+                      airspeed_m_s, density_kg_m3, flight_path_angle_rad, builds, bar)
+
+
+def _build(aircraft_path, out_path, fmi_version, model_identifier, internal_step_s, validate, airspeed_m_s,
+           density_kg_m3, flight_path_angle_rad, builds, bar) -> Path:
+    """:func:`build_fmu`'s work, saying each stage on ``bar``."""
     from ..analysis.trim import trim
     from ..engine import datafile
     from ..engine.data import engine_arrays
@@ -528,9 +544,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     from ..engine.system import System
     from ..system.signals import identifier
 
-    if fmi_version not in (2, 3):
-        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
-    builds = resolve(platforms)  # fails before the trim when a compiler is missing
+    bar.stage(f"loading {aircraft_path}")
     aircraft_path = Path(aircraft_path)
     ac = load_aircraft(aircraft_path)
     stem = aircraft_path.stem
@@ -540,6 +554,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
     out.parent.mkdir(parents=True, exist_ok=True)
     ident = model_identifier or identifier(f"flexbeam_{stem}")
     system = System(ac, inertial_axes=True)
+    bar.stage("static aeroelastic equilibrium in the tunnel flow" if ac.boundary.kind == "clamped" else "trimming")
     if ac.boundary.kind == "clamped":
         # a wind-tunnel model: it starts from the static aeroelastic equilibrium in the tunnel
         # flow (as flexbeam.simulate does), its wind inputs are gusts added to that flow
@@ -566,8 +581,13 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
         tmp = Path(tmp)
         src = tmp / "sources"
         _stage_sources(src)
-        binaries = {f"binaries/{t.folder(fmi_version)}/{ident}{t.suffix}":
-                    compile_binary(src, fmi_version, tmp / f"{ident}{t.suffix}", target=t) for t in builds}
+        binaries = {}
+        for t in builds:
+            folder = t.folder(fmi_version)
+            bar.stage(f"compiling the {folder} binary")
+            binaries[f"binaries/{folder}/{ident}{t.suffix}"] = compile_binary(src, fmi_version,
+                                                                             tmp / f"{ident}{t.suffix}", target=t)
+        bar.stage(f"writing {out}")
         part = out.with_name(out.name + ".part")
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml", md)
@@ -582,6 +602,7 @@ def build_fmu(aircraft_path, out_path=None, *, fmi_version: int = 2, model_ident
                 z.writestr("sources/buildDescription.xml", build_description(ident))
         part.replace(out)
     if validate:
+        bar.stage("validating with fmpy")
         problems = validate_fmu(out)
         if problems:
             raise RuntimeError(f"{out}: the FMU fails validation: {problems}")
