@@ -148,7 +148,7 @@ def maneuver_for(bank_angle=None, load_factor=None, sideslip=None, engine_out=()
         return ConfigError(msg, source="arguments", key=key, hint=hint)
 
     for name, v in (("bank_angle", bank_angle), ("sideslip", sideslip)):
-        if v is not None and not (np.isfinite(v) and abs(v) < np.radians(80)):
+        if v is not None and not (np.isfinite(v) and abs(v) <= np.radians(80)):  # the FMU's declared range
             raise bad(f"{name} must be a finite angle in rad within +-80 deg (1.396 rad), got {v!r}", name,
                       "angles are radians: e.g. 30 deg is 0.5236")
     if load_factor is not None and not (np.isfinite(load_factor) and -3 <= load_factor <= 10):

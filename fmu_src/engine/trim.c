@@ -986,8 +986,9 @@ static int check_condition(double U, double rho, double gamma, const double man[
         snprintf(msg, FB_MSG_LEN, "trim: the flight-path angle %g rad must be finite and within +-pi/2", gamma);
         return FB_ERR_INPUT;
     }
+    /* inclusive: the FMU declares +-80 deg as the parameters' min and max */
     const double lim80 = 80.0 / 180.0 * 3.14159265358979323846;
-    if (!(isfinite(man[0]) && fabs(man[0]) < lim80) || !(isfinite(man[2]) && fabs(man[2]) < lim80)
+    if (!(isfinite(man[0]) && fabs(man[0]) <= lim80) || !(isfinite(man[2]) && fabs(man[2]) <= lim80)
         || !(isfinite(man[1]) && man[1] >= -3.0 && man[1] <= 10.0) || !(man[3] == 0.0 || man[3] == 1.0)) {
         snprintf(msg, FB_MSG_LEN, "trim: bank angle %g rad and sideslip %g rad must be within +-80 deg, the load "
                  "factor %g within -3..10, trim_turn_at_sideslip (%g) 0 or 1", man[0], man[2], man[1], man[3]);

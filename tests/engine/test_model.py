@@ -374,6 +374,7 @@ def test_wind_without_three_axes_refused(native):
 
 
 @needs_cc
+@pytest.mark.slow  # 15 s; CI's second command runs it (the default run keeps its ~6 min budget)
 def test_c_program_under_sanitizers(tmp_path, rng):
     """model.c created, evaluated and destroyed in a loop by a C program built with
     -std=c99 -Wall -Wextra -Werror -fsanitize=address,undefined; its results equal Python's."""

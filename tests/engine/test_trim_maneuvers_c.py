@@ -115,6 +115,14 @@ def test_what_cannot_be_trimmed_is_refused(native, conventional):
     with pytest.raises(native.EngineError, match=r"trim needs \w+ = .* outside its limits .* in a turn"):
         eng.trim(tr.airspeed_m_s, tr.density_kg_m3, 0.0, bank_angle_rad=0.35)
     assert np.array_equal(eng.x, x0)
+    # +-80 deg is the FMU's declared range of trim_bank_angle_rad: its end is tried, not refused
+    lim = np.radians(80.0)
+    with pytest.raises(native.EngineError, match=r"within \+-80 deg"):
+        eng.trim(tr.airspeed_m_s, tr.density_kg_m3, 0.0, bank_angle_rad=np.nextafter(lim, 2.0))
+    try:
+        eng.trim(tr.airspeed_m_s, tr.density_kg_m3, 0.0, bank_angle_rad=lim)
+    except native.EngineError as err:
+        assert "within +-80 deg" not in str(err)
 
 
 @pytest.mark.slow  # (a sanitizer build of the engine: 40 s)

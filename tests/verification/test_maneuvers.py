@@ -546,3 +546,17 @@ def test_linear_model_about_a_pull_up_is_the_instant():
     st = stability(ac, tr, method="dense", max_frequency=20.0)
     extra = _extra_poles(linearize(ac, tr), st.eigenvalues)
     assert len(extra) <= 1 and all(abs(l) < 1e-8 for l in extra)
+
+
+def test_the_angle_limits_are_the_fmus_declared_range():
+    """The trim accepts a bank angle or sideslip of exactly +-80 deg (the FMU's declared min and
+    max of trim_bank_angle_rad and trim_sideslip_rad) and refuses the next double beyond."""
+    from flexbeam.analysis.maneuver import maneuver_for
+
+    lim = np.radians(80.0)
+    for key in ("bank_angle", "sideslip"):
+        for v in (lim, -lim):
+            maneuver_for(**{key: v})
+        with pytest.raises(ConfigError) as err:
+            maneuver_for(**{key: np.nextafter(lim, 2.0)})
+        assert err.value.key == key
