@@ -143,7 +143,7 @@ def test_maneuver_trims_under_sanitizers(native, conventional, tmp_path):
     exe = tmp_path / "trim_check"
     flags = ("-std=c99", "-O1", "-g", "-fno-omit-frame-pointer", "-Wall", "-Wextra", "-Werror",
              "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
-    proc = subprocess.run([*cc.split(), *flags, f"-I{build.ENGINE_DIR}", str(here / "trim_check.c"),
+    proc = subprocess.run([*cc.split(), *flags, f"-I{build.ENGINE_DIR}", f"-I{build.INCLUDE_DIR}", str(here / "trim_check.c"),
                            *map(str, build.sources()), "-o", str(exe), "-lm"], capture_output=True, text=True)
     if proc.returncode != 0 and "san" in proc.stderr and ("cannot find" in proc.stderr or "unrecognized" in proc.stderr):
         pytest.skip(f"no sanitizer runtime for this compiler: {proc.stderr[-300:]}")

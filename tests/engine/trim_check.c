@@ -43,8 +43,9 @@ int main(int argc, char **argv)
     int k = (int)ce->shape[0];
     const double *cases = fb_data_f64(&ex, "cases", 8 * (int64_t)k, msg);
     const double *reports = fb_data_f64(&ex, "reports", (int64_t)k * FB_TRIM_REPORT_LEN, msg);
-    fb_engine *e = fb_engine_create(img, len, msg);
-    CHECK(e != NULL && cases && reports, "engine or expected data: %s", msg);
+    fb_engine *e = NULL;
+    const int created = fb_engine_create(img, len, &e, msg);
+    CHECK(created == FB_OK && e != NULL && cases && reports, "engine or expected data: %s", msg);
     if (!e || !cases || !reports) {
         free(img);
         fb_data_free(&ex);
@@ -57,12 +58,12 @@ int main(int argc, char **argv)
     double before[FB_TRIM_REPORT_LEN], rep[FB_TRIM_REPORT_LEN];
     for (int c = 0; c < k; c++) {
         const double *p = cases + 8 * c, *want = reports + (size_t)c * FB_TRIM_REPORT_LEN;
-        fb_engine_trim_report(e, before);
+        CHECK(fb_engine_trim_report(e, before) == FB_OK, "case %d: no report before", c);
         int rc = fb_engine_trim_maneuver(e, p[0], p[1], p[2], p[3], p[4], p[5], p[6], rep);
         if (p[7] == 0.0) {
             CHECK(rc != 0 && strlen(fb_engine_message(e)) > 20, "case %d should fail with a reason", c);
             double after[FB_TRIM_REPORT_LEN];
-            fb_engine_trim_report(e, after);
+            CHECK(fb_engine_trim_report(e, after) == FB_OK, "case %d: no report after", c);
             CHECK(memcmp(before, after, sizeof before) == 0, "case %d: a failed trim changed the start", c);
             continue;
         }
