@@ -17,9 +17,10 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 CELL_TIMEOUT_S = 600
-# notebooks that take over 20 s are long studies, run by the second CI command (-m slow):
-# measured on 2 busy cores, hale_nonlinear_flutter 98 s, flying_wing_closed_loop 45 s
-SLOW = {"hale_nonlinear_flutter.ipynb", "flying_wing_closed_loop.ipynb"}
+# notebooks that take over 10 s are long studies, run by the second CI command (-m slow):
+# measured on 2 busy cores, hale_nonlinear_flutter 98 s, flying_wing_closed_loop 45 s; on an idle
+# machine flying_wing_control_design 11 s
+SLOW = {"hale_nonlinear_flutter.ipynb", "flying_wing_closed_loop.ipynb", "flying_wing_control_design.ipynb"}
 
 
 def _has_png(nb) -> bool:

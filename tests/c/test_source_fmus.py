@@ -70,7 +70,8 @@ def test_namespace_header_lists_every_external_name():
 
 
 @linux
-@pytest.mark.parametrize("version", [2, pytest.param(3, marks=pytest.mark.slow)])
+@pytest.mark.slow  # 10 s per version; the default run keeps its ~6 min budget (CI's second command runs both)
+@pytest.mark.parametrize("version", [2, 3])
 def test_two_source_fmus_link_into_one_program(built, version, tmp_path):
     _need("gcc")
     from flexbeam.fmu.build import fmi_headers

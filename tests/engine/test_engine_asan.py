@@ -26,8 +26,10 @@ FLAGS = ("-std=c99", "-O1", "-g", "-fno-omit-frame-pointer", "-Wall", "-Wextra",
          "-fsanitize=address,undefined,float-cast-overflow", "-fno-sanitize-recover=all")
 
 
-# the uniform gust model's run is in the slow set (CI's second command): the default run keeps its budget
-@pytest.mark.parametrize("gust_model", ["kuessner", pytest.param("uniform", marks=pytest.mark.slow)])
+# both runs are in the slow set (CI's second command; 16 s each): the default run keeps its ~6 min
+# budget, and its sanitizer coverage is tests/c's regression host over the sanitized FMU binaries
+@pytest.mark.slow
+@pytest.mark.parametrize("gust_model", ["kuessner", "uniform"])
 def test_engine_under_sanitizers(tmp_path, gust_model):
     try:
         cc = build.compiler()
