@@ -750,22 +750,6 @@ class _Pose:
         self.quaternion = np.array([outputs[k][i] for k in QUATERNION])
 
 
-def _monitor_saved(hist: TimeHistory, monitor: AlphaMonitor, u_at, with_gust, dt: float) -> TimeHistory:
-    """Validity monitoring of a history marched elsewhere (the compiled engine): the angles of
-    attack of its saved states, with the inputs of simulate: a gust field is read, as the march
-    does, at the pose the step started from (the previous saved one; exact when every step is
-    saved), and the inputs at step k at k dt (as the march: not at the accumulated time, which
-    differs by round-off)."""
-    rows = []
-    for i, (t, x) in enumerate(zip(hist.time_s, hist.states)):
-        tk = round(float(t) / dt) * dt
-        u = with_gust(u_at(tk), _Pose(hist.outputs, max(i - 1, 0)), tk)
-        beta = hist.outputs.get("beta_rad")
-        rows.append(monitor(float(t), x, u, None if beta is None else float(beta[i])))
-    outputs = Signals({**hist.outputs, **{k: np.array([r[k] for r in rows]) for k in monitor.output_names()}})
-    return replace(hist, outputs=outputs, validity=monitor.report)
-
-
 def _input_schedule(system: System, u0: np.ndarray, funcs: dict, route: bool = True) -> Callable[[float], np.ndarray]:
     """t -> input vector: ``u0`` with the named inputs (functions of time) put in their slots.
 
