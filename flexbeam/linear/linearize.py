@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from ..analysis.trim import TrimResult
 from ..errors import FlexbeamError, require
@@ -118,6 +119,8 @@ class LinearModel:
     mode_labels: list = field(default_factory=list)
     trim: TrimResult | None = None
     note: str = ""
+    # the eigenvalues of ss_A as the split computed them (sorted; None: numpy's eigvals of ss_A)
+    _poles: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def n_states(self) -> int:
@@ -149,9 +152,15 @@ class LinearModel:
 
     @property
     def poles(self) -> np.ndarray:
-        """Eigenvalues of the state-space model, 1/s, sorted by magnitude."""
-        lam = np.linalg.eigvals(self.ss_A)
-        return lam[np.argsort(np.abs(lam), kind="stable")]
+        """Eigenvalues of the state-space model, 1/s, sorted by magnitude.
+
+        From :func:`linearize` they are the ones its eigenvalue split computed (the diagonal
+        blocks of the kept Schur form, the same numbers as ``numpy.linalg.eigvals(ss_A)`` to
+        their round-off); otherwise (a replaced state space, a model read back without them)
+        ``numpy.linalg.eigvals(ss_A)``."""
+        if self._poles is not None:
+            return self._poles.copy()
+        return _sorted_poles(np.linalg.eigvals(self.ss_A))
 
     def to_statespace(self, name: str | None = None):
         """The explicit model as a ``control.StateSpace`` with named states, inputs, outputs.
@@ -292,11 +301,10 @@ class LinearModel:
         if list(sys.input_labels) != list(self.input_names) or list(sys.output_labels) != list(self.output_names):
             raise LinearizationError("the state-space model must have this model's inputs and outputs, in order")
         A, B, C, D = (np.asarray(m, float) for m in (sys.A, sys.B, sys.C, sys.D))
-        lam = np.linalg.eigvals(A)
-        lam = lam[np.argsort(np.abs(lam), kind="stable")]
+        lam = _sorted_poles(np.linalg.eigvals(A))
         return replace(self, ss_A=A, ss_B=B, ss_C=C, ss_D=D, ss_state_names=list(sys.state_labels),
                        ss_state_units=[""] * A.shape[0], mode_labels=_labels_for(lam, self.poles, self.mode_labels),
-                       note=note)
+                       note=note, _poles=None)
 
     def save(self, path) -> Path:
         """Write the model to ``.npz`` (numpy) or ``.mat`` (MATLAB, scipy.io) by the suffix.
@@ -319,6 +327,7 @@ class LinearModel:
         data["op_conditions"] = np.array([op["airspeed_m_s"], op["density_kg_m3"], op["flight_path_angle_rad"]])
         data["aircraft"] = np.array(str(op.get("aircraft", "")))
         data["note"] = np.array(self.note)
+        data["poles"] = self.poles  # (the order the labels are in)
         if path.suffix == ".npz":
             np.savez_compressed(path, **data)
         elif path.suffix == ".mat":
@@ -364,7 +373,8 @@ class LinearModel:
                    ss_state_names=names("ss_state_names"), ss_state_units=names("ss_state_units"),
                    input_names=ins, input_units=names("input_units"), output_names=outs,
                    output_units=names("output_units"), operating_point=op, mode_labels=names("mode_labels"),
-                   note=str(np.ravel(d["note"])[0]) if "note" in d and np.size(d["note"]) else "")
+                   note=str(np.ravel(d["note"])[0]) if "note" in d and np.size(d["note"]) else "",
+                   _poles=np.ravel(np.asarray(d["poles"], complex)) if "poles" in d else None)
 
 
 # ---------------------------------------------------------------------- construction
@@ -578,7 +588,7 @@ class _Linearizer:
                             ss_A=ss[0], ss_B=ss[1], ss_C=ss[2], ss_D=ss[3], ss_state_names=ss[4],
                             ss_state_units=ss[5], input_names=list(inputs), input_units=in_units,
                             output_names=list(outputs), output_units=[d["unit"] or "1" for d in table],
-                            operating_point=op, trim=tr)
+                            operating_point=op, trim=tr, _poles=_sorted_poles(ss[7]))
         T11, Zr, sigma = ss[6]
         return replace(model, mode_labels=self.labels(model, max_frequency, T[:n] @ Zr, T11, sigma))
 
@@ -714,26 +724,80 @@ class _Linearizer:
         ref, vec = lam[order], vec[:, order]
         gap = np.abs(ref[:, None] - ref[None, :])
         np.fill_diagonal(gap, np.inf)
-        if len(ref) and gap.min() <= 1e-10 * (1.0 + np.abs(ref).max()):
+        tol = REPEATED * (1.0 + (np.abs(ref).max() if len(ref) else 0.0))
+        if len(ref) and gap.min() <= tol:
             # a repeated root (the gust-lag states of a wind input: one time constant at every
             # strip) has no eigenvector of its own, so its label depends on the basis chosen:
-            # stability's run then labels, as it always has
+            # stability's run labels, as it always has, its labels shared out over the group
             from ..analysis.stability import stability
 
             st = stability(self.s, self.tr, max_frequency=max_frequency, n=160)
-            ref, labs = st.eigenvalues, [m.label for m in st.modes]
-        else:
-            labs = _labels(self.s, ref, vec, _participations(self.s, self.tr, vec))
-        out = []
-        for l in model.poles:
-            lc = complex(l.real, abs(l.imag))
-            if len(ref):
-                i = int(np.argmin(np.abs(ref - lc)))
-                if abs(ref[i] - lc) <= 1e-4 * (1 + abs(lc)):
-                    out.append(labs[i])
-                    continue
-            out.append("zero root" if abs(l) < 1e-7 else ("fast" if abs(l) > max_frequency else "unlabelled"))
-        return out
+            return _assign_labels(model.poles, st.eigenvalues, [m.label for m in st.modes], max_frequency, tol)
+        labs = _labels(self.s, ref, vec, _participations(self.s, self.tr, vec))
+        return _assign_labels(model.poles, ref, labs, max_frequency, None)
+
+
+REPEATED = 1e-10  # roots closer than this (times 1 + the largest labelled |lambda|) are one repeated root
+MATCH = 1e-4  # relative distance within which a pole is the root of stability's it is matched to
+
+
+def _assign_labels(poles, ref, labs, max_frequency, tol):
+    """The labels of ``poles`` (sorted as :attr:`LinearModel.poles`) from the labelled roots
+    ``ref``: the nearest within MATCH relative (conjugates share a label), else "zero root",
+    "fast" or "unlabelled".
+
+    With ``tol``, the poles of the upper half-plane equal to within ``tol`` form groups (a
+    repeated root: its eigenvectors, and so the labels of stability's roots there, depend on a
+    basis that round-off chooses, and which of its equal members is nearest to a pole is
+    round-off's choice too).  A group gets the labels of the roots of ``ref`` whose nearest pole
+    is one of its own (within MATCH), sorted by name, in the order of its poles' positions,
+    when their numbers agree (the
+    same labels, counted alike, as stability's, however round-off orders the equal roots);
+    the one label when they all have it; else each pole the nearest's, as without ``tol``."""
+    poles, ref = np.asarray(poles, complex), np.asarray(ref, complex)
+    out = [None] * len(poles)
+    up = np.flatnonzero(poles.imag >= 0)
+    pu = poles[up]
+    d = np.abs(pu[:, None] - ref[None, :])  # (poles of the upper half-plane, labelled roots)
+    if tol is not None and len(ref) and len(up):
+        from scipy.sparse.csgraph import connected_components
+
+        n_groups, group = connected_components(sp.csr_matrix(np.abs(pu[:, None] - pu[None, :]) <= tol),
+                                               directed=False)
+        # every labelled root belongs to the group of its nearest pole
+        owner = np.argmin(d, axis=0)
+        owned = d[owner, np.arange(len(ref))] <= MATCH * (1 + np.abs(ref))
+        for g in np.flatnonzero(np.bincount(group) > 1):
+            members = up[group == g]
+            near = sorted(labs[i] for i in np.flatnonzero(owned & (group[owner] == g)))
+            if len(near) == len(members):
+                for i, lab in zip(members, near):
+                    out[i] = lab
+            elif near and len(set(near)) == 1:
+                for i in members:
+                    out[i] = near[0]
+    if len(ref):
+        j = np.argmin(d, axis=1)
+        hit = d[np.arange(len(up)), j] <= MATCH * (1 + np.abs(pu))
+    else:
+        j, hit = np.zeros(len(up), int), np.zeros(len(up), bool)
+    for k, i in enumerate(up):
+        if out[i] is None:
+            l = pu[k]
+            out[i] = labs[j[k]] if hit[k] else (
+                "zero root" if abs(l) < 1e-7 else ("fast" if abs(l) > max_frequency else "unlabelled"))
+    lo = np.flatnonzero(poles.imag < 0)
+    if len(lo):  # the conjugate's label
+        partner = np.argmin(np.abs(pu[None, :] - np.conj(poles[lo])[:, None]), axis=1)
+        for i, k in zip(lo, partner):
+            out[i] = out[up[k]]
+    return out
+
+
+def _sorted_poles(lam):
+    """Eigenvalues sorted by magnitude (stable: equal ones keep their order)."""
+    lam = np.asarray(lam, complex)
+    return lam[np.argsort(np.abs(lam), kind="stable")]
 
 
 def _labels_for(lam, poles, labels):
@@ -826,10 +890,12 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     Bs_ = dr[:, None] * B
     Cz, Fz = C * dc, F * dc
     n = E.shape[0]
-    # the shift: a real number away from every root (tried in turn; the LU tells)
+    # the shift: a real number away from every root (tried in turn; the LU tells).  A sparse LU
+    # (SuperLU, partial pivoting): the shifted matrix hardly fills (17.5k non-zeros in the factors
+    # against 16.7k in the matrix on the flying wing), at a seventh of a dense LU's cost
     for sigma in (-0.37, -0.71, -1.3, -2.9, -0.13, -5.3):
-        lu = sla.lu_factor((As_ - sigma * Er).toarray())
-        piv = np.abs(np.diag(lu[0]))
+        lu = spla.splu(sp.csc_matrix(As_ - sigma * Er))
+        piv = np.abs(lu.U.diagonal())
         if piv.min() > 1e-12 * piv.max():
             break
     else:  # pragma: no cover - every trial shift is (nearly) a root
@@ -838,7 +904,7 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     Er = Er[rows]  # sparse: E_r X costs its few non-zeros, not m n^2
     Pt = np.zeros((n, len(rows)))
     Pt[rows, np.arange(len(rows))] = 1.0
-    X = sla.lu_solve(lu, Pt)  # (A - sigma E)^-1 P^T
+    X = lu.solve(Pt)  # (A - sigma E)^-1 P^T
     G = Er @ X
     m = G.shape[0]
     T, U, k = sla.schur(G, output="real", sort=lambda re, im: (re * re + im * im) * fast * fast > 1.0)
@@ -849,7 +915,7 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     Vr = X @ U[:, :k]  # K Vr = Vr T11
     Vs = np.linalg.qr(Vr)[0]  # an orthonormal basis of it
     # coefficients of (A - sigma E)^-1 B: on Vr through the left subspace [I, -Xf] U^T E_r
-    bt = sla.lu_solve(lu, Bs_)
+    bt = lu.solve(np.asarray(Bs_, float))
     g = U.T @ (Er @ bt)
     cs = np.linalg.solve(T11, g[:k] - Xf @ g[k:])
     # its rest w solves (I + sigma K) w = b_f; E_r w lies in G's fast subspace U [Xf; I]
@@ -864,8 +930,7 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     Dv = D + Cz @ static + Fz @ Vs @ Bv
     # states: k of the coordinates themselves
     Zp = dc[:, None] * Vs  # unscaled coordinates of the kept subspace
-    _, _, piv = sla.qr((Zp / z_scale[:, None]).T, mode="economic", pivoting=True)
-    P = np.sort(piv[:k])
+    P = _select_states(Zp / z_scale[:, None], k)
     Mp = Zp[P]
     lu = sla.lu_factor(Mp)
     As = Mp @ sla.lu_solve(lu, Av.T, trans=1).T
@@ -873,7 +938,34 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     Cs = sla.lu_solve(lu, Cv.T, trans=1).T
     # the kept roots' eigenvectors come from T11 (K Vr = Vr T11 holds to round-off there; the
     # projection K11 above is what the state space needs, not an eigenvector basis)
-    return As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P], (T11, dc[:, None] * Vr, sigma)
+    # the poles: the kept roots sigma + 1 / mu, mu from T11's diagonal blocks (the eigenvalues of
+    # As, which is similar to K11^-1 + sigma I, and K11 to T11, to round-off)
+    from ..analysis.eigen import schur_eigenvalues
+
+    poles = sigma + 1.0 / schur_eigenvalues(T11)
+    return (As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P], (T11, dc[:, None] * Vr, sigma),
+            poles)
+
+
+EQUAL_LOG2 = 1e-9  # half-exponents this close to a tie count as the tie (equilibration)
+TIE_BIAS = 1e-6  # relative preference of a lower index between candidates tied to round-off
+
+
+def _select_states(Z, k):
+    """Indices (sorted) of the k rows of ``Z`` (n x k, scaled coordinates of the kept subspace)
+    that become the states: a column-pivoted QR of Z^T (each step takes the candidate whose part
+    outside the span of those already taken is largest).
+
+    A symmetric aircraft has mirror-image unknowns whose candidates tie exactly, so round-off
+    alone would pick among them (a different LU or summation order changed 20-47 of the
+    names).  Row i is weighted by 1 + TIE_BIAS (1 - i / n): the weighted residual norms are the
+    unweighted ones times the weight, so candidates equal to within TIE_BIAS / n are taken
+    in the order of their index (lower first), and the rest as the pivoting takes them
+    (a relative change below 1e-6 of a pivot: no change to the conditioning of the choice)."""
+    n = Z.shape[0]
+    w = 1.0 + TIE_BIAS * (1.0 - np.arange(n) / n)
+    _, _, piv = sla.qr((w[:, None] * Z).T, mode="economic", pivoting=True)
+    return np.sort(piv[:k])
 
 
 def _sylvester_schur(T1, T2, C):
@@ -906,7 +998,19 @@ def _equilibrate(M, sweeps: int = 6):
 
     for _ in range(sweeps):
         rm = largest(i, v * dr[i] * dc[j], M.shape[0])
-        dr /= np.where(rm > 0, np.exp2(np.round(np.log2(np.where(rm > 0, rm, 1.0)) / 2)), 1.0)
+        dr /= _power_of_two_sqrt(rm)
         cm = largest(j, v * dr[i] * dc[j], M.shape[1])
-        dc /= np.where(cm > 0, np.exp2(np.round(np.log2(np.where(cm > 0, cm, 1.0)) / 2)), 1.0)
+        dc /= _power_of_two_sqrt(cm)
     return dr, dc
+
+
+def _power_of_two_sqrt(m):
+    """The power of two nearest sqrt(m) (1 where m is 0), rounded the same way for every m
+    within EQUAL_LOG2 of a tie: an entry that is an odd power of two (a 1.0 scaled by
+    others, which is common) sits exactly between two candidates, so without it round-off in
+    the entries would pick either scaling (and with it a different basis of the same
+    subspace, and different states).  Ties go to the even exponent, as numpy.round does."""
+    t = 0.5 * np.log2(np.where(m > 0, m, 1.0))
+    half = np.floor(t) + 0.5
+    t = np.where(np.abs(t - half) <= EQUAL_LOG2, half, t)
+    return np.where(m > 0, np.exp2(np.round(t)), 1.0)

@@ -13,7 +13,7 @@ import pytest
 import scipy.linalg as sla
 
 from flexbeam import load_aircraft, simulate, stability, trim
-from flexbeam.linear.linearize import LinearizationError, LinearModel, linearize
+from flexbeam.linear.linearize import LinearizationError, LinearModel, _sorted_poles, linearize
 from flexbeam.engine.system import System
 
 EX = Path(__file__).resolve().parents[2] / "examples"
@@ -167,6 +167,7 @@ def test_save_and_load_roundtrip(wing, tmp_path, suffix):
         np.testing.assert_array_equal(getattr(back, k), getattr(lm, k))
     assert back.input_names == lm.input_names and back.output_names == lm.output_names
     assert back.ss_state_names == lm.ss_state_names and back.mode_labels == lm.mode_labels
+    np.testing.assert_array_equal(back.poles, lm.poles)  # (the order of the labels)
     assert back.operating_point["outputs"]["pitch_rad"] == pytest.approx(lm.operating_point["outputs"]["pitch_rad"])
     assert back.to_statespace().state_labels == lm.to_statespace().state_labels
 
@@ -316,29 +317,112 @@ def test_pole_labels_equal_stability_labels(case, bank, outputs):
 
 
 def test_pole_labels_with_gust_lag_states_equal_stability_labels(wing):
-    """With a wind input the gust-lag roots repeat (one time constant at every strip), so their
-    eigenvectors are not unique: those labels come from stability's run itself, unchanged."""
+    """With a wind input the gust-lag roots repeat (one time constant at every strip, each
+    value twice on the symmetric wing: the mirrored strips), so their eigenvectors, and the
+    labels stability gives them, depend on a basis round-off chooses.  Every pole that is not
+    repeated has exactly the label stability gives its root; every group of equal poles (equal
+    to 1e-8 1/s: the pairs agree to about 1e-12 and lie 1.8e-7 or more from the next pair) has
+    the labels stability gives the roots nearest to it, counted alike, in the order of their
+    names (the documented rule of linearize)."""
+    from collections import Counter
+
     ac, tr, lm = wing
-    assert lm.mode_labels == _labels_by_stability(lm, tr)
+    st = stability(tr.system, tr, max_frequency=60.0, n=160)
+    ref, labs = st.eigenvalues, [m.label for m in st.modes]
+    p = lm.poles
+    up = np.flatnonzero(p.imag >= 0)
+    pu = p[up]
+    # groups of equal poles (upper half-plane), by linking poles closer than 1e-8
+    group = np.arange(len(up))
+    for i in range(len(up)):
+        for j in np.flatnonzero(np.abs(pu - pu[i]) <= 1e-8):
+            group[group == group[j]] = group[i]
+    owner = np.array([int(np.argmin(np.abs(pu - r))) for r in ref])
+    repeated = 0
+    for g in np.unique(group):
+        members = np.flatnonzero(group == g)
+        got = [lm.mode_labels[up[i]] for i in members]
+        if len(members) == 1:
+            assert got == [_labels_by_stability_one(p[up[members[0]]], ref, labs)]
+            continue
+        want = [labs[k] for k in np.flatnonzero(np.isin(owner, members))]
+        if not want:  # (the zero roots of the heading and the altitude: not stability's)
+            assert got == [_labels_by_stability_one(p[up[i]], ref, labs) for i in members]
+            continue
+        repeated += 1
+        assert Counter(got) == Counter(want), (pu[members[0]], got, want)
+        assert got == sorted(got)
+    assert repeated >= 11  # the gust-lag pairs at -2.32 1/s
+    # conjugates share their label
+    for i in np.flatnonzero(p.imag < 0):
+        assert lm.mode_labels[i] == lm.mode_labels[up[int(np.argmin(np.abs(pu - np.conj(p[i]))))]]
 
 
-def test_equilibration_of_sparse_matrix_equals_dense():
-    """The split's row and column scalings from the non-zero entries of a sparse matrix are the
-    ones the dense matrix gives, bit for bit (powers of two; entries spread over 30 decades,
-    explicit stored zeros ignored)."""
+def _labels_by_stability_one(l, ref, labs, max_frequency=60.0):
+    i = int(np.argmin(np.abs(ref - l)))
+    return labs[i] if abs(ref[i] - l) <= 1e-4 * (1 + abs(l)) else (
+        "zero root" if abs(l) < 1e-7 else ("fast" if abs(l) > max_frequency else "unlabelled"))
+
+
+@pytest.mark.parametrize("case", ["flying_wing", "wind"])
+def test_labels_and_states_do_not_move_with_roundoff(wing, case, monkeypatch):
+    """Round-off must not choose the states or the labels: with the descriptor matrices E and A
+    perturbed by 1e-14 relative random noise (what another LU, BLAS or summation order does),
+    the state names and the pole labels are identical, and the transfer function equal to
+    1e-7 of its largest entry at 0.3-30 rad/s.  (Before the tie-breaks, 20-47 state names and,
+    with the wind input, the labels of the repeated gust-lag roots moved: the equilibration's
+    powers of two at exact ties, the pivoting among mirror-image unknowns, and which of
+    stability's equal roots was nearest.)"""
     import scipy.sparse as sp
 
-    from flexbeam.linear.linearize import _equilibrate
+    import flexbeam.linear.linearize as lin
 
-    rng = np.random.default_rng(3)
-    M = sp.random(80, 80, density=0.08, random_state=4, format="csr")
-    M.data = 10.0 ** rng.uniform(-15, 15, M.nnz)
-    M = (M + sp.identity(80)).tocsr()
-    M.data[::7] = 0.0  # stored zeros, as products on a pattern leave them
-    dr, dc = _equilibrate(M)
-    dr0, dc0 = _equilibrate(M.toarray())
-    assert np.array_equal(dr, dr0) and np.array_equal(dc, dc0)
-    assert np.all(np.log2(dr) == np.round(np.log2(dr))) and np.all(np.log2(dc) == np.round(np.log2(dc)))
-    scaled = (dr[:, None] * M.toarray() * dc)
-    big = np.abs(scaled).max(axis=1)
-    assert np.all((big[big > 0] > 0.1) & (big[big > 0] < 10))  # every row's largest entry near one
+    if case == "wind":
+        ac, tr, base = wing
+        kw = {"inputs": list(base.input_names), "outputs": list(base.output_names)}
+    else:
+        ac = load_aircraft(EX / "flying_wing.toml")
+        tr, kw = trim(ac), {}
+        base = linearize(ac, tr)
+    split = lin._explicit
+
+    def tf(m):
+        return np.array([m.ss_C @ np.linalg.solve(1j * w * np.eye(m.n_states) - m.ss_A, m.ss_B) + m.ss_D
+                         for w in (0.3, 1.0, 3.0, 10.0, 30.0)])
+
+    g0 = tf(base)
+    for seed in (1, 2):
+        rng = np.random.default_rng(seed)
+
+        def noisy(E, A, *args, **kwargs):
+            E, A = sp.csr_matrix(E, copy=True), sp.csr_matrix(A, copy=True)
+            E.data *= 1 + 1e-14 * rng.standard_normal(E.nnz)
+            A.data *= 1 + 1e-14 * rng.standard_normal(A.nnz)
+            return split(E, A, *args, **kwargs)
+
+        monkeypatch.setattr(lin, "_explicit", noisy)
+        lm = linearize(ac, tr, **kw)
+        monkeypatch.setattr(lin, "_explicit", split)
+        assert lm.ss_state_names == base.ss_state_names
+        assert lm.mode_labels == base.mode_labels
+        g = tf(lm)
+        assert np.abs(g - g0).max() <= 1e-7 * np.abs(g0).max()
+
+
+def test_poles_are_the_state_matrix_eigenvalues():
+    """The poles come from the split's Schur form (T11's diagonal blocks), not a second
+    eigenvalue analysis: they must be numpy.linalg.eigvals(ss_A) to the eigenvalue round-off
+    bound of ss_A (tests/roundoff.py; measured 5-8 % of it), and a replaced state space or a
+    model read back falls back to, or keeps, them."""
+    from roundoff import eigenvalue_roundoff
+
+    for case in ("flying_wing", "conventional"):
+        ac = load_aircraft(EX / f"{case}.toml")
+        lm = linearize(ac, trim(ac))
+        p, q = lm.poles, np.linalg.eigvals(lm.ss_A)
+        assert len(p) == lm.n_states and np.all(np.diff(np.abs(p)) >= 0)
+        d = np.array([np.min(np.abs(q - l)) for l in p])
+        assert np.all(d <= eigenvalue_roundoff(lm.ss_A, None, p)), case
+        other = lm.with_statespace(lm.to_statespace())
+        assert np.array_equal(other.poles, _sorted_poles(np.linalg.eigvals(other.ss_A)))
+        assert other.mode_labels == lm.mode_labels
