@@ -539,7 +539,6 @@ class _Linearizer:
         # sparse for the products below, dense for the model's descriptor matrices
         Esp = (-s.rate_jacobian(u0)).tocsr()
         Asp = s.jacobian(np.zeros(n), x0, u0).tocsr()
-        E, A = Esp.toarray(), Asp.toarray()
         B = s.input_jacobian(np.zeros(n), x0, u0) @ Bu
         B = np.asarray(B.toarray() if hasattr(B, "toarray") else B)
         # (a pull-up, or a turn carrying the three inertial axes, turns the carried directions at the
@@ -558,12 +557,11 @@ class _Linearizer:
             V0 = x0[self.V_cols]
             for k in range(L.n_dir):
                 row[self.D_cols[k]] = -self.g_hat[k] * V0
-            E = _bordered(E, 1.0)
-            A = np.block([[A, np.zeros((n, 1))], [row[None, :], np.zeros((1, 1))]])
-            Esp = sp.block_diag((Esp, sp.csr_matrix(np.ones((1, 1)))), format="csr")
-            Asp = sp.bmat([[Asp, None], [sp.csr_matrix(row[None, :]), sp.csr_matrix((1, 1))]], format="csr")
+            Esp = _bordered(Esp, np.zeros(n), 1.0)
+            Asp = _bordered(Asp, row, 0.0)
             B = np.vstack([B, np.zeros((1, B.shape[1]))])
             names, units = names + ["altitude_m"], units + ["m"]
+        E, A = Esp.toarray(), Asp.toarray()
         C, D, F = self.output_jacobians(table, self.input_map(inputs, for_outputs=True)[0], x_scale, with_alt)
         y0 = self.outputs(table, x0, np.zeros(n), u0, 0.0)
         T, z_names, z_units, W = self.coordinates(with_alt)
@@ -590,7 +588,7 @@ class _Linearizer:
                             output_names=list(outputs), output_units=[d["unit"] or "1" for d in table],
                             operating_point=op, trim=tr, _poles=_sorted_poles(ss[7]))
         T11, Zr, sigma = ss[6]
-        return replace(model, mode_labels=self.labels(model, max_frequency, T[:n] @ Zr, T11, sigma))
+        return replace(model, mode_labels=self.labels(model, max_frequency, (T[:n], Zr), T11, sigma))
 
     def output_jacobians(self, table, Bu, x_scale, with_alt):
         """dy/dx, dy/du, dy/dxdot by central differences (outputs involve the shape recovery)."""
@@ -608,12 +606,16 @@ class _Linearizer:
             return self.outputs(table, x, xd, u, h, attitude_moved=moved)
 
         d_cols = set(self.D_cols.ravel().tolist())
+        xb = x0.copy()  # (one buffer, each entry perturbed and restored: the outputs copy it)
         for j in cols:
             e = 1e-6 * max(float(x_scale[j]), 1e-6)
-            xp, xm = x0.copy(), x0.copy()
-            xp[j] += e
-            xm[j] -= e
-            C[:, j] = (y(x=xp, moved=j in d_cols) - y(x=xm, moved=j in d_cols)) / (2 * e)
+            moved = j in d_cols
+            xb[j] = x0[j] + e
+            yp = y(x=xb, moved=moved)
+            xb[j] = x0[j] - e
+            ym = y(x=xb, moved=moved)
+            xb[j] = x0[j]
+            C[:, j] = (yp - ym) / (2 * e)
         for j in self.V_cols:
             e = 1e-6
             dp, dm = zero_rate.copy(), zero_rate.copy()
@@ -697,7 +699,7 @@ class _Linearizer:
 
         The kept subspace holds the pencil's slow roots exactly, so its eigenvectors (``T11``'s,
         the roots sigma + 1 / mu of its eigenvalues mu, lifted to flexbeam's unknowns by
-        ``lift``) are the stability eigenvectors of those
+        ``lift``, a pair of matrices applied in turn) are the stability eigenvectors of those
         roots; they are labelled as :func:`flexbeam.stability` labels its own (the roots below
         ``max_frequency``, upper half-plane, without the zero roots of the altitude and the
         heading), without a second eigenvalue analysis of the full pencil."""
@@ -711,7 +713,7 @@ class _Linearizer:
         lam = sigma + 1.0 / mu
         keep = (np.abs(lam) < max_frequency) & (lam.imag >= -1e-9 * np.maximum(np.abs(lam), 1.0)) \
             & (np.abs(lam) > SPURIOUS)
-        lam, vec = lam[keep], lift @ schur_eigenvectors(T11, keep)
+        lam, vec = lam[keep], lift[0] @ (lift[1] @ schur_eigenvectors(T11, keep))
         keep = np.ones(len(lam), bool)
         if self.L.n_dir == 3:
             # as stability drops them: in a turn, the roots at +-i times the turn rate that move
@@ -805,12 +807,14 @@ def _labels_for(lam, poles, labels):
     return [labels[int(np.argmin(np.abs(poles - l)))] for l in lam]
 
 
-def _bordered(M, corner):
+def _bordered(M, row, corner):
+    """The CSR matrix M with a last row [row, corner] and a zero last column above the corner."""
     n, m = M.shape
-    out = np.zeros((n + 1, m + 1))
-    out[:n, :m] = M
-    out[n, m] = corner
-    return out
+    row = np.append(row, corner)
+    cols = np.flatnonzero(row)
+    indptr = np.append(M.indptr, M.indptr[-1] + len(cols))
+    return sp.csr_matrix((np.concatenate([M.data, row[cols]]), np.concatenate([M.indices, cols]), indptr),
+                         shape=(n + 1, m + 1))
 
 
 def _state_names(s: System):
@@ -968,13 +972,37 @@ def _select_states(Z, k):
     return np.sort(piv[:k])
 
 
-def _sylvester_schur(T1, T2, C):
-    """X with T1 X - X T2 = C for T1, T2 in real Schur form (LAPACK's trsyl: the step of
-    scipy's solve_sylvester after its two Schur forms, which these matrices already are)."""
-    x, scale, info = sla.lapack.dtrsyl(T1, T2, C, isgn=-1)
-    if info < 0:  # pragma: no cover - an argument error
-        raise LinearizationError(f"trsyl failed (info {info})")
-    return x / scale
+def _sylvester_schur(T1, T2, C, base: int = 40):
+    """X with T1 X - X T2 = C for T1, T2 in real Schur form (the step of scipy's
+    solve_sylvester after its two Schur forms, which these matrices already are).
+
+    Recursive halving (Jonsson and Kagstrom, ACM TOMS 28(4), 2002): the larger of T1, T2 is
+    split between its diagonal blocks, the two halves solved in turn with the coupling moved to
+    the right-hand side (a matrix product), down to blocks of at most ``base`` rows and columns
+    for LAPACK's trsyl (unblocked: on the flying wing's 255 x 147 problem it costs 5 ms, the
+    recursion 3 ms; the same solution to 2e-13 of its largest entry)."""
+    m, n = C.shape
+    if m <= base and n <= base:
+        x, scale, info = sla.lapack.dtrsyl(T1, T2, C, isgn=-1)
+        if info < 0:  # pragma: no cover - an argument error
+            raise LinearizationError(f"trsyl failed (info {info})")
+        return x / scale
+    if n >= m:  # T2 = [[A, B], [0, D]]: T1 X1 - X1 A = C1, T1 X2 - X2 D = C2 + X1 B
+        c = _between_blocks(T2)
+        X1 = _sylvester_schur(T1, T2[:c, :c], C[:, :c], base)
+        X2 = _sylvester_schur(T1, T2[c:, c:], C[:, c:] + X1 @ T2[:c, c:], base)
+        return np.hstack([X1, X2])
+    # T1 = [[P, Q], [0, R]]: R X2 - X2 T2 = C2, P X1 - X1 T2 = C1 - Q X2
+    c = _between_blocks(T1)
+    X2 = _sylvester_schur(T1[c:, c:], T2, C[c:], base)
+    X1 = _sylvester_schur(T1[:c, :c], T2, C[:c] - T1[:c, c:] @ X2, base)
+    return np.vstack([X1, X2])
+
+
+def _between_blocks(T):
+    """An index near the middle of the quasi-triangular T that does not cut a 2 x 2 block."""
+    c = T.shape[0] // 2
+    return c + 1 if T[c, c - 1] != 0.0 else c
 
 
 def _equilibrate(M, sweeps: int = 6):
