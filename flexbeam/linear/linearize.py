@@ -952,7 +952,7 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
 
 
 EQUAL_LOG2 = 1e-9  # half-exponents this close to a tie count as the tie (equilibration)
-TIE_BIAS = 1e-6  # relative preference of a lower index between candidates tied to round-off
+TIE_BIAS = 1e-8  # relative preference of a lower index between candidates tied to round-off
 
 
 def _select_states(Z, k):
@@ -961,11 +961,12 @@ def _select_states(Z, k):
     outside the span of those already taken is largest).
 
     A symmetric aircraft has mirror-image unknowns whose candidates tie exactly, so round-off
-    alone would pick among them (a different LU or summation order changed 20-47 of the
-    names).  Row i is weighted by 1 + TIE_BIAS (1 - i / n): the weighted residual norms are the
-    unweighted ones times the weight, so candidates equal to within TIE_BIAS / n are taken
-    in the order of their index (lower first), and the rest as the pivoting takes them
-    (a relative change below 1e-6 of a pivot: no change to the conditioning of the choice)."""
+    alone would pick among them (1e-14 noise in E and A changed 20-47 of the names).  Row i is
+    weighted by 1 + TIE_BIAS (1 - i / n): the weighted residual norms are the unweighted ones
+    times the weight, so of two candidates i < j whose norms are equal to within
+    TIE_BIAS (j - i) / n relative the lower index is taken, and the rest as the pivoting takes
+    them.  (On the flying wing and the conventional aircraft every choice so made is within
+    3e-9 of the largest candidate's norm; 1e-14 noise moves none of them.)"""
     n = Z.shape[0]
     w = 1.0 + TIE_BIAS * (1.0 - np.arange(n) / n)
     _, _, piv = sla.qr((w[:, None] * Z).T, mode="economic", pivoting=True)
