@@ -787,6 +787,10 @@ def _det_sign(J) -> int:
     """Sign of det J from a sparse LU (the diagonal of U and the parities of the permutations);
     J a sparse matrix or a :class:`flexbeam.analysis.flutter_track.Pencil` (then of its J)."""
     try:
+        lu = J.engine_lu() if isinstance(J, Pencil) else None
+        if lu is not None:  # the compiled factor's own sign (pivots, row and column orders)
+            lu.factor(J.Jd, J.Md, 0.0)
+            return lu.det_sign
         if isinstance(J, Pencil):
             # (the column order is the sweep's: its parity is computed once)
             lu, col = J.factor(0.0).lu, J.shared.setdefault("column_parity", None)

@@ -19,6 +19,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
+from ..engine.binding import C as ENGINE_CONSTANTS, F64
 from .eigen import INFINITE
 
 # A root is unstable when Re(lambda) > STABLE_TOL * max(1, |lambda|) (1/s), i.e. damping ratio
@@ -118,6 +119,10 @@ LOCAL_DIM = 10       # Krylov dimension of a local shift-and-invert search
 # more on the HALE wing)
 OFFSET = 1e-5
 LOCAL_RESIDUAL = 1e-12  # a root is converged when its backward error is below this
+#: Local searches run in the compiled engine when it is available (pencil.c: its sparse LU and
+#: Arnoldi steps); False: in numpy with SuperLU, the reference the tests hold the engine to.
+ENGINE = True
+FB_PENCIL_MAX_DIM = ENGINE_CONSTANTS["FB_PENCIL_MAX_DIM"]
 
 
 def fill_order(pattern) -> np.ndarray:
@@ -193,6 +198,7 @@ class Pencil:
         """The values on the pattern: the permuted matrices (they share the pattern's index
         arrays) and the scaled norms."""
         self.Jd, self.Md = Jd, Md
+        self._pointers = None
         shape = (self.n, self.n)
         self._Jp = sp.csc_matrix((Jd, self.indices, self.indptr), shape=shape)
         self._Mp = sp.csc_matrix((Md, self.indices, self.indptr), shape=shape)
@@ -249,8 +255,34 @@ class Pencil:
         """M @ X."""
         return self._Mp @ X[self.perm]
 
+    def pointers(self):
+        """``double *`` to J's and M's values and to the unknowns' and equations' scales, for the
+        compiled engine (:meth:`engine_lu`); made once per pencil."""
+        p = self.__dict__.get("_pointers")
+        if p is None:
+            p = self._pointers = tuple(a.ctypes.data_as(F64) for a in (self.Jd, self.Md, self.x_scale, self.r_scale))
+        return p
+
+    def engine_lu(self):
+        """The compiled engine's factorisations on this pencil's pattern and column order
+        (:class:`flexbeam.engine.pencil.PencilLU`, shared by the pencils of :meth:`with_data`), or
+        None when :data:`ENGINE` is off or the engine is not available here (then SuperLU,
+        :meth:`factor`, does the work)."""
+        if not ENGINE:
+            return None
+        lu = self.shared.get("engine_lu", False)
+        if lu is False:
+            from ..engine import binding
+            lu = None
+            if binding.available(warn=False):
+                from ..engine.pencil import PencilLU
+                lu = PencilLU(self.indptr, self.indices, self.perm)
+            self.shared["engine_lu"] = lu
+        return lu
+
     def factor(self, shift):
-        """A solver of (J - shift M) x = b (real arithmetic for a real shift)."""
+        """A solver of (J - shift M) x = b (real arithmetic for a real shift), by SuperLU: the
+        reference of the compiled factorisations (:meth:`engine_lu`)."""
         data = self.Jd - shift * self.Md
         lu = spla.splu(sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n)),
                        permc_spec="NATURAL", panel_size=1, relax=1)  # small problems: less set-up
@@ -311,8 +343,11 @@ def local_roots(pencil: Pencil, shift, v0, dim: int = LOCAL_DIM, target: complex
     real = np.isreal(shift) and np.isrealobj(v0)
     dtype = float if real else complex
     shift = float(np.real(shift)) if real else complex(shift)
-    solve = pencil.factor(shift)
     dim = min(dim, size - 1)
+    lu = pencil.engine_lu()
+    if lu is not None and 3 <= dim <= FB_PENCIL_MAX_DIM:  # the whole search, compiled
+        return lu.search(pencil.pointers(), pencil.norms, shift, v0, dim, target, real)
+    solve = pencil.factor(shift)
     R = np.empty((dim + 1, size), dtype)  # the basis vectors as rows (contiguous)
     H = np.zeros((dim + 1, dim), dtype)
     w = np.asarray(v0, dtype=dtype) / x_scale
