@@ -249,7 +249,7 @@ static int column_reach(fb_pencil *p, const factor_t *f, int k)
     return top;
 }
 
-/* The factorisation with a pivot search (Gilbert & Peierls): each column's pattern from
+/* The factorisation with a pivot search ([GP88]): each column's pattern from
  * column_reach, the numeric triangular solve in topological order, the pivot the largest
  * modulus among the rows not yet pivotal.  FB_OK, FB_ERR_SINGULAR or FB_ERR_MEMORY. */
 static int factor_full(fb_pencil *p, factor_t *f, const double *jd, const double *md, double s_re, double s_im)
@@ -643,7 +643,7 @@ void fb_pencil_counts(const fb_pencil *p, long *full, long *refactored)
 /* The eigenvalues th[m] and eigenvectors Y (m x m, row-major, column k the vector of th[k],
  * unit 2-norm, largest entry real) of the complex upper Hessenberg H (row stride ld): Schur form
  * by the shifted QR algorithm (Wilkinson shifts, Givens rotations, deflation at negligible
- * subdiagonals; Golub & Van Loan 2013, sec. 7.5), then back substitution in the triangular
+ * subdiagonals; [GVL13] sec. 7.5), then back substitution in the triangular
  * factor.  Returns 0, or 1 when the iteration did not converge. */
 static int small_eig(fb_pencil *p, const double *H, int ld, int m)
 {

@@ -1,14 +1,14 @@
 /* Shifted factorisations of a matrix pencil J - s M (s complex) on a fixed sparse pattern, and
- * the steps of a shift-and-invert Arnoldi iteration on them: the local root searches of flutter
- * sweeps (flexbeam/analysis/flutter_track.py), hundreds of them on one pattern per sweep.
+ * the local root searches of flutter sweeps on them (flexbeam/analysis/flutter_track.py's
+ * local_roots: shift-and-invert Arnoldi), hundreds of them on one pattern per sweep.
  *
  * The pattern is given with its columns already in a fill-reducing order (column k of the
  * factorised matrix is column perm[k] of J and M).  Each factorisation is a left-looking sparse
- * LU with partial pivoting by rows (Gilbert & Peierls 1988: a depth-first search of the graph of
- * L gives each column's non-zeros in topological order, then a sparse triangular solve), in
- * complex arithmetic with the real and imaginary parts interleaved (a real shift and real values
- * stay real to the last bit: every imaginary part is an exact zero).  Its cost is proportional
- * to the arithmetic on the non-zeros, which for beam pencils is a few thousand operations.
+ * LU with partial pivoting by rows ([GP88], docs/references.md: a depth-first search of the
+ * graph of L gives each column's non-zeros in topological order, then a sparse triangular
+ * solve), in complex arithmetic with the real and imaginary parts interleaved (a real shift and
+ * real values stay real to the last bit: every imaginary part is an exact zero).  Its cost is
+ * proportional to the arithmetic on the non-zeros, a few ten thousand operations for beam pencils.
  *
  * A factorisation first tries the pattern and pivot order of an earlier one (a numeric
  * refactorisation, no search: about half the cost), from the slot whose shift was nearest, and
