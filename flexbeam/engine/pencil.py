@@ -98,15 +98,22 @@ class PencilLU:
         """:meth:`factor` with the values given as ``double *`` (``array.ctypes.data_as``): a
         search that factorises many times converts them once."""
         s = complex(shift)
-        while True:
-            rc = self._lib.fb_pencil_factor(self._h, pj, pm, s.real, s.imag)
-            if rc != C["FB_ERR_MEMORY"] or self.capacity >= self.n * self.n + self.n:
-                break
-            self._create(min(2 * self.capacity, self.n * self.n + self.n))  # more fill than foreseen
-        if rc == C["FB_ERR_SINGULAR"]:
-            raise SingularPencil(f"J - s M is singular at s = {s:.6g} 1/s (a column without a non-zero pivot)")
+        rc = self._grown(lambda: self._lib.fb_pencil_factor(self._h, pj, pm, s.real, s.imag), s)
         if rc:
             raise ValueError(f"the pencil's values or the shift {s!r} are not finite (FB_ERR code {rc})")
+
+    def _grown(self, call, s: complex) -> int:
+        """``call()``'s code, after creating the object again with twice the capacity as often as
+        the fill needs it (up to a dense factor); SingularPencil for FB_ERR_SINGULAR."""
+        full = self.n * self.n + self.n
+        while True:
+            rc = call()
+            if rc != C["FB_ERR_MEMORY"] or self.capacity >= full:
+                break
+            self._create(min(2 * self.capacity, full))  # more fill than foreseen
+        if rc == C["FB_ERR_SINGULAR"]:
+            raise SingularPencil(f"J - s M is singular at s = {s:.6g} 1/s (a column without a non-zero pivot)")
+        return rc
 
     def solve(self, b) -> np.ndarray:
         """x with (J - shift M) x = b, the last factor (complex)."""
@@ -171,16 +178,10 @@ class PencilLU:
         t = 0j if target is None else complex(target)
         v = np.ascontiguousarray(v0, dtype=complex)
         pj, pm, px, pr = pointers
-        while True:
-            rc = self._lib.fb_pencil_search(self._h, pj, pm, px, pr, norms[0], norms[1], s.real, s.imag,
-                                            v.ctypes.data_as(F64), int(real), dim, int(target is not None),
-                                            t.real, t.imag, lam.ctypes.data_as(F64), vec.ctypes.data_as(F64),
-                                            res.ctypes.data_as(F64), ct.byref(self._done))
-            if rc != C["FB_ERR_MEMORY"] or self.capacity >= self.n * self.n + self.n:
-                break
-            self._create(min(2 * self.capacity, self.n * self.n + self.n))  # more fill than foreseen
-        if rc == C["FB_ERR_SINGULAR"]:
-            raise SingularPencil(f"J - s M is singular at s = {s:.6g} 1/s (a column without a non-zero pivot)")
+        rc = self._grown(lambda: self._lib.fb_pencil_search(
+            self._h, pj, pm, px, pr, norms[0], norms[1], s.real, s.imag, v.ctypes.data_as(F64), int(real), dim,
+            int(target is not None), t.real, t.imag, lam.ctypes.data_as(F64), vec.ctypes.data_as(F64),
+            res.ctypes.data_as(F64), ct.byref(self._done)), s)
         if rc:
             raise RuntimeError(f"fb_pencil_search failed at the shift {s:.6g} 1/s (FB_ERR code {rc})")
         k = self._done.value

@@ -33,24 +33,26 @@ static void set_msg(char *msg, const char *text)
     }
 }
 
-/* Check the pattern: sizes, rows in range and strictly increasing within every column. */
-static int check_pattern(int n, const int *colptr, const int *rowidx, char *msg)
+int fb_csc_check(int n, const int *colptr, const int *rowidx, const char *who, char *msg)
 {
     int j, k;
     if (n <= 0 || !colptr || !rowidx || colptr[0] != 0) {
-        set_msg(msg, "lu: empty or malformed CSC pattern (n <= 0, NULL arrays or colptr[0] != 0)");
+        if (msg) {
+            snprintf(msg, FB_MSG_LEN, "%s: empty or malformed CSC pattern (n <= 0, NULL arrays or colptr[0] != 0)",
+                     who);
+        }
         return FB_ERR_INPUT;
     }
     for (j = 0; j < n; j++) {
         if (colptr[j + 1] < colptr[j]) {
-            set_msg(msg, "lu: colptr is not non-decreasing");
+            if (msg) snprintf(msg, FB_MSG_LEN, "%s: colptr is not non-decreasing", who);
             return FB_ERR_INPUT;
         }
         for (k = colptr[j]; k < colptr[j + 1]; k++) {
             if (rowidx[k] < 0 || rowidx[k] >= n || (k > colptr[j] && rowidx[k] <= rowidx[k - 1])) {
                 if (msg) {
-                    snprintf(msg, FB_MSG_LEN, "lu: rows of column %d are out of range or not strictly "
-                             "increasing (entry %d)", j, k);
+                    snprintf(msg, FB_MSG_LEN, "%s: rows of column %d are out of range or not strictly "
+                             "increasing (entry %d)", who, j, k);
                 }
                 return FB_ERR_INPUT;
             }
@@ -315,7 +317,7 @@ int fb_lu_create(int n, const int *colptr, const int *rowidx, fb_lu **out, char 
         return FB_ERR_INPUT;
     }
     *out = NULL;
-    rc = check_pattern(n, colptr, rowidx, msg);
+    rc = fb_csc_check(n, colptr, rowidx, "lu", msg);
     if (rc) {
         return rc;
     }

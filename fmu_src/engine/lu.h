@@ -22,6 +22,11 @@
 
 typedef struct fb_lu fb_lu;
 
+/* Check an n x n CSC pattern (colptr[n + 1], rowidx[colptr[n]]): n > 0, colptr[0] = 0 and
+ * non-decreasing, rows in range and strictly increasing within every column.  FB_OK or
+ * FB_ERR_INPUT with the reason in msg (FB_MSG_LEN bytes, may be NULL), prefixed by who. */
+FB_NODISCARD int fb_csc_check(int n, const int *colptr, const int *rowidx, const char *who, char *msg);
+
 /* Order the n x n pattern (colptr[n + 1], rowidx[colptr[n]], rows strictly increasing within a
  * column) and allocate the band factor.  Returns FB_OK, FB_ERR_INPUT (malformed pattern),
  * FB_ERR_SINGULAR (structurally singular: no transversal) or FB_ERR_MEMORY; msg (FB_MSG_LEN

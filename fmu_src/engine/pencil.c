@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "lu.h"
+
 /* Factors of P A = L U, A = J - s M with its columns in pattern order: column k of L starts with
  * its pivot (value 1), column k of U ends with its diagonal, U's other rows ascending.  Rows of
  * both are pivot positions once the factor is complete. */
@@ -123,29 +125,16 @@ int fb_pencil_create(int n, const int *colptr, const int *rowidx, const int *per
                      fb_pencil **out, char *msg)
 {
     fb_pencil *p;
-    int j, k, nnz, ok;
+    int j, nnz, ok, rc;
     size_t sn;
     if (!out) return FB_ERR_INPUT;
     *out = NULL;
-    if (n <= 0 || !colptr || !rowidx || !perm || colptr[0] != 0) {
-        set_msg(msg, "pencil: empty or malformed pattern (n <= 0, NULL arrays or colptr[0] != 0)");
+    if (!perm) {
+        set_msg(msg, "pencil: no column order (perm is NULL)");
         return FB_ERR_INPUT;
     }
-    for (j = 0; j < n; j++) {
-        if (colptr[j + 1] < colptr[j]) {
-            set_msg(msg, "pencil: colptr is not non-decreasing");
-            return FB_ERR_INPUT;
-        }
-        for (k = colptr[j]; k < colptr[j + 1]; k++) {
-            if (rowidx[k] < 0 || rowidx[k] >= n || (k > colptr[j] && rowidx[k] <= rowidx[k - 1])) {
-                if (msg) {
-                    snprintf(msg, FB_MSG_LEN, "pencil: rows of column %d are out of range or not strictly "
-                             "increasing (entry %d)", j, k);
-                }
-                return FB_ERR_INPUT;
-            }
-        }
-    }
+    rc = fb_csc_check(n, colptr, rowidx, "pencil", msg);
+    if (rc != FB_OK) return rc;
     nnz = colptr[n];
     if (capacity < nnz + n || capacity > (1 << 28) || slots < 1 || slots > 64) {
         set_msg(msg, "pencil: the factors' capacity must be at least the pattern's non-zeros plus n (and below "
@@ -640,6 +629,21 @@ void fb_pencil_counts(const fb_pencil *p, long *full, long *refactored)
 #define RE(a, i) (a)[2 * (i)]
 #define IM(a, i) (a)[2 * (i) + 1]
 
+/* Columns k and k + 1 of the m x m complex A, rows 0..last, times G^H, G = [c, s; -conj(s), c]
+ * (c real): a Givens rotation applied from the right. */
+static void rotate_columns(double *A, int m, int last, int k, double c, double s_r, double s_i)
+{
+    int i;
+    for (i = 0; i <= last; i++) {
+        double u1r = RE(A, i * m + k), u1i = IM(A, i * m + k);
+        double u2r = RE(A, i * m + k + 1), u2i = IM(A, i * m + k + 1);
+        RE(A, i * m + k) = c * u1r + (u2r * s_r + u2i * s_i);
+        IM(A, i * m + k) = c * u1i + (u2i * s_r - u2r * s_i);
+        RE(A, i * m + k + 1) = c * u2r - (u1r * s_r - u1i * s_i);
+        IM(A, i * m + k + 1) = c * u2i - (u1r * s_i + u1i * s_r);
+    }
+}
+
 /* The eigenvalues th[m] and eigenvectors Y (m x m, row-major, column k the vector of th[k],
  * unit 2-norm, largest entry real) of the complex upper Hessenberg H (row stride ld): Schur form
  * by the shifted QR algorithm (Wilkinson shifts, Givens rotations, deflation at negligible
@@ -746,22 +750,8 @@ static int small_eig(fb_pencil *p, const double *H, int ld, int m)
                 RE(T, (k + 1) * m + j) = c * t2r - (s_r * t1r + s_i * t1i);
                 IM(T, (k + 1) * m + j) = c * t2i - (s_r * t1i - s_i * t1r);
             }
-            for (i = 0; i <= (k + 2 < hi ? k + 2 : hi); i++) { /* columns k, k + 1: G^H */
-                double u1r = RE(T, i * m + k), u1i = IM(T, i * m + k);
-                double u2r = RE(T, i * m + k + 1), u2i = IM(T, i * m + k + 1);
-                RE(T, i * m + k) = c * u1r + (u2r * s_r + u2i * s_i);
-                IM(T, i * m + k) = c * u1i + (u2i * s_r - u2r * s_i);
-                RE(T, i * m + k + 1) = c * u2r - (u1r * s_r - u1i * s_i);
-                IM(T, i * m + k + 1) = c * u2i - (u1r * s_i + u1i * s_r);
-            }
-            for (i = 0; i < m; i++) {
-                double u1r = RE(Z, i * m + k), u1i = IM(Z, i * m + k);
-                double u2r = RE(Z, i * m + k + 1), u2i = IM(Z, i * m + k + 1);
-                RE(Z, i * m + k) = c * u1r + (u2r * s_r + u2i * s_i);
-                IM(Z, i * m + k) = c * u1i + (u2i * s_r - u2r * s_i);
-                RE(Z, i * m + k + 1) = c * u2r - (u1r * s_r - u1i * s_i);
-                IM(Z, i * m + k + 1) = c * u2i - (u1r * s_i + u1i * s_r);
-            }
+            rotate_columns(T, m, k + 2 < hi ? k + 2 : hi, k, c, s_r, s_i); /* columns k, k + 1: G^H */
+            rotate_columns(Z, m, m - 1, k, c, s_r, s_i);
             if (k > l) RE(T, (k + 1) * m + k - 1) = IM(T, (k + 1) * m + k - 1) = 0.0;
         }
     }

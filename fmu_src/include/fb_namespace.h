@@ -46,6 +46,7 @@
 #define fb_blu_free                 FB_NS(fb_blu_free)
 #define fb_blu_memory               FB_NS(fb_blu_memory)
 #define fb_blu_solve                FB_NS(fb_blu_solve)
+#define fb_csc_check                FB_NS(fb_csc_check)
 #define fb_data_f64                 FB_NS(fb_data_f64)
 #define fb_data_free                FB_NS(fb_data_free)
 #define fb_data_get                 FB_NS(fb_data_get)

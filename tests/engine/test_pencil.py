@@ -224,7 +224,7 @@ def test_pencil_under_sanitizers(hale, tmp_path):
     cc = build.compiler()
     exe = tmp_path / "pencil_check"
     cmd = [*cc.split(), *FLAGS, f"-I{build.ENGINE_DIR}", f"-I{build.INCLUDE_DIR}", str(HERE / "pencil_check.c"),
-           str(build.ENGINE_DIR / "pencil.c"), "-o", str(exe), "-lm"]
+           str(build.ENGINE_DIR / "pencil.c"), str(build.ENGINE_DIR / "lu.c"), "-o", str(exe), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 and "san" in proc.stderr and ("cannot find" in proc.stderr or "unrecognized" in proc.stderr):
         pytest.skip(f"no sanitizer runtime for this compiler: {proc.stderr[-300:]}")
