@@ -119,8 +119,9 @@ class LinearModel:
     mode_labels: list = field(default_factory=list)
     trim: TrimResult | None = None
     note: str = ""
-    # the eigenvalues of ss_A as the split computed them (sorted; None: numpy's eigvals of ss_A)
-    _poles: np.ndarray | None = field(default=None, repr=False)
+    # (ss_A, its eigenvalues as the split computed them, sorted): used while ss_A is that array
+    # (a dataclasses.replace of ss_A drops them); None: numpy's eigvals of ss_A
+    _poles: tuple | None = field(default=None, repr=False)
 
     @property
     def n_states(self) -> int:
@@ -158,8 +159,8 @@ class LinearModel:
         blocks of the kept Schur form, the same numbers as ``numpy.linalg.eigvals(ss_A)`` to
         their round-off); otherwise (a replaced state space, a model read back without them)
         ``numpy.linalg.eigvals(ss_A)``."""
-        if self._poles is not None:
-            return self._poles.copy()
+        if self._poles is not None and self._poles[0] is self.ss_A:
+            return self._poles[1].copy()
         return _sorted_poles(np.linalg.eigvals(self.ss_A))
 
     def to_statespace(self, name: str | None = None):
@@ -374,7 +375,7 @@ class LinearModel:
                    input_names=ins, input_units=names("input_units"), output_names=outs,
                    output_units=names("output_units"), operating_point=op, mode_labels=names("mode_labels"),
                    note=str(np.ravel(d["note"])[0]) if "note" in d and np.size(d["note"]) else "",
-                   _poles=np.ravel(np.asarray(d["poles"], complex)) if "poles" in d else None)
+                   _poles=(mats["ss_A"], np.ravel(np.asarray(d["poles"], complex))) if "poles" in d else None)
 
 
 # ---------------------------------------------------------------------- construction
@@ -586,7 +587,7 @@ class _Linearizer:
                             ss_A=ss[0], ss_B=ss[1], ss_C=ss[2], ss_D=ss[3], ss_state_names=ss[4],
                             ss_state_units=ss[5], input_names=list(inputs), input_units=in_units,
                             output_names=list(outputs), output_units=[d["unit"] or "1" for d in table],
-                            operating_point=op, trim=tr, _poles=_sorted_poles(ss[7]))
+                            operating_point=op, trim=tr, _poles=(ss[0], _sorted_poles(ss[7])))
         T11, Zr, sigma = ss[6]
         return replace(model, mode_labels=self.labels(model, max_frequency, (T[:n], Zr), T11, sigma))
 

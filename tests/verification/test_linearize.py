@@ -426,3 +426,7 @@ def test_poles_are_the_state_matrix_eigenvalues():
         other = lm.with_statespace(lm.to_statespace())
         assert np.array_equal(other.poles, _sorted_poles(np.linalg.eigvals(other.ss_A)))
         assert other.mode_labels == lm.mode_labels
+        from dataclasses import replace
+
+        moved = replace(lm, ss_A=lm.ss_A * 2.0)  # (the split's poles belong to the old ss_A)
+        assert np.array_equal(moved.poles, _sorted_poles(np.linalg.eigvals(moved.ss_A)))
