@@ -970,7 +970,7 @@ def _select_states(Z, k):
     3e-9 of the largest candidate's norm; 1e-14 noise moves none of them.)"""
     n = Z.shape[0]
     w = 1.0 + TIE_BIAS * (1.0 - np.arange(n) / n)
-    _, _, piv = sla.qr((w[:, None] * Z).T, mode="economic", pivoting=True)
+    _, piv = sla.qr((w[:, None] * Z).T, mode="r", pivoting=True)  # (the pivots alone: no Q)
     return np.sort(piv[:k])
 
 
