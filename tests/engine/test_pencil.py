@@ -114,6 +114,31 @@ def test_refactorisation_and_its_fallback_to_a_pivot_search():
     assert counts == [(1, 0), (1, 1), (2, 1), (2, 2)]
 
 
+def test_slots_keep_the_orders_of_distinct_shift_regions(hale):
+    """Shifts cycling through three regions of the HALE pencil (as a sweep following three roots
+    does): every solve is right, and most factorisations reuse a kept order (a region may take
+    over another's slot when that order suits it too, so a few more searches can follow)."""
+    from flexbeam.engine.pencil import PencilLU
+
+    _sw, p, (Jr, Mr) = hale
+    b = np.random.default_rng(4).standard_normal(p.n) + 0j
+    regions = (-3.3, 9.0 + 20j, -0.5 + 90j)
+    searches = {}
+    for slots in (1, 3):
+        lu = PencilLU(p.indptr, p.indices, p.perm, slots=slots)
+        for k in range(4):
+            for s0 in regions:
+                s = s0 * (1 + 1e-3 * k)
+                lu.factor(p.Jd, p.Md, s)
+                A = (Jr - s * Mr).tocsc().astype(complex)
+                x = lu.solve(b)
+                assert np.linalg.norm(A @ x - b) <= 1e-13 * spla.norm(A) * np.linalg.norm(x)
+        full, refactored = lu.counts
+        assert full + refactored == 12
+        searches[slots] = full
+    assert searches[3] <= 4 and searches[3] < searches[1]  # (measured: 3 against 8)
+
+
 @pytest.mark.parametrize("shift", [0.0, 2.5, -4.0, 30.0])
 def test_det_sign_equals_numpy(hale, shift):
     _sw, p, (Jr, Mr) = hale
