@@ -177,7 +177,8 @@ class Pencil:
             A.sum_duplicates()
         self._J, self._M = J, M
         n = self.n = J.shape[0]
-        self.x_scale, self.r_scale = np.asarray(x_scale, float), np.asarray(r_scale, float)
+        # (contiguous: the compiled engine reads them through pointers, :meth:`pointers`)
+        self.x_scale, self.r_scale = np.ascontiguousarray(x_scale, float), np.ascontiguousarray(r_scale, float)
         pat = (abs(J) + abs(M)).tocsc()
         pat.sum_duplicates()
         if perm is None:
@@ -230,7 +231,7 @@ class Pencil:
         other = object.__new__(Pencil)
         other.__dict__.update(self.__dict__)
         other._J = other._M = None
-        other._set(np.asarray(Jd, float), np.asarray(Md, float))
+        other._set(np.ascontiguousarray(Jd, float), np.ascontiguousarray(Md, float))
         return other
 
     @property

@@ -92,7 +92,15 @@ class PencilLU:
         ValueError
             A value or the shift is not finite.
         """
+        jd, md = self._values(jd), self._values(md)
         self.factor_at(jd.ctypes.data_as(F64), md.ctypes.data_as(F64), shift)
+
+    def _values(self, a) -> np.ndarray:
+        """``a`` as the pattern's values: float64, contiguous, one per non-zero (ValueError)."""
+        a = np.ascontiguousarray(a, dtype=float)
+        if a.shape != (len(self.indices),):
+            raise ValueError(f"expected {len(self.indices)} values in pattern order, got shape {a.shape}")
+        return a
 
     def factor_at(self, pj, pm, shift: complex) -> None:
         """:meth:`factor` with the values given as ``double *`` (``array.ctypes.data_as``): a
@@ -118,6 +126,8 @@ class PencilLU:
     def solve(self, b) -> np.ndarray:
         """x with (J - shift M) x = b, the last factor (complex)."""
         x = np.array(b, dtype=complex)
+        if x.shape != (self.n,):
+            raise ValueError(f"expected a vector of {self.n}, got shape {x.shape}")
         rc = self._lib.fb_pencil_solve(self._h, x.ctypes.data_as(F64))
         if rc:
             raise RuntimeError(f"fb_pencil_solve: no factor held (code {rc})")
@@ -126,6 +136,11 @@ class PencilLU:
     def residual(self, jd, md, x_scale, r_scale, norms, lam, X) -> np.ndarray:
         """Backward errors of the pairs (lam[c], X[:, c]) scaled as in pencil.h's
         ``fb_pencil_residual`` (``norms``: the scaled norms of J and M)."""
+        jd, md = self._values(jd), self._values(md)
+        x_scale, r_scale = (np.ascontiguousarray(a, dtype=float) for a in (x_scale, r_scale))
+        X = np.ascontiguousarray(X, dtype=complex)
+        if x_scale.shape != (self.n,) or r_scale.shape != (self.n,) or X.shape != (self.n, len(lam)):
+            raise ValueError(f"x_scale and r_scale must have {self.n} values and X shape ({self.n}, {len(lam)})")
         return self.residual_at(jd.ctypes.data_as(F64), md.ctypes.data_as(F64), x_scale.ctypes.data_as(F64),
                                 r_scale.ctypes.data_as(F64), norms, lam, X)
 

@@ -175,6 +175,20 @@ def test_bad_input_is_refused():
         lu.factor(np.array([1.0, np.nan]), np.array([0.0, 0.0]), 0.0)
     with pytest.raises(RuntimeError, match="no factor"):
         lu.solve(np.ones(2))
+    with pytest.raises(ValueError, match="expected 2 values"):
+        lu.factor(np.ones(3), np.ones(2), 0.0)
+    with pytest.raises(ValueError, match="a vector of 2"):
+        lu.solve(np.ones(3))
+
+
+def test_residual_equals_the_reference(hale):
+    _sw, p, _m = hale
+    lu = p.engine_lu()
+    rng = np.random.default_rng(5)
+    lam = np.array([-1.0 + 20j, -3.3])
+    X = rng.standard_normal((p.n, 2)) + 1j * rng.standard_normal((p.n, 2))
+    got = lu.residual(p.Jd, p.Md, p.x_scale, p.r_scale, p.norms, lam, X)
+    assert np.allclose(got, p.residual(lam, X), rtol=1e-12)
 
 
 def _searches(name: str, U: float, n: int):
