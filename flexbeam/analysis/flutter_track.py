@@ -19,7 +19,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
-from ..engine.binding import C as ENGINE_CONSTANTS, F64
+from ..engine import binding
 from .eigen import INFINITE
 
 # A root is unstable when Re(lambda) > STABLE_TOL * max(1, |lambda|) (1/s), i.e. damping ratio
@@ -122,7 +122,7 @@ LOCAL_RESIDUAL = 1e-12  # a root is converged when its backward error is below t
 #: Local searches run in the compiled engine when it is available (pencil.c: its sparse LU and
 #: Arnoldi steps); False: in numpy with SuperLU, the reference the tests hold the engine to.
 ENGINE = True
-FB_PENCIL_MAX_DIM = ENGINE_CONSTANTS["FB_PENCIL_MAX_DIM"]
+FB_PENCIL_MAX_DIM = binding.C["FB_PENCIL_MAX_DIM"]
 
 
 def fill_order(pattern) -> np.ndarray:
@@ -261,7 +261,8 @@ class Pencil:
         compiled engine (:meth:`engine_lu`); made once per pencil."""
         p = self.__dict__.get("_pointers")
         if p is None:
-            p = self._pointers = tuple(a.ctypes.data_as(F64) for a in (self.Jd, self.Md, self.x_scale, self.r_scale))
+            arrays = (self.Jd, self.Md, self.x_scale, self.r_scale)
+            p = self._pointers = tuple(a.ctypes.data_as(binding.F64) for a in arrays)
         return p
 
     def engine_lu(self):
@@ -273,7 +274,6 @@ class Pencil:
             return None
         lu = self.shared.get("engine_lu", False)
         if lu is False:
-            from ..engine import binding
             lu = None
             if binding.available(warn=False):
                 from ..engine.pencil import PencilLU

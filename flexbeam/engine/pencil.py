@@ -93,7 +93,11 @@ class PencilLU:
             A value or the shift is not finite.
         """
         jd, md = self._values(jd), self._values(md)
-        self.factor_at(jd.ctypes.data_as(F64), md.ctypes.data_as(F64), shift)
+        s = complex(shift)
+        rc = self._grown(lambda: self._lib.fb_pencil_factor(self._h, jd.ctypes.data_as(F64), md.ctypes.data_as(F64),
+                                                            s.real, s.imag), s)
+        if rc:
+            raise ValueError(f"the pencil's values or the shift {s!r} are not finite (FB_ERR code {rc})")
 
     def _values(self, a) -> np.ndarray:
         """``a`` as the pattern's values: float64, contiguous, one per non-zero (ValueError)."""
@@ -101,14 +105,6 @@ class PencilLU:
         if a.shape != (len(self.indices),):
             raise ValueError(f"expected {len(self.indices)} values in pattern order, got shape {a.shape}")
         return a
-
-    def factor_at(self, pj, pm, shift: complex) -> None:
-        """:meth:`factor` with the values given as ``double *`` (``array.ctypes.data_as``): a
-        search that factorises many times converts them once."""
-        s = complex(shift)
-        rc = self._grown(lambda: self._lib.fb_pencil_factor(self._h, pj, pm, s.real, s.imag), s)
-        if rc:
-            raise ValueError(f"the pencil's values or the shift {s!r} are not finite (FB_ERR code {rc})")
 
     def _grown(self, call, s: complex) -> int:
         """``call()``'s code, after creating the object again with twice the capacity as often as
@@ -141,16 +137,12 @@ class PencilLU:
         X = np.ascontiguousarray(X, dtype=complex)
         if x_scale.shape != (self.n,) or r_scale.shape != (self.n,) or X.shape != (self.n, len(lam)):
             raise ValueError(f"x_scale and r_scale must have {self.n} values and X shape ({self.n}, {len(lam)})")
-        return self.residual_at(jd.ctypes.data_as(F64), md.ctypes.data_as(F64), x_scale.ctypes.data_as(F64),
-                                r_scale.ctypes.data_as(F64), norms, lam, X)
-
-    def residual_at(self, pj, pm, px, pr, norms, lam, X) -> np.ndarray:
-        """:meth:`residual` with the pencil's arrays given as ``double *``."""
-        lam = np.ascontiguousarray(lam, dtype=complex)
-        X = np.ascontiguousarray(X, dtype=complex)
         out = np.empty(len(lam))
-        rc = self._lib.fb_pencil_residual(self._h, pj, pm, px, pr, norms[0], norms[1], lam.ctypes.data_as(F64),
-                                          X.ctypes.data_as(F64), len(lam), out.ctypes.data_as(F64))
+        lam = np.ascontiguousarray(lam, dtype=complex)
+        rc = self._lib.fb_pencil_residual(self._h, jd.ctypes.data_as(F64), md.ctypes.data_as(F64),
+                                          x_scale.ctypes.data_as(F64), r_scale.ctypes.data_as(F64), norms[0],
+                                          norms[1], lam.ctypes.data_as(F64), X.ctypes.data_as(F64), len(lam),
+                                          out.ctypes.data_as(F64))
         if rc:
             raise ValueError(f"fb_pencil_residual refused its arguments (code {rc})")
         return out

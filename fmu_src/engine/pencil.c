@@ -844,10 +844,11 @@ int fb_pencil_search(fb_pencil *p, const double *jd, const double *md, const dou
     size_t n2;
     double *R, *H, nrm = 0.0, r_stop = 1.0;
     if (count) *count = 0;
+    if (real) s_im = 0.0; /* a real search: the shift, and so every result, real */
     if (!p || !jd || !md || !xscale || !rscale || !v0 || !lam || !vec || !res || !count || dim < 3 ||
         dim > FB_PENCIL_MAX_DIM || dim >= p->n)
         return FB_ERR_INPUT;
-    rc = fb_pencil_factor(p, jd, md, s_re, real ? 0.0 : s_im);
+    rc = fb_pencil_factor(p, jd, md, s_re, s_im);
     if (rc != FB_OK) return rc;
     n = p->n;
     n2 = 2 * (size_t)n;
@@ -879,7 +880,7 @@ int fb_pencil_search(fb_pencil *p, const double *jd, const double *md, const dou
                 double tr = RE(p->th, k), ti = IM(p->th, k), t2 = tr * tr + ti * ti, c, lr, li, score;
                 if (!(sqrt(t2) > 1e-300)) continue;
                 lr = s_re + tr / t2;
-                li = (real ? 0.0 : s_im) - ti / t2;
+                li = s_im - ti / t2;
                 c = RE(p->Y, k) * RE(p->Y, k) + IM(p->Y, k) * IM(p->Y, k); /* MAC with R[0] (unit vectors) */
                 score = c - 1e-3 * mod(lr - t_re, li - t_im) / (1.0 + tmod);
                 if (score > best) {
@@ -894,7 +895,7 @@ int fb_pencil_search(fb_pencil *p, const double *jd, const double *md, const dou
                 if (hr * mod(yr, yi) < 1e-9 * sqrt(t2)) {
                     double l2[2];
                     l2[0] = s_re + tr / t2;
-                    l2[1] = (real ? 0.0 : s_im) - ti / t2;
+                    l2[1] = s_im - ti / t2;
                     ritz_vector(p, xscale, j + 1, kb, p->col);
                     rc = fb_pencil_residual(p, jd, md, xscale, rscale, norm_j, norm_m, l2, p->col, 1, &r_stop);
                     if (rc != FB_OK) return rc;
@@ -918,7 +919,7 @@ int fb_pencil_search(fb_pencil *p, const double *jd, const double *md, const dou
             double tr = RE(p->th, k), ti = IM(p->th, k), t2 = tr * tr + ti * ti, yr, yi;
             if (!(sqrt(t2) > 1e-300)) continue;
             RE(lam, cnt) = s_re + tr / t2;
-            IM(lam, cnt) = (real ? 0.0 : s_im) - ti / t2;
+            IM(lam, cnt) = s_im - ti / t2;
             ritz_vector(p, xscale, m, k, vec + n2 * (size_t)cnt);
             yr = RE(p->Y, (m - 1) * m + k);
             yi = IM(p->Y, (m - 1) * m + k);
@@ -936,8 +937,8 @@ int fb_pencil_search(fb_pencil *p, const double *jd, const double *md, const dou
         /* nearest the shift first (insertion sort: at most FB_PENCIL_MAX_DIM pairs) */
         for (a = 1; a < cnt; a++) {
             for (b = a; b > 0; b--) {
-                double d1 = mod(RE(lam, b - 1) - s_re, IM(lam, b - 1) - (real ? 0.0 : s_im));
-                double d2 = mod(RE(lam, b) - s_re, IM(lam, b) - (real ? 0.0 : s_im));
+                double d1 = mod(RE(lam, b - 1) - s_re, IM(lam, b - 1) - s_im);
+                double d2 = mod(RE(lam, b) - s_re, IM(lam, b) - s_im);
                 double t;
                 if (d1 <= d2) break;
                 t = RE(lam, b); RE(lam, b) = RE(lam, b - 1); RE(lam, b - 1) = t;
