@@ -62,6 +62,7 @@ from ..errors import ConfigError, FlutterWindowError
 from ..model.aircraft import Aircraft
 from ..engine.system import System
 from ..system.setup import SystemSetup
+from .blas import limited_blas
 from .flutter_track import Pencil, assign, disk_roots, follow_root, is_oscillatory, is_unstable, locate_crossing, mac
 from .flutter_window import GUARD_FACTOR, FlutterWindow, given_window, structural_window
 from .static import solve_static
@@ -487,6 +488,7 @@ class _Sweep:
         return lam[np.argsort(-lam.real)]
 
 
+@limited_blas
 def flutter(aircraft: Aircraft | System, speeds, density: float | None = None, about: str = "undeformed",
             max_frequency: float | None = None, progress: bool = False,
             inputs: np.ndarray | None = None, extend: bool = False, method: str = "fast") -> FlutterResult:

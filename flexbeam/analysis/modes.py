@@ -21,6 +21,7 @@ import numpy as np
 from ..model.aircraft import Aircraft
 from ..engine.system import System
 from ..system.setup import SystemSetup
+from .blas import limited_blas
 from .eigen import dense_eig, sparse_eig
 from .static import StaticResult
 
@@ -124,6 +125,7 @@ class ModalResult:
         }
 
 
+@limited_blas
 def modes(aircraft: Aircraft | System, n: int = 10, about: StaticResult | np.ndarray | None = None,
           method: str = "sparse", shift: float | None = None) -> ModalResult:
     """Natural frequencies and mode shapes.

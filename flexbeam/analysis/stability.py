@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .blas import limited_blas
 from .eigen import dense_eig, sparse_eig
 from .modes import _dominant_member, _energy_split, _ordinal
 from .trim import TrimResult
@@ -158,6 +159,7 @@ def listing(modes, max_lines: int | None = None) -> list[str]:
     return rows
 
 
+@limited_blas
 def stability(aircraft, trim_result: TrimResult, max_frequency: float = 60.0, method: str = "sparse",
               n: int = 60) -> StabilityResult:
     """Eigenvalues and labelled modes of the aircraft linearised about ``trim_result``.

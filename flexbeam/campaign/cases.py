@@ -154,9 +154,9 @@ def _one_blas_thread() -> None:
     bits, in every worker, and no oversubscription."""
     global _BLAS_DONE
     if not _BLAS_DONE:
-        from ..sweep.run import _single_threaded_blas
+        from ..analysis.blas import one_blas_thread_for_process
 
-        _single_threaded_blas()
+        one_blas_thread_for_process()
         _BLAS_DONE = True
 
 

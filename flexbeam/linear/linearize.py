@@ -43,6 +43,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..analysis.blas import limited_blas
 from ..analysis.trim import TrimResult
 from ..errors import FlexbeamError, require
 from ..structure.rotations import skew
@@ -241,6 +242,7 @@ class LinearModel:
         return [(complex(l), lab) for l, lab in zip(lam, self.mode_labels)
                 if abs(l) <= max_frequency and l.imag >= -1e-12]
 
+    @limited_blas
     def reduce(self, method: str = "modal", elastic_modes: int = 2, order: int | None = None,
                tolerance: float | None = None, residualize: bool = True, band=None):
         """A reduced-order model (see :mod:`flexbeam.linear.reduce`).
@@ -379,6 +381,7 @@ class LinearModel:
 
 
 # ---------------------------------------------------------------------- construction
+@limited_blas
 def linearize(aircraft, trim_result: TrimResult, inputs=None, outputs=None, max_frequency: float = 60.0) -> LinearModel:
     """Linearise the aircraft about a trim.
 

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
-import ctypes
 import os
 import time
 
 import numpy as np
 
+from ..analysis.blas import one_blas_thread_for_process
 from ..errors import ConfigError
 from ..io.progress import Progress
 from .cases import _Chunk, _run_chunk
@@ -20,44 +20,6 @@ def _chunks(values: tuple, n: int) -> list[tuple]:
     """``values`` split into ``n`` contiguous chunks of near-equal size."""
     bounds = np.linspace(0, len(values), n + 1).round().astype(int)
     return [tuple(values[a:b]) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-
-
-_BLAS_THREAD_SETTERS = ("openblas_set_num_threads", "scipy_openblas_set_num_threads64_",
-                        "scipy_openblas_set_num_threads", "openblas_set_num_threads64_")
-
-
-def _single_threaded_blas() -> None:
-    """Initializer of the worker processes: one BLAS thread each.
-
-    The linear algebra of a case is small, so threaded BLAS gains nothing, while ``jobs``
-    processes with one BLAS thread per core each oversubscribe the machine (measured: the
-    23-case payload sweep on 2 cores took longer with 2 processes than with 1).  Uses
-    threadpoolctl when installed, else the OpenBLAS libraries already loaded (Linux); does
-    nothing where neither works.
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-        return
-    except ImportError:
-        pass
-    try:
-        with open("/proc/self/maps", encoding="utf-8", errors="replace") as f:
-            paths = {line.split()[-1] for line in f if "openblas" in line.lower()}
-    except OSError:
-        return
-    for path in paths:
-        if not path.startswith("/"):
-            continue
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for name in _BLAS_THREAD_SETTERS:
-            setter = getattr(lib, name, None)
-            if setter is not None:
-                setter(1)
 
 
 def _case_text(parameter: str, p: SweepPoint) -> str:
@@ -121,7 +83,7 @@ def _run_chunks(spec: SweepSpec, chunks: list, executor, bar: Progress) -> list:
         if own:
             from .. import stability, trim  # noqa: F401  (imported once, before the workers fork)
 
-            pool = cf.ProcessPoolExecutor(max_workers=len(chunks), initializer=_single_threaded_blas)
+            pool = cf.ProcessPoolExecutor(max_workers=len(chunks), initializer=one_blas_thread_for_process)
         else:
             pool = executor
         try:
