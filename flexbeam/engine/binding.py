@@ -10,9 +10,9 @@ of the C headers, parsed from the sources (so they are there without a compiler)
 Everything else in :mod:`flexbeam.engine` calls the library through :func:`lib`: the compiled
 model (:mod:`~flexbeam.engine.model`), outputs and shape (:mod:`~flexbeam.engine.outputs`), the
 engine with its march (:mod:`~flexbeam.engine.native`), the shifted factorisations of flutter's
-pencils (:mod:`~flexbeam.engine.pencil`).  Bindings of pieces that only the tests
-need (the stepper over a Python DAE, the banded LU, the gust stations, the aerodynamics alone)
-live under ``tests/engine``.
+pencils (:mod:`~flexbeam.engine.pencil`).  Bindings of pieces that only the tests need (the
+stepper over a Python DAE, the banded LU, the gust stations, the aerodynamics alone, the
+pencil's single solves, residuals and counts) live under ``tests/engine``.
 """
 from __future__ import annotations
 
@@ -202,12 +202,8 @@ SIGNATURES: dict = {
     "fb_pencil_create": (_i, [_i, I32, I32, I32, _i, _i, ct.POINTER(_vp), _s]),
     "fb_pencil_free": (None, [_vp]),
     "fb_pencil_factor": (_i, [_vp, F64, F64, _d, _d]),
-    "fb_pencil_solve": (_i, [_vp, F64]),
-    "fb_pencil_residual": (_i, [_vp, F64, F64, F64, F64, _d, _d, F64, F64, _i, F64]),
     "fb_pencil_search": (_i, [_vp, F64, F64, F64, F64, _d, _d, _d, _d, F64, _i, _i, _i, _d, _d, F64, F64, F64, I32]),
     "fb_pencil_det_sign": (_i, [_vp]),
-    "fb_pencil_fill": (_i, [_vp]),
-    "fb_pencil_counts": (None, [_vp, ct.POINTER(ct.c_long), ct.POINTER(ct.c_long)]),
 }
 
 _LIB: ct.CDLL | None = None

@@ -119,34 +119,6 @@ class PencilLU:
             raise SingularPencil(f"J - s M is singular at s = {s:.6g} 1/s (a column without a non-zero pivot)")
         return rc
 
-    def solve(self, b) -> np.ndarray:
-        """x with (J - shift M) x = b, the last factor (complex)."""
-        x = np.array(b, dtype=complex)
-        if x.shape != (self.n,):
-            raise ValueError(f"expected a vector of {self.n}, got shape {x.shape}")
-        rc = self._lib.fb_pencil_solve(self._h, x.ctypes.data_as(F64))
-        if rc:
-            raise RuntimeError(f"fb_pencil_solve: no factor held (code {rc})")
-        return x
-
-    def residual(self, jd, md, x_scale, r_scale, norms, lam, X) -> np.ndarray:
-        """Backward errors of the pairs (lam[c], X[:, c]) scaled as in pencil.h's
-        ``fb_pencil_residual`` (``norms``: the scaled norms of J and M)."""
-        jd, md = self._values(jd), self._values(md)
-        x_scale, r_scale = (np.ascontiguousarray(a, dtype=float) for a in (x_scale, r_scale))
-        X = np.ascontiguousarray(X, dtype=complex)
-        if x_scale.shape != (self.n,) or r_scale.shape != (self.n,) or X.shape != (self.n, len(lam)):
-            raise ValueError(f"x_scale and r_scale must have {self.n} values and X shape ({self.n}, {len(lam)})")
-        out = np.empty(len(lam))
-        lam = np.ascontiguousarray(lam, dtype=complex)
-        rc = self._lib.fb_pencil_residual(self._h, jd.ctypes.data_as(F64), md.ctypes.data_as(F64),
-                                          x_scale.ctypes.data_as(F64), r_scale.ctypes.data_as(F64), norms[0],
-                                          norms[1], lam.ctypes.data_as(F64), X.ctypes.data_as(F64), len(lam),
-                                          out.ctypes.data_as(F64))
-        if rc:
-            raise ValueError(f"fb_pencil_residual refused its arguments (code {rc})")
-        return out
-
     def search(self, pointers, norms, shift: complex, v0, dim: int, target: complex | None, real: bool):
         """One local root search (pencil.h: ``fb_pencil_search``; the compiled
         :func:`flexbeam.analysis.flutter_track.local_roots`).
@@ -201,16 +173,3 @@ class PencilLU:
     def det_sign(self) -> int:
         """Sign of det(J - shift M) of the last factor for a real shift (+1, -1; 0 otherwise)."""
         return int(self._lib.fb_pencil_det_sign(self._h))
-
-    @property
-    def counts(self) -> tuple[int, int]:
-        """(factorisations with a pivot search, refactorisations on the held pivot order) since
-        creation."""
-        full, ref = ct.c_long(), ct.c_long()
-        self._lib.fb_pencil_counts(self._h, ct.byref(full), ct.byref(ref))
-        return full.value, ref.value
-
-    @property
-    def fill(self) -> int:
-        """Non-zeros of L and U of the last factor."""
-        return int(self._lib.fb_pencil_fill(self._h))

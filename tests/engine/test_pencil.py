@@ -31,6 +31,8 @@ from flexbeam.analysis import flutter_track as FT
 from flexbeam.engine import build
 from flexbeam.engine.system import System
 
+import pencil_binding as PB  # tests/engine: the test-only calls
+
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 CASES = {"hale": ROOT / "examples" / "hale_wing.toml", "goland": ROOT / "examples" / "goland_wing.toml",
@@ -71,7 +73,7 @@ def test_factor_and_solve_equal_superlu(hale, shift):
     b = rng.standard_normal(p.n) + 1j * rng.standard_normal(p.n)
     A = (Jr - shift * Mr).tocsc()
     lu.factor(p.Jd, p.Md, shift)
-    x = lu.solve(b)
+    x = PB.solve(lu, b)
     ref = spla.spsolve(A.astype(complex), b)
     assert np.linalg.norm(x - ref) <= 1e-10 * np.linalg.norm(ref)
     backward = np.linalg.norm(A @ x - b) / (spla.norm(A) * np.linalg.norm(x))
@@ -81,14 +83,14 @@ def test_factor_and_solve_equal_superlu(hale, shift):
     # the factor is as sparse as SuperLU's on the same column order (no fill blow-up)
     slu = spla.splu(sp.csc_matrix((p.Jd - shift * p.Md, p.indices, p.indptr), shape=(p.n, p.n)),
                     permc_spec="NATURAL")
-    assert lu.fill <= 1.2 * (slu.L.nnz + slu.U.nnz)
+    assert PB.fill(lu) <= 1.2 * (slu.L.nnz + slu.U.nnz)
 
 
 def test_a_real_shift_stays_real(hale):
     _sw, p, (Jr, Mr) = hale
     lu = p.engine_lu()
     lu.factor(p.Jd, p.Md, 7.0)
-    x = lu.solve(np.random.default_rng(2).standard_normal(p.n))
+    x = PB.solve(lu, np.random.default_rng(2).standard_normal(p.n))
     assert np.all(x.imag == 0.0)
     assert np.allclose(x.real, spla.spsolve((Jr - 7.0 * Mr).tocsc(), np.random.default_rng(2).standard_normal(p.n)),
                        rtol=1e-10, atol=1e-10 * np.abs(x).max())
@@ -108,9 +110,9 @@ def test_refactorisation_and_its_fallback_to_a_pivot_search():
     for s in (0.0, 0.5, 1.0, 1.2):
         lu.factor(Jd, Md, s)
         A = np.array([[1.0 - s, 2.0], [-s, 3.0]])
-        assert np.allclose(lu.solve(b).real, np.linalg.solve(A, b), rtol=1e-14)
+        assert np.allclose(PB.solve(lu, b).real, np.linalg.solve(A, b), rtol=1e-14)
         assert lu.det_sign == int(np.sign(np.linalg.det(A)))
-        counts.append(lu.counts)
+        counts.append(PB.counts(lu))
     assert counts == [(1, 0), (1, 1), (2, 1), (2, 2)]
 
 
@@ -131,9 +133,9 @@ def test_slots_keep_the_orders_of_distinct_shift_regions(hale):
                 s = s0 * (1 + 1e-3 * k)
                 lu.factor(p.Jd, p.Md, s)
                 A = (Jr - s * Mr).tocsc().astype(complex)
-                x = lu.solve(b)
+                x = PB.solve(lu, b)
                 assert np.linalg.norm(A @ x - b) <= 1e-13 * spla.norm(A) * np.linalg.norm(x)
-        full, refactored = lu.counts
+        full, refactored = PB.counts(lu)
         assert full + refactored == 12
         searches[slots] = full
     assert searches[3] <= 4 and searches[3] < searches[1]  # (measured: 3 against 8)
@@ -158,7 +160,7 @@ def test_capacity_grows_when_the_fill_needs_it(hale):
     lu.factor(p.Jd, p.Md, 3.0 + 4j)
     assert lu.capacity > len(p.indices) + p.n
     b = np.ones(p.n, complex)
-    assert np.allclose(lu.solve(b), spla.spsolve((Jr - (3.0 + 4j) * Mr).tocsc().astype(complex), b), rtol=1e-10)
+    assert np.allclose(PB.solve(lu, b), spla.spsolve((Jr - (3.0 + 4j) * Mr).tocsc().astype(complex), b), rtol=1e-10)
 
 
 def test_bad_input_is_refused():
@@ -174,11 +176,11 @@ def test_bad_input_is_refused():
     with pytest.raises(ValueError, match="not finite"):
         lu.factor(np.array([1.0, np.nan]), np.array([0.0, 0.0]), 0.0)
     with pytest.raises(RuntimeError, match="no factor"):
-        lu.solve(np.ones(2))
+        PB.solve(lu, np.ones(2))
     with pytest.raises(ValueError, match="expected 2 values"):
         lu.factor(np.ones(3), np.ones(2), 0.0)
     with pytest.raises(ValueError, match="a vector of 2"):
-        lu.solve(np.ones(3))
+        PB.solve(lu, np.ones(3))
 
 
 def test_residual_equals_the_reference(hale):
@@ -187,7 +189,7 @@ def test_residual_equals_the_reference(hale):
     rng = np.random.default_rng(5)
     lam = np.array([-1.0 + 20j, -3.3])
     X = rng.standard_normal((p.n, 2)) + 1j * rng.standard_normal((p.n, 2))
-    got = lu.residual(p.Jd, p.Md, p.x_scale, p.r_scale, p.norms, lam, X)
+    got = PB.residual(lu, p.Jd, p.Md, p.x_scale, p.r_scale, p.norms, lam, X)
     assert np.allclose(got, p.residual(lam, X), rtol=1e-12)
 
 
