@@ -44,6 +44,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..analysis.blas import limited_blas
+from ..analysis.eigen import schur_eigenvalues, schur_eigenvectors
 from ..analysis.trim import TrimResult
 from ..errors import FlexbeamError, require
 from ..structure.rotations import skew
@@ -707,7 +708,6 @@ class _Linearizer:
         roots; they are labelled as :func:`flexbeam.stability` labels its own (the roots below
         ``max_frequency``, upper half-plane, without the zero roots of the altitude and the
         heading), without a second eigenvalue analysis of the full pencil."""
-        from ..analysis.eigen import schur_eigenvalues, schur_eigenvectors
         from ..analysis.stability import SPURIOUS, _labels, _participations
 
         # T11 is in real Schur form: its eigenvalues are its diagonal blocks', and the vectors of
@@ -948,8 +948,6 @@ def _explicit(E, A, B, C, D, F, names, units, z_scale, fast: float = 1e4):
     # projection K11 above is what the state space needs, not an eigenvector basis)
     # the poles: the kept roots sigma + 1 / mu, mu from T11's diagonal blocks (the eigenvalues of
     # As, which is similar to K11^-1 + sigma I, and K11 to T11, to round-off)
-    from ..analysis.eigen import schur_eigenvalues
-
     poles = sigma + 1.0 / schur_eigenvalues(T11)
     return (As, Bs, Cs, Dv, [names[i] for i in P], [units[i] for i in P], (T11, dc[:, None] * Vr, sigma),
             poles)
